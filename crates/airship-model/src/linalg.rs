@@ -1,0 +1,217 @@
+//! Fixed-size 3-vectors and 3x3 matrices on the stack.
+//!
+//! Every 6x6 quantity of the airship is block-diagonal or a pair of 3-blocks
+//! (translation, rotation), so the hot path never needs general 6x6 algebra.
+//! Plain `Copy` structs keep it allocation-free and let the compiler keep
+//! everything in registers; faer serves the batch statistics elsewhere.
+
+use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+
+/// A generalised 6-vector: `[x, y, z, roll, pitch, yaw]`-like quantities,
+/// body velocities `[u, v, w, p, q, r]` or wrenches `[X, Y, Z, K, M, N]`.
+pub type Vec6 = [f64; 6];
+
+/// A 3-vector.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Vec3(pub [f64; 3]);
+
+/// A 3x3 matrix, row-major.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Mat3(pub [[f64; 3]; 3]);
+
+impl Vec3 {
+    /// The zero vector.
+    pub const ZERO: Vec3 = Vec3([0.0; 3]);
+
+    /// Builds a vector from its components.
+    #[inline(always)]
+    pub const fn new(x: f64, y: f64, z: f64) -> Self {
+        Vec3([x, y, z])
+    }
+
+    /// Dot product.
+    #[inline(always)]
+    pub fn dot(self, o: Vec3) -> f64 {
+        self.0[0] * o.0[0] + self.0[1] * o.0[1] + self.0[2] * o.0[2]
+    }
+
+    /// Cross product `self x o`.
+    #[inline(always)]
+    pub fn cross(self, o: Vec3) -> Vec3 {
+        let [a0, a1, a2] = self.0;
+        let [b0, b1, b2] = o.0;
+        Vec3([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+    }
+
+    /// Component-wise product (a diagonal matrix times a vector).
+    #[inline(always)]
+    pub fn hadamard(self, o: Vec3) -> Vec3 {
+        Vec3([self.0[0] * o.0[0], self.0[1] * o.0[1], self.0[2] * o.0[2]])
+    }
+
+    /// Euclidean norm.
+    #[inline]
+    pub fn norm(self) -> f64 {
+        self.dot(self).sqrt()
+    }
+}
+
+impl Add for Vec3 {
+    type Output = Vec3;
+    #[inline(always)]
+    fn add(self, o: Vec3) -> Vec3 {
+        Vec3([self.0[0] + o.0[0], self.0[1] + o.0[1], self.0[2] + o.0[2]])
+    }
+}
+
+impl AddAssign for Vec3 {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Vec3) {
+        *self = *self + o;
+    }
+}
+
+impl Sub for Vec3 {
+    type Output = Vec3;
+    #[inline(always)]
+    fn sub(self, o: Vec3) -> Vec3 {
+        Vec3([self.0[0] - o.0[0], self.0[1] - o.0[1], self.0[2] - o.0[2]])
+    }
+}
+
+impl Neg for Vec3 {
+    type Output = Vec3;
+    #[inline(always)]
+    fn neg(self) -> Vec3 {
+        Vec3([-self.0[0], -self.0[1], -self.0[2]])
+    }
+}
+
+impl Mul<f64> for Vec3 {
+    type Output = Vec3;
+    #[inline(always)]
+    fn mul(self, k: f64) -> Vec3 {
+        Vec3([self.0[0] * k, self.0[1] * k, self.0[2] * k])
+    }
+}
+
+impl Mat3 {
+    /// The identity.
+    pub const IDENTITY: Mat3 = Mat3([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+
+    /// A diagonal matrix.
+    #[inline(always)]
+    pub fn diag(d: Vec3) -> Mat3 {
+        Mat3([[d.0[0], 0.0, 0.0], [0.0, d.0[1], 0.0], [0.0, 0.0, d.0[2]]])
+    }
+
+    /// Row `i`.
+    #[inline(always)]
+    pub fn row(&self, i: usize) -> Vec3 {
+        Vec3(self.0[i])
+    }
+
+    /// `self * v`.
+    #[inline(always)]
+    pub fn mul_vec(&self, v: Vec3) -> Vec3 {
+        Vec3([self.row(0).dot(v), self.row(1).dot(v), self.row(2).dot(v)])
+    }
+
+    /// `self^T * v`, without forming the transpose.
+    #[inline(always)]
+    pub fn tr_mul_vec(&self, v: Vec3) -> Vec3 {
+        let m = &self.0;
+        let [a, b, c] = v.0;
+        Vec3([
+            m[0][0] * a + m[1][0] * b + m[2][0] * c,
+            m[0][1] * a + m[1][1] * b + m[2][1] * c,
+            m[0][2] * a + m[1][2] * b + m[2][2] * c,
+        ])
+    }
+
+    /// The transpose.
+    #[inline(always)]
+    pub fn transpose(&self) -> Mat3 {
+        let m = &self.0;
+        Mat3([
+            [m[0][0], m[1][0], m[2][0]],
+            [m[0][1], m[1][1], m[2][1]],
+            [m[0][2], m[1][2], m[2][2]],
+        ])
+    }
+
+    /// `self * o`.
+    #[inline]
+    pub fn mul_mat(&self, o: &Mat3) -> Mat3 {
+        let mut out = [[0.0; 3]; 3];
+        for (i, row) in out.iter_mut().enumerate() {
+            for (j, x) in row.iter_mut().enumerate() {
+                *x = self.0[i][0] * o.0[0][j] + self.0[i][1] * o.0[1][j] + self.0[i][2] * o.0[2][j];
+            }
+        }
+        Mat3(out)
+    }
+
+    /// `A diag(d) A^T`, symmetric by construction: the congruence that maps
+    /// a diagonal body-frame inertia block to the earth frame.
+    #[inline]
+    pub fn congruence_diag(a: &Mat3, d: Vec3) -> Mat3 {
+        let mut out = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in i..3 {
+                let x = a.0[i][0] * d.0[0] * a.0[j][0]
+                    + a.0[i][1] * d.0[1] * a.0[j][1]
+                    + a.0[i][2] * d.0[2] * a.0[j][2];
+                out[i][j] = x;
+                out[j][i] = x;
+            }
+        }
+        Mat3(out)
+    }
+
+    /// Determinant.
+    #[inline]
+    pub fn det(&self) -> f64 {
+        let m = &self.0;
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    }
+
+    /// Sum of squared entries (the squared Frobenius norm).
+    #[inline]
+    pub fn frobenius_sq(&self) -> f64 {
+        self.0.iter().flatten().map(|x| x * x).sum()
+    }
+}
+
+/// Splits a 6-vector into its translational and rotational halves.
+#[inline(always)]
+pub fn split(x: &Vec6) -> (Vec3, Vec3) {
+    (Vec3([x[0], x[1], x[2]]), Vec3([x[3], x[4], x[5]]))
+}
+
+/// Joins translational and rotational halves into a 6-vector.
+#[inline(always)]
+pub fn join(a: Vec3, b: Vec3) -> Vec6 {
+    [a.0[0], a.0[1], a.0[2], b.0[0], b.0[1], b.0[2]]
+}
+
+/// Euclidean norm of a 6-vector.
+#[inline]
+pub fn norm6(x: &Vec6) -> f64 {
+    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+/// A dense 6x6 matrix from two diagonal 3x3 blocks, for tests and reports
+/// (the hot path never builds it).
+pub fn block_diag(a: &Mat3, b: &Mat3) -> [[f64; 6]; 6] {
+    let mut out = [[0.0; 6]; 6];
+    for i in 0..3 {
+        for j in 0..3 {
+            out[i][j] = a.0[i][j];
+            out[i + 3][j + 3] = b.0[i][j];
+        }
+    }
+    out
+}
