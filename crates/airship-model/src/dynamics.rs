@@ -74,7 +74,12 @@ impl Airship {
         );
         let inv = |d: Vec3| Vec3::new(1.0 / d.0[0], 1.0 / d.0[1], 1.0 / d.0[2]);
         let weight_n = p.m_kg * p.g0_m_s2;
-        let damped = p.damping.linear.iter().chain(&p.damping.quadratic).any(|&d| d != 0.0);
+        let damped = p
+            .damping
+            .linear
+            .iter()
+            .chain(&p.damping.quadratic)
+            .any(|&d| d != 0.0);
         Ok(Airship {
             params,
             m1,

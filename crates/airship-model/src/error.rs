@@ -16,7 +16,9 @@ pub enum ModelError {
     },
     /// The pitch angle is within `PITCH_SINGULAR_TOL_RAD` of ±90°, where the
     /// Euler-angle rate matrix `T` is singular.
-    #[error("pitch {pitch_rad} rad is within 1e-6 rad of ±90°: Euler-angle kinematics are singular")]
+    #[error(
+        "pitch {pitch_rad} rad is within 1e-6 rad of ±90°: Euler-angle kinematics are singular"
+    )]
     PitchSingular {
         /// The pitch angle that was met.
         pitch_rad: f64,

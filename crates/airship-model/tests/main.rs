@@ -1,0 +1,454 @@
+//! Property tests of the airship model (issue 2): kinematics, the
+//! skew-symmetry of C, energy conservation, earth/body agreement, `J_dot V`
+//! against finite differences, `M_eta` structure, and parameter errors.
+
+use airship_model::{
+    Airship, AirshipParams, Damping, Kinematics, ModelError, ParamId, Perturbation, Plant, State,
+    Vec6,
+};
+use proptest::prelude::*;
+
+fn angles() -> impl Strategy<Value = [f64; 3]> {
+    [-3.0..3.0f64, -1.45..1.45f64, -3.2..3.2f64]
+}
+
+fn state_strategy() -> impl Strategy<Value = State> {
+    (
+        [-200.0..200.0f64, -200.0..200.0f64, -50.0..50.0f64],
+        angles(),
+        [-20.0..20.0f64, -10.0..10.0f64, -10.0..10.0f64],
+        [-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64],
+    )
+        .prop_map(|(p, a, v, w)| State {
+            eta: [p[0], p[1], p[2], a[0], a[1], a[2]],
+            nu: [v[0], v[1], v[2], w[0], w[1], w[2]],
+        })
+}
+
+/// Table 1 with every parameter scaled by an independent factor in
+/// [0.5, 1.5], an off-centre centre of buoyancy and a buoyancy ratio near 1.
+fn params_strategy() -> impl Strategy<Value = AirshipParams> {
+    (
+        proptest::collection::vec(0.5..1.5f64, 14),
+        [-0.1..0.1f64, -0.1..0.1f64],
+    )
+        .prop_map(|(f, cb)| {
+            let mut p = AirshipParams::paper();
+            p.x_c_m = cb[0];
+            p.y_c_m = cb[1];
+            let mut pert = Perturbation::identity();
+            for (id, fi) in ParamId::ALL.iter().zip(&f) {
+                pert.set(*id, *fi);
+            }
+            p.perturbed(&pert)
+                .expect("factors in [0.5, 1.5] keep Table 1 valid")
+        })
+}
+
+fn vec6(range: f64) -> impl Strategy<Value = Vec6> {
+    [
+        -range..range,
+        -range..range,
+        -range..range,
+        -range..range,
+        -range..range,
+        -range..range,
+    ]
+}
+
+fn rk4(airship: &Airship, s: &State, h: f64) -> State {
+    let zero = [0.0; 6];
+    let f = |x: &State| airship.derivative(x, &Kinematics::new(&x.eta).unwrap(), &zero);
+    let k1 = f(s);
+    let k2 = f(&s.add_scaled(h / 2.0, &k1));
+    let k3 = f(&s.add_scaled(h / 2.0, &k2));
+    let k4 = f(&s.add_scaled(h, &k3));
+    let mut out = *s;
+    for i in 0..6 {
+        out.eta[i] += h / 6.0 * (k1.eta[i] + 2.0 * k2.eta[i] + 2.0 * k3.eta[i] + k4.eta[i]);
+        out.nu[i] += h / 6.0 * (k1.nu[i] + 2.0 * k2.nu[i] + 2.0 * k3.nu[i] + k4.nu[i]);
+    }
+    out
+}
+
+fn matmul6(a: &[[f64; 6]; 6], b: &[[f64; 6]; 6]) -> [[f64; 6]; 6] {
+    let mut out = [[0.0; 6]; 6];
+    for i in 0..6 {
+        for j in 0..6 {
+            out[i][j] = (0..6).map(|k| a[i][k] * b[k][j]).sum();
+        }
+    }
+    out
+}
+
+fn rel_err(a: &Vec6, b: &Vec6) -> f64 {
+    let num: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let den: f64 = b.iter().map(|y| y * y).sum::<f64>().sqrt();
+    num / den.max(1.0)
+}
+
+proptest! {
+    #[test]
+    fn rotation_is_orthonormal_with_unit_determinant(a in angles()) {
+        let kin = Kinematics::new(&[0.0, 0.0, 0.0, a[0], a[1], a[2]]).unwrap();
+        let rrt = kin.r.mul_mat(&kin.r.transpose());
+        for i in 0..3 {
+            for j in 0..3 {
+                let expect = if i == j { 1.0 } else { 0.0 };
+                prop_assert!((rrt.0[i][j] - expect).abs() < 1e-14);
+            }
+        }
+        prop_assert!((kin.r.det() - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn t_times_t_inverse_is_identity(a in angles()) {
+        let kin = Kinematics::new(&[0.0, 0.0, 0.0, a[0], a[1], a[2]]).unwrap();
+        let p = kin.t.mul_mat(&kin.t_inv);
+        let q = kin.t_inv.mul_mat(&kin.t);
+        // T grows like 1/cos(pitch): scale the tolerance with it.
+        let tol = 1e-14 / (kin.cp * kin.cp);
+        for i in 0..3 {
+            for j in 0..3 {
+                let expect = if i == j { 1.0 } else { 0.0 };
+                prop_assert!((p.0[i][j] - expect).abs() < tol);
+                prop_assert!((q.0[i][j] - expect).abs() < tol);
+            }
+        }
+    }
+
+    #[test]
+    fn j_inverse_and_j_transpose_round_trip(s in state_strategy(), u in vec6(10.0)) {
+        let kin = Kinematics::new(&s.eta).unwrap();
+        let back = kin.body_velocity(&kin.eta_dot(&s.nu));
+        prop_assert!(rel_err(&back, &s.nu) < 1e-12);
+        let u_back = kin.u_from_tau(&kin.tau_from_u(&u));
+        prop_assert!(rel_err(&u_back, &u) < 1e-12);
+    }
+
+    #[test]
+    fn coriolis_does_no_work(p in params_strategy(), s in state_strategy()) {
+        let a = Airship::new(p).unwrap();
+        let c = a.coriolis(&s.nu);
+        let work: f64 = c.iter().zip(&s.nu).map(|(x, y)| x * y).sum();
+        let scale: f64 = c.iter().map(|x| x.abs()).sum::<f64>()
+            * s.nu.iter().map(|x| x.abs()).sum::<f64>();
+        prop_assert!(work.abs() <= 1e-14 * scale.max(1e-300), "V^T C V = {work}");
+    }
+
+    #[test]
+    fn earth_and_body_forms_agree(p in params_strategy(), s in state_strategy(), u in vec6(50.0)) {
+        let a = Airship::new(p).unwrap();
+        let kin = Kinematics::new(&s.eta).unwrap();
+        // eta_ddot from the body model under tau = J^T u ...
+        let eta_ddot = a.earth_acceleration(&s, &kin, &u);
+        // ... satisfies M_eta eta_ddot + N_eta eta_dot + G_eta = u.
+        let e = a.earth_terms(&s, &kin);
+        let lhs = e.mul_m_eta(&eta_ddot);
+        let bias = e.bias();
+        let mut sum = [0.0; 6];
+        for i in 0..6 {
+            sum[i] = lhs[i] + bias[i];
+        }
+        prop_assert!(rel_err(&sum, &u) < 1e-9, "{sum:?} vs {u:?}");
+        // The fused inverse dynamics gives the same u.
+        let u2 = a.earth_inverse_dynamics(&s, &kin, &eta_ddot);
+        prop_assert!(rel_err(&u2, &u) < 1e-9);
+    }
+
+    #[test]
+    fn earth_mass_matrix_is_spd_and_inverted(p in params_strategy(), s in state_strategy()) {
+        let a = Airship::new(p).unwrap();
+        let kin = Kinematics::new(&s.eta).unwrap();
+        let e = a.earth_terms(&s, &kin);
+        let m = e.m_eta_dense();
+        let mi = e.m_eta_inv_dense();
+        for i in 0..6 {
+            for j in 0..6 {
+                prop_assert!((m[i][j] - m[j][i]).abs() <= 1e-12 * m[i][i].abs().max(m[j][j].abs()));
+            }
+        }
+        // Positive definite: leading principal minors of each 3x3 block > 0.
+        for b in [&e.m_eta_pos, &e.m_eta_att] {
+            let m2 = b.0[0][0] * b.0[1][1] - b.0[0][1] * b.0[1][0];
+            prop_assert!(b.0[0][0] > 0.0 && m2 > 0.0 && b.det() > 0.0);
+        }
+        let prod = matmul6(&m, &mi);
+        let tol = 1e-12 / (kin.cp * kin.cp);
+        for i in 0..6 {
+            for j in 0..6 {
+                let expect = if i == j { 1.0 } else { 0.0 };
+                prop_assert!((prod[i][j] - expect).abs() < tol, "({i},{j}) = {}", prod[i][j]);
+            }
+        }
+    }
+
+    #[test]
+    fn jdot_v_matches_finite_difference(p in params_strategy(), s in state_strategy()) {
+        // Along the unforced trajectory, d/dt (J(eta(t)) V) at fixed V is J_dot V.
+        let a = Airship::new(p).unwrap();
+        let kin = Kinematics::new(&s.eta).unwrap();
+        let eta_dot = kin.eta_dot(&s.nu);
+        let h = 1e-5;
+        let at = |dt: f64| {
+            let mut eta = s.eta;
+            for i in 0..6 {
+                eta[i] += dt * eta_dot[i];
+            }
+            Kinematics::new(&eta).unwrap().eta_dot(&s.nu)
+        };
+        let plus = at(h);
+        let minus = at(-h);
+        let mut fd = [0.0; 6];
+        for i in 0..6 {
+            fd[i] = (plus[i] - minus[i]) / (2.0 * h);
+        }
+        let jd = kin.jdot_nu(&s.nu);
+        let _ = a;
+        prop_assert!(rel_err(&jd, &fd) < 1e-6, "{jd:?} vs {fd:?}");
+    }
+
+    #[test]
+    fn restoring_force_is_the_gradient_of_the_potential(p in params_strategy(), s in state_strategy()) {
+        // g(eta) . V = dU/dt along eta_dot = J V.
+        let a = Airship::new(p).unwrap();
+        let kin = Kinematics::new(&s.eta).unwrap();
+        let g = a.restoring(&kin);
+        let power: f64 = g.iter().zip(&s.nu).map(|(x, y)| x * y).sum();
+        let eta_dot = kin.eta_dot(&s.nu);
+        let h = 1e-6;
+        let u_at = |dt: f64| {
+            let mut eta = s.eta;
+            for i in 0..6 {
+                eta[i] += dt * eta_dot[i];
+            }
+            a.potential_energy(&eta, &Kinematics::new(&eta).unwrap())
+        };
+        let du_dt = (u_at(h) - u_at(-h)) / (2.0 * h);
+        let scale = a.weight_buoyancy_n().0 * s.nu.iter().map(|x| x.abs()).sum::<f64>();
+        prop_assert!((power - du_dt).abs() < 1e-6 * scale.max(1.0), "{power} vs {du_dt}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+
+    #[test]
+    fn energy_is_conserved_without_input_or_damping(
+        p in params_strategy(),
+        s in state_strategy(),
+        beta in 0.9..1.1f64,
+        zc in -0.2..0.2f64,
+    ) {
+        let mut p = p;
+        p.buoyancy_ratio = beta;
+        p.z_c_m = zc;
+        let a = Airship::new(p).unwrap();
+        // Keep the attitude well clear of the pitch singularity over 10 s.
+        let mut s0 = s;
+        s0.eta[4] *= 0.3;
+        for w in &mut s0.nu[3..] {
+            *w *= 0.05;
+        }
+        let e0 = a.energy(&s0).unwrap();
+        let scale = a.kinetic_energy(&s0.nu) + a.potential_energy(&s0.eta, &Kinematics::new(&s0.eta).unwrap()).abs();
+        let mut x = s0;
+        let mut max_drift: f64 = 0.0;
+        for _ in 0..10_000 {
+            x = rk4(&a, &x, 1e-3);
+            max_drift = max_drift.max((a.energy(&x).unwrap() - e0).abs());
+        }
+        prop_assert!(max_drift / scale < 1e-6, "relative drift {}", max_drift / scale);
+    }
+}
+
+#[test]
+fn damping_dissipates_energy() {
+    let mut p = AirshipParams::paper();
+    p.damping = Damping {
+        linear: [1.0, 2.0, 2.0, 0.5, 0.5, 0.5],
+        quadratic: [0.1; 6],
+    };
+    let a = Airship::new(p).unwrap();
+    let s = State {
+        eta: [0.0, 0.0, 0.0, 0.1, 0.1, 0.1],
+        nu: [5.0, 1.0, -1.0, 0.1, 0.05, -0.05],
+    };
+    let d = a.damping(&s.nu);
+    let power: f64 = d.iter().zip(&s.nu).map(|(x, y)| x * y).sum();
+    assert!(power > 0.0);
+    let mut x = s;
+    let e0 = a.energy(&s).unwrap();
+    for _ in 0..1000 {
+        x = rk4(&a, &x, 1e-3);
+    }
+    assert!(a.energy(&x).unwrap() < e0);
+}
+
+#[test]
+fn negative_mass_is_named() {
+    let mut p = AirshipParams::paper();
+    p.m_kg = -1.0;
+    match Airship::new(p) {
+        Err(ModelError::InvalidParam { field, value, .. }) => {
+            assert_eq!(field, "m_kg");
+            assert_eq!(value, -1.0);
+        }
+        other => panic!("expected InvalidParam, got {other:?}"),
+    }
+    let msg = Airship::new(p).unwrap_err().to_string();
+    assert!(msg.contains("m_kg") && msg.contains("-1"), "{msg}");
+}
+
+#[test]
+fn nan_parameters_are_named() {
+    for id in ParamId::ALL {
+        let mut p = AirshipParams::paper();
+        p.set(id, f64::NAN);
+        match p.validate() {
+            Err(ModelError::InvalidParam { field, .. }) => assert_eq!(field, id.name()),
+            other => panic!("{id:?}: expected InvalidParam, got {other:?}"),
+        }
+    }
+    let mut p = AirshipParams::paper();
+    p.damping.quadratic[4] = f64::NAN;
+    assert!(matches!(
+        p.validate(),
+        Err(ModelError::InvalidParam {
+            field: "damping.quadratic[4]",
+            ..
+        })
+    ));
+    let mut p = AirshipParams::paper();
+    p.i_y_kg_m2 = 0.0;
+    assert!(matches!(
+        p.validate(),
+        Err(ModelError::InvalidParam {
+            field: "i_y_kg_m2",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn pitch_at_ninety_degrees_is_an_error() {
+    use std::f64::consts::FRAC_PI_2;
+    for pitch in [FRAC_PI_2, -FRAC_PI_2, FRAC_PI_2 + 5e-7, 3.0 * FRAC_PI_2] {
+        let eta = [0.0, 0.0, 0.0, 0.0, pitch, 0.0];
+        assert!(
+            matches!(Kinematics::new(&eta), Err(ModelError::PitchSingular { .. })),
+            "pitch {pitch}"
+        );
+    }
+    // 2e-6 rad away is still usable.
+    assert!(Kinematics::new(&[0.0, 0.0, 0.0, 0.0, FRAC_PI_2 - 2e-6, 0.0]).is_ok());
+    let msg = Kinematics::new(&[0.0, 0.0, 0.0, 0.0, FRAC_PI_2, 0.0])
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("pitch"), "{msg}");
+    assert!(matches!(
+        Kinematics::new(&[0.0, 0.0, 0.0, f64::NAN, 0.0, 0.0]),
+        Err(ModelError::NonFiniteState { name: "roll", .. })
+    ));
+}
+
+#[test]
+fn perturbation_scales_and_keeps_zeros() {
+    let nominal = AirshipParams::paper();
+    let mut pert = Perturbation::identity();
+    for id in ParamId::ALL {
+        pert.set(id, 1.15);
+    }
+    let p = nominal.perturbed(&pert).unwrap();
+    assert_eq!(p.i_p_kg_m2, 0.0);
+    assert_eq!(p.x_c_m, 0.0);
+    assert!((p.m_kg - 9.5 * 1.15).abs() < 1e-12);
+    assert!((p.z_c_m - (-0.05 * 1.15)).abs() < 1e-12);
+    assert_eq!(nominal, AirshipParams::paper(), "nominal set is untouched");
+    pert.set(ParamId::MV, -0.5);
+    assert!(matches!(
+        nominal.perturbed(&pert),
+        Err(ModelError::InvalidParam {
+            field: "m_v_kg",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn params_deserialise_from_ron_and_reject_unknown_fields() {
+    let text = "(m_kg: 9.5, m_u_kg: 1.2, m_v_kg: 7.5, m_w_kg: 7.5, i_x_kg_m2: 2.2, \
+                i_y_kg_m2: 19.0, i_z_kg_m2: 19.2, i_p_kg_m2: 0.0, i_q_kg_m2: 9.1, \
+                i_r_kg_m2: 9.1, x_c_m: 0.0, y_c_m: 0.0, z_c_m: -0.05)";
+    let p: AirshipParams = ron::from_str(text).unwrap();
+    assert_eq!(p, AirshipParams::paper());
+    let bad = text.replace("z_c_m: -0.05", "z_c_m: -0.05, zz: 1.0");
+    let err = ron::from_str::<AirshipParams>(&bad)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("zz"), "{err}");
+}
+
+#[test]
+fn paper_airship_hovers_with_equal_weight_and_buoyancy() {
+    // Neutral buoyancy with the CB above the CG: level attitude is an equilibrium.
+    let a = Airship::paper();
+    let s = State {
+        eta: [1.0, 2.0, 10.0, 0.0, 0.0, 0.3],
+        nu: [0.0; 6],
+    };
+    let kin = Kinematics::new(&s.eta).unwrap();
+    let d = a.derivative(&s, &kin, &[0.0; 6]);
+    assert!(d.nu.iter().all(|x| x.abs() < 1e-15));
+    // A roll offset produces a restoring (negative) roll acceleration.
+    let s = State {
+        eta: [0.0, 0.0, 0.0, 0.1, 0.0, 0.0],
+        nu: [0.0; 6],
+    };
+    let d = a.derivative(&s, &Kinematics::new(&s.eta).unwrap(), &[0.0; 6]);
+    assert!(d.nu[3] < 0.0, "roll restoring acceleration {}", d.nu[3]);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+
+    /// Kirchhoff's equations: with neutral buoyancy and the CB at the CG, no
+    /// external force or moment acts, so the earth-frame linear impulse
+    /// `P = R M1 v` and angular impulse `H = R M2 w + p x P` are constant.
+    /// Energy alone cannot tell the sign of either block of `C(V) V`; this can.
+    #[test]
+    fn impulse_is_conserved_in_free_motion(p in params_strategy(), s in state_strategy()) {
+        use airship_model::{Vec3, linalg::split};
+        let mut p = p;
+        p.buoyancy_ratio = 1.0;
+        (p.x_c_m, p.y_c_m, p.z_c_m) = (0.0, 0.0, 0.0);
+        let a = Airship::new(p).unwrap();
+        let (m1, m2) = a.mass_blocks();
+        let impulse = |x: &State| {
+            let kin = Kinematics::new(&x.eta).unwrap();
+            let (v, w) = split(&x.nu);
+            let big_p = kin.r.mul_vec(m1.hadamard(v));
+            let pos = Vec3::new(x.eta[0], x.eta[1], x.eta[2]);
+            (big_p, kin.r.mul_vec(m2.hadamard(w)) + pos.cross(big_p))
+        };
+        let mut x = s;
+        x.eta[4] *= 0.3;
+        for w in &mut x.nu[3..] {
+            *w *= 0.05;
+        }
+        let (p0, h0) = impulse(&x);
+        // 2 s at dt = 2.5e-4 keeps the RK4 truncation error below 1e-8
+        // (at dt = 1e-3 it reaches 1e-7 on H); a sign error in C gives O(1).
+        for _ in 0..8000 {
+            x = rk4(&a, &x, 2.5e-4);
+        }
+        let (p1, h1) = impulse(&x);
+        prop_assert!((p1 - p0).norm() <= 1e-8 * p0.norm().max(1.0), "P {p0:?} -> {p1:?}");
+        prop_assert!((h1 - h0).norm() <= 1e-8 * h0.norm().max(1.0), "H {h0:?} -> {h1:?}");
+    }
+}

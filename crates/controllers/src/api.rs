@@ -1,0 +1,77 @@
+//! The traits this crate defines: what a controller is, and what a
+//! reference trajectory gives it.
+
+use airship_model::{Kinematics, State, Vec6};
+
+/// The desired generalised trajectory at one time: `eta_d`, `eta_d_dot`,
+/// `eta_d_ddot` (m, rad and their rates), in `eta` order.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RefSample {
+    /// `eta_d(t)`.
+    pub eta_d: Vec6,
+    /// `d eta_d / dt`.
+    pub eta_d_dot: Vec6,
+    /// `d² eta_d / dt²`.
+    pub eta_d_ddot: Vec6,
+}
+
+/// A desired trajectory with analytic first and second derivatives.
+///
+/// Implementations live where they are composed (the simulation runner);
+/// controllers only read [`RefSample`]s.
+pub trait Reference {
+    /// The reference at time `t_s` (seconds since the start of the run).
+    fn sample(&self, t_s: f64) -> RefSample;
+}
+
+impl<F: Fn(f64) -> RefSample> Reference for F {
+    fn sample(&self, t_s: f64) -> RefSample {
+        self(t_s)
+    }
+}
+
+/// What a control law returns: the earth-frame generalised force and the
+/// telemetry a user wants to plot.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControlOutput {
+    /// Earth-frame generalised force `u` (N, N·m); the plant receives
+    /// `tau = J^T u`.
+    pub u: Vec6,
+    /// The sliding variable `s`.
+    pub s: Vec6,
+    /// The law's singularity guard dominated this evaluation (NTSMC: `||h||² < eps`).
+    pub guard_active: bool,
+}
+
+/// A tracking control law.
+///
+/// `control` is called at every integration stage with the true state and
+/// kinematics evaluated once per stage (shared with the plant). A law with
+/// memory (the TS-NTSMC freezes `zeta` on its first call) takes `&mut self`;
+/// [`Controller::reset`] forgets it before a new run.
+pub trait Controller {
+    /// The control at time `t_s` for `state`, with `kin` evaluated at
+    /// `state.eta`, tracking `reference`.
+    fn control(
+        &mut self,
+        t_s: f64,
+        state: &State,
+        kin: &Kinematics,
+        reference: &RefSample,
+    ) -> ControlOutput;
+
+    /// Forgets anything learned during a run. The default does nothing.
+    fn reset(&mut self) {}
+}
+
+/// The tracking error `e = eta - eta_d` and `e_dot = J V - eta_d_dot` (SPEC 4).
+///
+/// Angles are not wrapped: the paper's errors stay far from ±pi, and
+/// wrapping would make `e` discontinuous.
+#[inline(always)]
+pub fn tracking_error(state: &State, kin: &Kinematics, r: &RefSample) -> (Vec6, Vec6) {
+    let eta_dot = kin.eta_dot(&state.nu);
+    let e = std::array::from_fn(|i| state.eta[i] - r.eta_d[i]);
+    let e_dot = std::array::from_fn(|i| eta_dot[i] - r.eta_d_dot[i]);
+    (e, e_dot)
+}

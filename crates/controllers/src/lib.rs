@@ -1,0 +1,51 @@
+//! # controllers
+//!
+//! Tracking control laws for the 6-DOF airship of `airship-model`, as in
+//! `SPEC.md` section 4: the NTSMC (paper (4)-(5)), the time-specified NTSMC
+//! (paper (14)-(20)) and a linear-surface SMC baseline.
+//!
+//! ## The contract
+//! - [`Controller::control`] maps the true state, the kinematics evaluated
+//!   once per integration stage, and a [`RefSample`] to the earth-frame
+//!   generalised force `u` (N, N·m). The runner applies `tau = J^T u`.
+//! - Every law inverts the **nominal** model it was built with
+//!   (`M_eta`, `N_eta eta_dot`, `G_eta` of SPEC 2); only the plant is perturbed.
+//! - Tracking error `e = eta - eta_d`, `e_dot = J V - eta_d_dot`.
+//! - Laws are plain `Copy` structs; a call allocates nothing.
+//! - [`Reference`] is defined here (a controller's input); the runner
+//!   implements it.
+//!
+//! ## Example
+//! ```
+//! use airship_model::{Airship, Kinematics, State};
+//! use controllers::{Controller, RefSample, TsNtsmcParams};
+//!
+//! let nominal = Airship::paper();
+//! let mut law = TsNtsmcParams::paper(20.0).build(nominal)?;
+//! let state = State {
+//!     eta: [50.0, -50.0, 10.0, 0.01, 0.01, 0.01],
+//!     nu: [15.0, 2.5, 0.0, 0.001, 0.001, 0.0],
+//! };
+//! let kin = Kinematics::new(&state.eta)?;
+//! let reference = RefSample { eta_d: [0.0, 0.0, 10.0, 0.0, 0.0, 0.02], ..Default::default() };
+//! let out = law.control(0.0, &state, &kin, &reference);
+//! // zeta starts at the initial error, so the sliding variable starts at 0.
+//! assert!(out.s.iter().all(|s| s.abs() < 1e-12));
+//! let tau = kin.tau_from_u(&out.u); // the body wrench for the plant
+//! assert!(tau.iter().all(|t| t.is_finite()));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod api;
+mod config;
+mod error;
+mod linear_smc;
+mod ntsmc;
+mod ts_ntsmc;
+
+pub use api::{ControlOutput, Controller, RefSample, Reference, tracking_error};
+pub use config::{AnyController, ControllerConfig};
+pub use error::ControlError;
+pub use linear_smc::{LinearSmc, LinearSmcParams};
+pub use ntsmc::{DEFAULT_EPS, Ntsmc, NtsmcParams};
+pub use ts_ntsmc::{InitialAcceleration, TsNtsmc, TsNtsmcParams};

@@ -1,0 +1,96 @@
+//! Conventional sliding mode control with a linear surface: the baseline
+//! the paper argues against (asymptotic, not finite-time, convergence).
+
+use airship_model::{Airship, Kinematics, State, Vec6};
+use serde::{Deserialize, Serialize};
+use sliding_manifolds::{LinearManifold, sat};
+
+use crate::{ControlError, ControlOutput, Controller, RefSample, tracking_error};
+
+/// Scenario-file form: `LinearSmc(lambda: (...), k: (...), phi: (...))`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearSmcParams {
+    /// Surface slopes `lambda_i > 0`, 1/s: on `s = 0`, `e_i` decays like `exp(-lambda_i t)`.
+    pub lambda: Vec6,
+    /// Switching gains `k_i > 0`, m/s² or rad/s² (an acceleration).
+    pub k: Vec6,
+    /// Boundary-layer widths `phi_i >= 0`, m/s or rad/s (0: a pure sign).
+    pub phi: Vec6,
+}
+
+impl LinearSmcParams {
+    /// Gains that give a comparable transient on the paper scenario:
+    /// `lambda = 0.2`, `k = 0.5`, `phi = 0.05`.
+    pub fn example() -> Self {
+        LinearSmcParams {
+            lambda: [0.2; 6],
+            k: [0.5; 6],
+            phi: [0.05; 6],
+        }
+    }
+
+    /// Validates the gains and builds the law on the nominal model.
+    pub fn build(&self, nominal: Airship) -> Result<LinearSmc, ControlError> {
+        let manifold =
+            LinearManifold::new(self.lambda).map_err(|source| ControlError::Manifold {
+                controller: "LinearSmc",
+                source,
+            })?;
+        const K: [&str; 6] = ["k[0]", "k[1]", "k[2]", "k[3]", "k[4]", "k[5]"];
+        const PHI: [&str; 6] = ["phi[0]", "phi[1]", "phi[2]", "phi[3]", "phi[4]", "phi[5]"];
+        for i in 0..6 {
+            crate::error::positive("LinearSmc", K[i], self.k[i])?;
+            if !(self.phi[i].is_finite() && self.phi[i] >= 0.0) {
+                return Err(ControlError::InvalidParam {
+                    controller: "LinearSmc",
+                    field: PHI[i],
+                    value: self.phi[i],
+                    reason: "must be finite and >= 0",
+                });
+            }
+        }
+        Ok(LinearSmc {
+            manifold,
+            k: self.k,
+            phi: self.phi,
+            nominal,
+        })
+    }
+}
+
+/// `s = lambda e + e_dot`,
+/// `u = M_eta (eta_d_ddot - lambda e_dot - k sat(s / phi)) + N_eta eta_dot + G_eta`.
+///
+/// On the nominal model `s_i s_dot_i = -k_i s_i sat(s_i/phi_i) <= 0`, and on
+/// the surface the error only decays exponentially.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearSmc {
+    manifold: LinearManifold,
+    k: Vec6,
+    phi: Vec6,
+    nominal: Airship,
+}
+
+impl Controller for LinearSmc {
+    #[inline]
+    fn control(
+        &mut self,
+        _t_s: f64,
+        state: &State,
+        kin: &Kinematics,
+        r: &RefSample,
+    ) -> ControlOutput {
+        let (e, e_dot) = tracking_error(state, kin, r);
+        let s = self.manifold.s(&e, &e_dot);
+        let lambda = self.manifold.lambda();
+        let a_des: Vec6 = std::array::from_fn(|i| {
+            r.eta_d_ddot[i] - lambda[i] * e_dot[i] - self.k[i] * sat(s[i], self.phi[i])
+        });
+        ControlOutput {
+            u: self.nominal.earth_inverse_dynamics(state, kin, &a_des),
+            s,
+            guard_active: false,
+        }
+    }
+}

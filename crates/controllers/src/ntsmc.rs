@@ -1,0 +1,150 @@
+//! The nonsingular terminal sliding mode controller (paper (4)-(5), SPEC 4.1).
+
+use airship_model::{Airship, Kinematics, State, Vec6};
+use serde::{Deserialize, Serialize};
+use sliding_manifolds::{NtsmManifold, norm};
+
+use crate::error::positive;
+use crate::{ControlError, ControlOutput, Controller, RefSample, tracking_error};
+
+/// The default singularity guard `eps` of the NTSMC reaching term.
+pub const DEFAULT_EPS: f64 = 1e-12;
+
+fn default_eps() -> f64 {
+    DEFAULT_EPS
+}
+
+/// Scenario-file form of the NTSMC, e.g.
+/// `Ntsmc(c: (2.0, 2.0, 2.0, 2.0, 2.0, 2.0), a: 5, b: 3, kappa: 2.79)`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NtsmcParams {
+    /// Manifold gains `c_i > 0`, `eta` order.
+    pub c: Vec6,
+    /// Exponent numerator (positive odd).
+    pub a: u32,
+    /// Exponent denominator (positive odd, `1 < a/b < 2`).
+    pub b: u32,
+    /// Reaching gain `kappa > 0` (the paper does not give it; SPEC 4.1).
+    pub kappa: f64,
+    /// Singularity guard added to `||h||²` (default 1e-12, `> 0`).
+    #[serde(default = "default_eps")]
+    pub eps: f64,
+}
+
+impl NtsmcParams {
+    /// The paper's manifold (`c = 2`, `a/b = 5/3`) with the given `kappa`.
+    pub fn paper(kappa: f64) -> Self {
+        NtsmcParams {
+            c: [2.0; 6],
+            a: 5,
+            b: 3,
+            kappa,
+            eps: DEFAULT_EPS,
+        }
+    }
+
+    /// Validates the gains and builds the law on the nominal model.
+    pub fn build(&self, nominal: Airship) -> Result<Ntsmc, ControlError> {
+        let manifold =
+            NtsmManifold::new(self.c, self.a, self.b).map_err(|source| ControlError::Manifold {
+                controller: "Ntsmc",
+                source,
+            })?;
+        positive("Ntsmc", "kappa", self.kappa)?;
+        positive("Ntsmc", "eps", self.eps)?;
+        Ok(Ntsmc {
+            manifold,
+            kappa: self.kappa,
+            eps: self.eps,
+            b_over_a: f64::from(self.b) / f64::from(self.a),
+            nominal,
+        })
+    }
+}
+
+/// The NTSMC law of SPEC 4.1 (the paper's (5) with `b/a`):
+///
+/// ```text
+/// s   = e + c e_dot^(a/b)
+/// Phi = c diag(|e_dot|^(a/b-1)) M_eta^-1,   h = Phi^T s
+/// u   = M_eta eta_d_ddot + N_eta eta_dot + G_eta - (b/a) M_eta c^-1 e_dot^(2-a/b)
+///       - kappa ||s|| ||Phi||_F h / (||h||² + eps)
+/// ```
+///
+/// On the nominal model `V = s^T s/2` has
+/// `V_dot = -(a/b) kappa ||s|| ||Phi||_F ||h||² / (||h||² + eps) <= 0`.
+///
+/// **The singular case.** `h = M_eta^-1 (k ∘ s)` with `k_i = c_i |e_dot_i|^(a/b-1)`
+/// vanishes when every axis with `s_i != 0` has `e_dot_i = 0`, while `s`
+/// and `Phi` need not. Without the guard the reaching term would grow like
+/// `1/||h||`; with it, the term is capped near `||h|| = sqrt(eps)` and goes
+/// to 0 at `h = 0`, so `u` stays finite. Such an evaluation reports
+/// `guard_active` (`||h||² < eps`), and the runner counts those steps. Far
+/// more common is the slow version of the same thing: with a small `kappa`
+/// the error parks where `e_dot = 0` and the reaching term is too weak to
+/// leave (SPEC 4.1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ntsmc {
+    manifold: NtsmManifold,
+    kappa: f64,
+    eps: f64,
+    b_over_a: f64,
+    nominal: Airship,
+}
+
+impl Ntsmc {
+    /// The manifold.
+    pub fn manifold(&self) -> &NtsmManifold {
+        &self.manifold
+    }
+
+    /// The reaching gain.
+    pub fn kappa(&self) -> f64 {
+        self.kappa
+    }
+
+    /// The nominal model the law inverts.
+    pub fn nominal(&self) -> &Airship {
+        &self.nominal
+    }
+}
+
+impl Controller for Ntsmc {
+    #[inline]
+    fn control(
+        &mut self,
+        _t_s: f64,
+        state: &State,
+        kin: &Kinematics,
+        r: &RefSample,
+    ) -> ControlOutput {
+        let (e, e_dot) = tracking_error(state, kin, r);
+        let ns = self.manifold.evaluate(&e, &e_dot);
+        let terms = self.nominal.earth_terms(state, kin);
+        let c = self.manifold.c();
+        // k_i = c_i |e_dot_i|^(a/b - 1): Phi = diag(k) M_eta^-1.
+        let k: Vec6 = std::array::from_fn(|i| ns.ds_de_dot[i] * self.b_over_a);
+        let ks: Vec6 = std::array::from_fn(|i| k[i] * ns.s[i]);
+        // M_eta^-1 is symmetric, so h = Phi^T s = M_eta^-1 (k ∘ s).
+        let h = terms.mul_m_eta_inv(&ks);
+        let mut phi_f2 = 0.0;
+        for i in 0..3 {
+            phi_f2 += k[i] * k[i] * terms.m_eta_inv_pos.row(i).dot(terms.m_eta_inv_pos.row(i));
+            phi_f2 +=
+                k[i + 3] * k[i + 3] * terms.m_eta_inv_att.row(i).dot(terms.m_eta_inv_att.row(i));
+        }
+        let hh: f64 = h.iter().map(|x| x * x).sum();
+        let gain = self.kappa * norm(&ns.s) * phi_f2.sqrt() / (hh + self.eps);
+        let a_des: Vec6 =
+            std::array::from_fn(|i| r.eta_d_ddot[i] - self.b_over_a / c[i] * ns.e_dot_two_minus[i]);
+        let inertial = terms.mul_m_eta(&a_des);
+        let bias = terms.bias();
+        let u = std::array::from_fn(|i| inertial[i] + bias[i] - gain * h[i]);
+        ControlOutput {
+            u,
+            s: ns.s,
+            guard_active: hh < self.eps,
+        }
+    }
+}

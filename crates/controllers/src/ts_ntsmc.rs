@@ -1,0 +1,206 @@
+//! The time-specified NTSMC (paper (14)-(20), SPEC 4.2).
+
+use airship_model::{Airship, Kinematics, State, Vec6};
+use serde::{Deserialize, Serialize};
+use sliding_manifolds::{QuinticZeta, Switching, TimeSpecifiedManifold, TsParams, ZetaSample};
+
+use crate::error::positive;
+use crate::{ControlError, ControlOutput, Controller, RefSample, tracking_error};
+
+/// How `e_ddot(0)`, which the paper leaves open, is chosen (SPEC 4.2).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum InitialAcceleration {
+    /// `e_ddot(0) = 0`: self-consistent, since with `s(0) = 0` the law then
+    /// commands `e_ddot(0) = 0`. The default.
+    #[default]
+    Zero,
+    /// The unforced value `M_eta^-1 (-N_eta eta_dot - G_eta) - eta_d_ddot`
+    /// of the nominal model, which makes `u(0) = 0`; on the paper scenario
+    /// it swings the yaw reference by tens of radians.
+    Unforced,
+}
+
+/// Scenario-file form of the TS-NTSMC, e.g. `TsNtsmc(t_s: 20.0, gamma: 10.0,
+/// lambda1: (2.0, 2.0, 2.0, 5.0, 5.0, 5.0), lambda2: (0.001, 0.002, 0.002,
+/// 0.01, 0.01, 0.01))`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TsNtsmcParams {
+    /// Specified convergence time, s (`> 0`).
+    pub t_s: f64,
+    /// Switching gain `gamma > 0`, N (or N·m).
+    pub gamma: f64,
+    /// Diagonal of `lambda1`, `eta` order (`> 0`).
+    pub lambda1: Vec6,
+    /// Diagonal of `lambda2`, `eta` order (`> 0`).
+    pub lambda2: Vec6,
+    /// Boundary layer of the switching term, `lambda2 s / (||lambda2 s|| + delta)`;
+    /// 0 (the default) is the paper's unit vector.
+    #[serde(default)]
+    pub delta: f64,
+    /// The choice of `e_ddot(0)` (default `Zero`).
+    #[serde(default)]
+    pub initial_acceleration: InitialAcceleration,
+}
+
+impl TsNtsmcParams {
+    /// The paper's gains with the given `t_s` (20 s and 30 s in the paper).
+    pub fn paper(t_s: f64) -> Self {
+        let m = TsParams::paper(t_s);
+        TsNtsmcParams {
+            t_s,
+            gamma: 10.0,
+            lambda1: m.lambda1,
+            lambda2: m.lambda2,
+            delta: 0.0,
+            initial_acceleration: InitialAcceleration::Zero,
+        }
+    }
+
+    /// Validates the gains and builds the law on the nominal model.
+    pub fn build(&self, nominal: Airship) -> Result<TsNtsmc, ControlError> {
+        let manifold_params = TsParams {
+            t_s: self.t_s,
+            lambda1: self.lambda1,
+            lambda2: self.lambda2,
+        };
+        let manifold = manifold_params
+            .build()
+            .map_err(|source| ControlError::Manifold {
+                controller: "TsNtsmc",
+                source,
+            })?;
+        positive("TsNtsmc", "gamma", self.gamma)?;
+        let switching = Switching::BoundaryLayer { delta: self.delta };
+        switching
+            .validate()
+            .map_err(|source| ControlError::Manifold {
+                controller: "TsNtsmc",
+                source,
+            })?;
+        Ok(TsNtsmc {
+            params: *self,
+            manifold,
+            switching,
+            ratio: std::array::from_fn(|i| self.lambda1[i] / self.lambda2[i]),
+            nominal,
+            start: None,
+        })
+    }
+}
+
+/// The TS-NTSMC law of SPEC 4.2:
+///
+/// ```text
+/// s = lambda1 (e - zeta) + lambda2 (e_dot - zeta_dot)
+/// u = M_eta eta_d_ddot + N_eta eta_dot + G_eta + M_eta zeta_ddot
+///     - M_eta lambda2^-1 lambda1 (e_dot - zeta_dot) - gamma lambda2 s / ||lambda2 s||
+/// ```
+///
+/// `zeta` is the quintic of paper (19), frozen on the first call (or after
+/// [`Controller::reset`]) from `e(0)`, `e_dot(0)` and the chosen `e_ddot(0)`,
+/// so `s(0) = 0`; it is zero after `t_s`. On the nominal model
+/// `V_dot = -gamma (lambda2 s)^T M_eta^-1 (lambda2 s) / ||lambda2 s|| < 0`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TsNtsmc {
+    params: TsNtsmcParams,
+    manifold: TimeSpecifiedManifold,
+    switching: Switching,
+    /// `lambda1 / lambda2`, 1/s.
+    ratio: Vec6,
+    nominal: Airship,
+    /// Time of the first call and the frozen `zeta`.
+    start: Option<(f64, QuinticZeta)>,
+}
+
+impl TsNtsmc {
+    /// The parameters it was built from.
+    pub fn params(&self) -> &TsNtsmcParams {
+        &self.params
+    }
+
+    /// The frozen `zeta`, once the law has been called.
+    pub fn zeta(&self) -> Option<&QuinticZeta> {
+        self.start.as_ref().map(|(_, z)| z)
+    }
+
+    /// `zeta` and its derivatives at `t_s`, zero before the first call.
+    pub fn zeta_at(&self, t_s: f64) -> ZetaSample {
+        match &self.start {
+            Some((t0, z)) => z.eval(t_s - t0),
+            None => ZetaSample::ZERO,
+        }
+    }
+
+    fn initialise(
+        &mut self,
+        t_s: f64,
+        state: &State,
+        kin: &Kinematics,
+        r: &RefSample,
+    ) -> QuinticZeta {
+        let (e, e_dot) = tracking_error(state, kin, r);
+        let dde0 = match self.params.initial_acceleration {
+            InitialAcceleration::Zero => [0.0; 6],
+            InitialAcceleration::Unforced => {
+                let terms = self.nominal.earth_terms(state, kin);
+                let bias = terms.bias();
+                let a = terms.mul_m_eta_inv(&bias.map(|b| -b));
+                std::array::from_fn(|i| a[i] - r.eta_d_ddot[i])
+            }
+        };
+        // e, e_dot and dde0 are finite for any state Kinematics accepted and
+        // t_s was validated at build, so this cannot fail; a NaN state would
+        // give a NaN u, which the runner reports as a divergence.
+        let zeta = QuinticZeta::new(&e, &e_dot, &dde0, self.params.t_s).unwrap_or_else(|_| {
+            QuinticZeta::new(&[0.0; 6], &[0.0; 6], &[0.0; 6], self.params.t_s)
+                .expect("t_s validated")
+        });
+        self.start = Some((t_s, zeta));
+        zeta
+    }
+}
+
+impl Controller for TsNtsmc {
+    #[inline]
+    fn control(
+        &mut self,
+        t_s: f64,
+        state: &State,
+        kin: &Kinematics,
+        r: &RefSample,
+    ) -> ControlOutput {
+        let z = match self.start {
+            Some((t0, zeta)) => zeta.eval(t_s - t0),
+            None => self.initialise(t_s, state, kin, r).eval(0.0),
+        };
+        let (e, e_dot) = tracking_error(state, kin, r);
+        let s = self.manifold.s(&e, &e_dot, &z);
+        let l2 = self.manifold.lambda2();
+        let l2s: Vec6 = std::array::from_fn(|i| l2[i] * s[i]);
+        let sw = self.switching.apply(&l2s);
+        let a_des: Vec6 = std::array::from_fn(|i| {
+            r.eta_d_ddot[i] + z.zeta_ddot[i] - self.ratio[i] * (e_dot[i] - z.zeta_dot[i])
+        });
+        let m_a = self.nominal_inverse(state, kin, &a_des);
+        let u = std::array::from_fn(|i| m_a[i] - self.params.gamma * sw[i]);
+        ControlOutput {
+            u,
+            s,
+            guard_active: false,
+        }
+    }
+
+    fn reset(&mut self) {
+        self.start = None;
+    }
+}
+
+impl TsNtsmc {
+    /// `M_eta a + N_eta eta_dot + G_eta` of the nominal model.
+    #[inline(always)]
+    fn nominal_inverse(&self, state: &State, kin: &Kinematics, a: &Vec6) -> Vec6 {
+        self.nominal.earth_inverse_dynamics(state, kin, a)
+    }
+}
