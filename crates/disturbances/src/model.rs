@@ -1,0 +1,573 @@
+//! Disturbance wrenches (SPEC 5): the [`Disturbance`] trait, the scenario-file
+//! models ([`DisturbanceModel`]), their built hot-path form
+//! ([`BuiltDisturbance`]) and the composable sum ([`DisturbanceSet`]).
+
+use std::fmt;
+use std::sync::Arc;
+
+use airship_model::{Kinematics, State, Vec3, Vec6};
+use serde::{Deserialize, Serialize};
+
+use crate::DisturbanceError;
+use crate::error::check;
+use crate::gust::GustField;
+use crate::seed::{DOMAIN_GUST_SAMPLE, derive_seed};
+
+/// The most sinusoids a gust may have per axis (the cost of one evaluation
+/// is `3 N` cosines).
+pub const MAX_GUST_COMPONENTS: usize = 4096;
+
+/// A body-frame wrench that depends on time and state.
+///
+/// Implementations must be deterministic, side-effect-free functions of
+/// `(t_s, state)`: RK4 and adaptive integrators evaluate them at stage times,
+/// out of order, and may re-evaluate a rejected step. No hidden mutable
+/// state, no random draws per call. Closures
+/// `Fn(f64, &State, &Kinematics) -> Vec6` implement it.
+///
+/// ```
+/// use airship_model::{Kinematics, State, Vec6};
+/// use disturbances::Disturbance;
+///
+/// // A user-defined disturbance: a yaw moment that grows with surge speed.
+/// let munk = |_t: f64, s: &State, _k: &Kinematics| -> Vec6 { [0.0, 0.0, 0.0, 0.0, 0.0, 0.01 * s.nu[0]] };
+/// let state = State { eta: [0.0; 6], nu: [15.0, 0.0, 0.0, 0.0, 0.0, 0.0] };
+/// let kin = Kinematics::new(&state.eta)?;
+/// assert_eq!(munk.wrench(0.0, &state, &kin)[5], 0.15);
+/// # Ok::<(), airship_model::ModelError>(())
+/// ```
+pub trait Disturbance {
+    /// The body-frame wrench `[X, Y, Z, K, M, N]` (N, N, N, N·m, N·m, N·m)
+    /// at time `t_s` (s) and `state`, with `kin` evaluated at `state.eta`.
+    fn wrench(&self, t_s: f64, state: &State, kin: &Kinematics) -> Vec6;
+}
+
+impl<F> Disturbance for F
+where
+    F: Fn(f64, &State, &Kinematics) -> Vec6,
+{
+    #[inline]
+    fn wrench(&self, t_s: f64, state: &State, kin: &Kinematics) -> Vec6 {
+        self(t_s, state, kin)
+    }
+}
+
+/// A body axis of the wrench `[X, Y, Z, K, M, N]`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum BodyAxis {
+    /// Force along body x (forward), N.
+    Surge,
+    /// Force along body y (right), N.
+    Sway,
+    /// Force along body z (down), N.
+    Heave,
+    /// Moment about body x, N·m.
+    Roll,
+    /// Moment about body y, N·m.
+    Pitch,
+    /// Moment about body z, N·m.
+    Yaw,
+}
+
+impl BodyAxis {
+    /// The axes in wrench order.
+    pub const ALL: [BodyAxis; 6] = [
+        BodyAxis::Surge,
+        BodyAxis::Sway,
+        BodyAxis::Heave,
+        BodyAxis::Roll,
+        BodyAxis::Pitch,
+        BodyAxis::Yaw,
+    ];
+
+    /// Position in the wrench `[X, Y, Z, K, M, N]`.
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A disturbance as written in a scenario file. Validate with
+/// [`DisturbanceModel::validate`]; turn into its hot-path form with
+/// [`DisturbanceModel::build`] (or collect several into a [`DisturbanceSet`]).
+///
+/// In RON: `BodySinusoid(axis: Sway, amplitude: 0.2, omega_rad_s: 0.0314159, phase_rad: 0.0)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[non_exhaustive]
+pub enum DisturbanceModel {
+    /// `amplitude cos(omega t + phase)` on one body axis. Cosine convention:
+    /// the paper's `0.2 cos(pi t / 100)` N in sway has phase 0
+    /// ([`DisturbanceModel::paper_lateral`]).
+    BodySinusoid {
+        /// The axis it acts on.
+        axis: BodyAxis,
+        /// Amplitude, N (force axes) or N·m (moment axes).
+        amplitude: f64,
+        /// Angular frequency, rad/s (0 gives a constant `amplitude cos(phase)`).
+        omega_rad_s: f64,
+        /// Phase at `t = 0`, rad.
+        phase_rad: f64,
+    },
+    /// A constant body-frame wrench `[X, Y, Z, K, M, N]` (N, N·m).
+    ConstantBody {
+        /// The wrench.
+        wrench: Vec6,
+    },
+    /// A constant force fixed in the earth (NED) frame, e.g. a steady wind
+    /// load, applied at the CG: body force `R^T force_n`, no moment.
+    ConstantEarthForce {
+        /// `[north, east, down]`, N.
+        force_n: [f64; 3],
+    },
+    /// Dryden turbulence (MIL-F-8785C spectra) as a force at the CG.
+    ///
+    /// The gust velocity in gust axes `[longitudinal, lateral, vertical]`
+    /// (see [`crate::DrydenAxis`]) is a seeded spectral sum; the earth-frame
+    /// force is `Rz(azimuth) diag(force_per_m_s) v_gust`, mapped to the body
+    /// with `R^T`. The airspeed maps the spatial spectrum to time (Taylor's
+    /// frozen turbulence) and is a constant of the model, so the gust is a
+    /// function of `t` only.
+    DrydenGust {
+        /// Turbulence intensities `[sigma_u, sigma_v, sigma_w]`, m/s (>= 0;
+        /// 0 switches an axis off).
+        sigma_m_s: [f64; 3],
+        /// Length scales `[L_u, L_v, L_w]`, m (> 0).
+        length_scale_m: [f64; 3],
+        /// Airspeed through the turbulence, m/s (> 0).
+        airspeed_m_s: f64,
+        /// Sinusoids per axis, 1 to [`MAX_GUST_COMPONENTS`].
+        n_components: usize,
+        /// Seed of the phase table.
+        seed: u64,
+        /// Force per unit gust velocity along each gust axis, N/(m/s) (>= 0),
+        /// e.g. `rho S C V` for a linearised drag.
+        force_per_m_s: [f64; 3],
+        /// Azimuth of the longitudinal gust axis from north towards east,
+        /// rad (default 0: gust axes are north, east, down).
+        #[serde(default)]
+        azimuth_rad: f64,
+    },
+}
+
+fn idx(variant: &'static str, field: &'static str, i: usize) -> impl FnOnce() -> String {
+    move || format!("{variant}.{field}[{i}]")
+}
+
+fn name(variant: &'static str, field: &'static str) -> impl FnOnce() -> String {
+    move || format!("{variant}.{field}")
+}
+
+impl DisturbanceModel {
+    /// The paper's disturbance (SPEC 5): exactly `0.2 cos(pi t / 100)` N in
+    /// body sway.
+    pub fn paper_lateral() -> Self {
+        DisturbanceModel::BodySinusoid {
+            axis: BodyAxis::Sway,
+            amplitude: 0.2,
+            omega_rad_s: std::f64::consts::PI / 100.0,
+            phase_rad: 0.0,
+        }
+    }
+
+    /// A Dryden gust with MIL-F-8785C low-altitude scales and intensities
+    /// (valid for 10 ft to 1000 ft, i.e. 3.048 m to 304.8 m), from the wind
+    /// speed at 20 ft `W20` (m/s):
+    /// `L_w = h`, `L_u = L_v = h / (0.177 + 0.000823 h)^1.2` (h in ft),
+    /// `sigma_w = 0.1 W20`, `sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4`.
+    /// Azimuth 0; set it afterwards if the mean wind is not from the north.
+    pub fn dryden_low_altitude(
+        altitude_m: f64,
+        wind_speed_20ft_m_s: f64,
+        airspeed_m_s: f64,
+        n_components: usize,
+        seed: u64,
+        force_per_m_s: [f64; 3],
+    ) -> Result<Self, DisturbanceError> {
+        const FT_M: f64 = 0.3048;
+        check(
+            altitude_m.is_finite() && (10.0 * FT_M..=1000.0 * FT_M).contains(&altitude_m),
+            || "dryden_low_altitude.altitude_m".to_owned(),
+            altitude_m,
+            "must be within 3.048 m to 304.8 m (MIL-F-8785C low altitude)",
+        )?;
+        check(
+            wind_speed_20ft_m_s.is_finite() && wind_speed_20ft_m_s >= 0.0,
+            || "dryden_low_altitude.wind_speed_20ft_m_s".to_owned(),
+            wind_speed_20ft_m_s,
+            "must be finite and >= 0",
+        )?;
+        let h_ft = altitude_m / FT_M;
+        let k = 0.177 + 0.000823 * h_ft;
+        let l_uv_m = h_ft / k.powf(1.2) * FT_M;
+        let sigma_w = 0.1 * wind_speed_20ft_m_s;
+        let sigma_uv = sigma_w / k.powf(0.4);
+        let model = DisturbanceModel::DrydenGust {
+            sigma_m_s: [sigma_uv, sigma_uv, sigma_w],
+            length_scale_m: [l_uv_m, l_uv_m, altitude_m],
+            airspeed_m_s,
+            n_components,
+            seed,
+            force_per_m_s,
+            azimuth_rad: 0.0,
+        };
+        model.validate()?;
+        Ok(model)
+    }
+
+    /// The variant's name as written in a scenario file.
+    pub fn variant_name(&self) -> &'static str {
+        match self {
+            DisturbanceModel::BodySinusoid { .. } => "BodySinusoid",
+            DisturbanceModel::ConstantBody { .. } => "ConstantBody",
+            DisturbanceModel::ConstantEarthForce { .. } => "ConstantEarthForce",
+            DisturbanceModel::DrydenGust { .. } => "DrydenGust",
+        }
+    }
+
+    /// Checks every field, naming the first one out of range
+    /// (`DrydenGust.length_scale_m[1]`). Written as positive containment, so
+    /// NaN never passes.
+    pub fn validate(&self) -> Result<(), DisturbanceError> {
+        const FINITE: &str = "must be finite";
+        let v = self.variant_name();
+        match self {
+            DisturbanceModel::BodySinusoid {
+                amplitude,
+                omega_rad_s,
+                phase_rad,
+                ..
+            } => {
+                check(
+                    amplitude.is_finite(),
+                    name(v, "amplitude"),
+                    *amplitude,
+                    FINITE,
+                )?;
+                check(
+                    omega_rad_s.is_finite(),
+                    name(v, "omega_rad_s"),
+                    *omega_rad_s,
+                    FINITE,
+                )?;
+                check(
+                    phase_rad.is_finite(),
+                    name(v, "phase_rad"),
+                    *phase_rad,
+                    FINITE,
+                )?;
+            }
+            DisturbanceModel::ConstantBody { wrench } => {
+                for (i, w) in wrench.iter().enumerate() {
+                    check(w.is_finite(), idx(v, "wrench", i), *w, FINITE)?;
+                }
+            }
+            DisturbanceModel::ConstantEarthForce { force_n } => {
+                for (i, f) in force_n.iter().enumerate() {
+                    check(f.is_finite(), idx(v, "force_n", i), *f, FINITE)?;
+                }
+            }
+            DisturbanceModel::DrydenGust {
+                sigma_m_s,
+                length_scale_m,
+                airspeed_m_s,
+                n_components,
+                force_per_m_s,
+                azimuth_rad,
+                ..
+            } => {
+                for i in 0..3 {
+                    let s = sigma_m_s[i];
+                    check(
+                        s.is_finite() && s >= 0.0,
+                        idx(v, "sigma_m_s", i),
+                        s,
+                        "must be finite and >= 0",
+                    )?;
+                }
+                for i in 0..3 {
+                    let l = length_scale_m[i];
+                    check(
+                        l.is_finite() && l > 0.0,
+                        idx(v, "length_scale_m", i),
+                        l,
+                        "must be finite and > 0",
+                    )?;
+                }
+                check(
+                    airspeed_m_s.is_finite() && *airspeed_m_s > 0.0,
+                    name(v, "airspeed_m_s"),
+                    *airspeed_m_s,
+                    "must be finite and > 0",
+                )?;
+                check(
+                    (1..=MAX_GUST_COMPONENTS).contains(n_components),
+                    name(v, "n_components"),
+                    *n_components as f64,
+                    "must be within 1 to 4096",
+                )?;
+                for i in 0..3 {
+                    let k = force_per_m_s[i];
+                    check(
+                        k.is_finite() && k >= 0.0,
+                        idx(v, "force_per_m_s", i),
+                        k,
+                        "must be finite and >= 0",
+                    )?;
+                }
+                check(
+                    azimuth_rad.is_finite(),
+                    name(v, "azimuth_rad"),
+                    *azimuth_rad,
+                    FINITE,
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Validates and precomputes the hot-path form (the gust's frequency and
+    /// phase tables; the only allocation and the only random draws happen
+    /// here).
+    pub fn build(&self) -> Result<BuiltDisturbance, DisturbanceError> {
+        self.validate()?;
+        Ok(match *self {
+            DisturbanceModel::BodySinusoid {
+                axis,
+                amplitude,
+                omega_rad_s,
+                phase_rad,
+            } => BuiltDisturbance::BodySinusoid {
+                axis,
+                amplitude,
+                omega_rad_s,
+                phase_rad,
+            },
+            DisturbanceModel::ConstantBody { wrench } => BuiltDisturbance::ConstantBody { wrench },
+            DisturbanceModel::ConstantEarthForce { force_n } => {
+                BuiltDisturbance::ConstantEarthForce {
+                    force_n: Vec3(force_n),
+                }
+            }
+            DisturbanceModel::DrydenGust {
+                sigma_m_s,
+                length_scale_m,
+                airspeed_m_s,
+                n_components,
+                seed,
+                force_per_m_s,
+                azimuth_rad,
+            } => BuiltDisturbance::DrydenGust(GustField::new(
+                sigma_m_s,
+                length_scale_m,
+                airspeed_m_s,
+                n_components,
+                seed,
+                force_per_m_s,
+                azimuth_rad,
+            )),
+        })
+    }
+
+    /// This model for Monte Carlo sample `sample_index`: a gust gets its own
+    /// seed derived from `(seed, sample_index)` only (so each sample sees an
+    /// independent realisation, reproducibly); every other model is returned
+    /// unchanged.
+    pub fn for_sample(&self, sample_index: u64) -> Self {
+        let mut out = self.clone();
+        if let DisturbanceModel::DrydenGust { seed, .. } = &mut out {
+            *seed = derive_seed(*seed, DOMAIN_GUST_SAMPLE, sample_index);
+        }
+        out
+    }
+}
+
+/// A validated disturbance in its hot-path form: no allocation and no random
+/// draw per call. Get one from [`DisturbanceModel::build`].
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum BuiltDisturbance {
+    /// `amplitude cos(omega t + phase)` on one body axis.
+    BodySinusoid {
+        /// The axis.
+        axis: BodyAxis,
+        /// N or N·m.
+        amplitude: f64,
+        /// rad/s.
+        omega_rad_s: f64,
+        /// rad.
+        phase_rad: f64,
+    },
+    /// A constant body wrench (N, N·m).
+    ConstantBody {
+        /// The wrench.
+        wrench: Vec6,
+    },
+    /// A constant earth-frame force at the CG (N).
+    ConstantEarthForce {
+        /// `[north, east, down]`, N.
+        force_n: Vec3,
+    },
+    /// A Dryden gust force at the CG.
+    DrydenGust(GustField),
+}
+
+#[inline(always)]
+fn force_only(f: Vec3) -> Vec6 {
+    [f.0[0], f.0[1], f.0[2], 0.0, 0.0, 0.0]
+}
+
+impl Disturbance for BuiltDisturbance {
+    #[inline]
+    fn wrench(&self, t_s: f64, _state: &State, kin: &Kinematics) -> Vec6 {
+        match self {
+            BuiltDisturbance::BodySinusoid {
+                axis,
+                amplitude,
+                omega_rad_s,
+                phase_rad,
+            } => {
+                let mut w = [0.0; 6];
+                w[axis.index()] = amplitude * (omega_rad_s * t_s + phase_rad).cos();
+                w
+            }
+            BuiltDisturbance::ConstantBody { wrench } => *wrench,
+            BuiltDisturbance::ConstantEarthForce { force_n } => {
+                force_only(kin.r.tr_mul_vec(*force_n))
+            }
+            BuiltDisturbance::DrydenGust(g) => force_only(kin.r.tr_mul_vec(g.force_earth_n(t_s))),
+        }
+    }
+}
+
+/// A user-supplied disturbance in a [`DisturbanceSet`].
+pub type CustomDisturbance = Arc<dyn Disturbance + Send + Sync>;
+
+/// The sum of any number of disturbances: the total `tau_dist` added to the
+/// control wrench. `Send + Sync` (shared across worker threads) and cheap to
+/// clone (custom members are reference-counted).
+///
+/// On the hot path constant members are pre-summed (one body wrench, one
+/// earth force), the rest dispatch through an enum; user members
+/// ([`DisturbanceSet::with_custom`]) go through `dyn`.
+#[derive(Clone, Default)]
+pub struct DisturbanceSet {
+    constant_body: Vec6,
+    constant_earth_n: Vec3,
+    has_earth: bool,
+    members: Vec<BuiltDisturbance>,
+    custom: Vec<CustomDisturbance>,
+    count: usize,
+}
+
+impl fmt::Debug for DisturbanceSet {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("DisturbanceSet")
+            .field("constant_body", &self.constant_body)
+            .field("constant_earth_n", &self.constant_earth_n)
+            .field("members", &self.members)
+            .field("custom", &self.custom.len())
+            .finish()
+    }
+}
+
+impl DisturbanceSet {
+    /// No disturbance: the wrench is zero.
+    pub fn none() -> Self {
+        Self::default()
+    }
+
+    /// The paper's scenario: [`DisturbanceModel::paper_lateral`] alone.
+    pub fn paper() -> Self {
+        let mut s = Self::none();
+        s.push_built(
+            DisturbanceModel::paper_lateral()
+                .build()
+                .expect("the paper's disturbance is valid"),
+        );
+        s
+    }
+
+    /// Validates and builds every model. An error names the member by its
+    /// position (`[2].DrydenGust.sigma_m_s[0]`).
+    pub fn from_models(models: &[DisturbanceModel]) -> Result<Self, DisturbanceError> {
+        let mut s = Self::none();
+        for (i, m) in models.iter().enumerate() {
+            let built = m.build().map_err(|e| match e {
+                DisturbanceError::InvalidParam {
+                    field,
+                    value,
+                    reason,
+                } => DisturbanceError::InvalidParam {
+                    field: format!("[{i}].{field}"),
+                    value,
+                    reason,
+                },
+                other => other,
+            })?;
+            s.push_built(built);
+        }
+        Ok(s)
+    }
+
+    /// Adds a built member.
+    pub fn push_built(&mut self, d: BuiltDisturbance) {
+        self.count += 1;
+        match d {
+            BuiltDisturbance::ConstantBody { wrench } => {
+                for (a, b) in self.constant_body.iter_mut().zip(wrench) {
+                    *a += b;
+                }
+            }
+            BuiltDisturbance::ConstantEarthForce { force_n } => {
+                self.constant_earth_n += force_n;
+                self.has_earth = true;
+            }
+            other => self.members.push(other),
+        }
+    }
+
+    /// Adds a user-defined disturbance (any `Disturbance + Send + Sync`,
+    /// closures included).
+    pub fn with_custom(mut self, d: impl Disturbance + Send + Sync + 'static) -> Self {
+        self.count += 1;
+        self.custom.push(Arc::new(d));
+        self
+    }
+
+    /// Number of members added (built and custom).
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// True when nothing was added (the wrench is identically zero).
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+}
+
+impl Disturbance for DisturbanceSet {
+    #[inline]
+    fn wrench(&self, t_s: f64, state: &State, kin: &Kinematics) -> Vec6 {
+        let mut w = self.constant_body;
+        if self.has_earth {
+            let f = kin.r.tr_mul_vec(self.constant_earth_n);
+            for i in 0..3 {
+                w[i] += f.0[i];
+            }
+        }
+        for m in &self.members {
+            let d = m.wrench(t_s, state, kin);
+            for i in 0..6 {
+                w[i] += d[i];
+            }
+        }
+        for c in &self.custom {
+            let d = c.wrench(t_s, state, kin);
+            for i in 0..6 {
+                w[i] += d[i];
+            }
+        }
+        w
+    }
+}
