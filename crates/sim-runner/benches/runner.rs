@@ -1,0 +1,2 @@
+//! Criterion benches of the run loop.
+fn main() {}

@@ -1,0 +1,183 @@
+//! Writing results: atomic files, `summary.json`, `trace.csv`, the table.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::ScenarioError;
+use crate::run::{Metrics, Outcome};
+use crate::trace::{TRACE_HEADER, Trace};
+
+/// Writes `bytes` to `path` atomically: to a temporary file in the same
+/// folder, flushed to disk, then renamed over `path`. A reader sees the old
+/// file or the new one, never a mix; a failure leaves the old file intact.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ScenarioError> {
+    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{file_name}.tmp-{}", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        ScenarioError::io(path, e)
+    })
+}
+
+/// One controller's results, as in `summary.json`'s `runs` array.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunRecord {
+    /// The scenario's label.
+    pub label: String,
+    /// Legend name.
+    pub display: String,
+    /// `Ntsmc`, `TsNtsmc` or `LinearSmc`.
+    pub controller: &'static str,
+    /// `completed` or `diverged`.
+    pub outcome: &'static str,
+    /// Time of the divergence, s (null if completed).
+    pub diverged_at_s: Option<f64>,
+    /// Why it diverged (null if completed).
+    pub why: Option<String>,
+    /// Position convergence time, s (null if never).
+    pub convergence_time_s: Option<f64>,
+    /// Attitude convergence time, s (null if never).
+    pub attitude_convergence_s: Option<f64>,
+    /// Per-axis convergence times, s, `eta` order.
+    pub axis_convergence_s: [Option<f64>; 6],
+    /// `∫ ||e_pos|| dt`, m·s.
+    pub iae: f64,
+    /// `∫ ||e_pos||² dt`, m²·s.
+    pub ise: f64,
+    /// Peak `|tau_i|`, N or N·m.
+    pub peak_tau: [f64; 6],
+    /// `∫ ||tau||² dt`, N²·s.
+    pub control_energy: f64,
+    /// Total variation of `u` per second, N/s.
+    pub chattering: f64,
+    /// Steps with the NTSMC's eps guard active.
+    pub guard_activations: u64,
+    /// `||e_pos||` at the end, m.
+    pub final_position_error_m: f64,
+    /// Integration steps.
+    pub steps: u64,
+    /// Wall-clock time of this run, s.
+    pub wall_s: f64,
+    /// The TS-NTSMC's specified time, s (null for other laws).
+    pub specified_time_s: Option<f64>,
+    /// The paper's convergence time for this controller, s, if the scenario gives it.
+    pub paper_convergence_s: Option<f64>,
+}
+
+impl RunRecord {
+    /// Builds the record of one run.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        label: &str,
+        display: &str,
+        controller: &'static str,
+        outcome: &Outcome,
+        m: &Metrics,
+        steps: u64,
+        wall_s: f64,
+        specified_time_s: Option<f64>,
+        paper_convergence_s: Option<f64>,
+    ) -> Self {
+        let (diverged_at_s, why) = match outcome {
+            Outcome::Completed => (None, None),
+            Outcome::Diverged { t_s, why } => (Some(*t_s), Some(why.clone())),
+        };
+        RunRecord {
+            label: label.to_string(),
+            display: display.to_string(),
+            controller,
+            outcome: outcome.name(),
+            diverged_at_s,
+            why,
+            convergence_time_s: m.convergence_time_s,
+            attitude_convergence_s: m.attitude_convergence_s,
+            axis_convergence_s: m.axis_convergence_s,
+            iae: m.iae,
+            ise: m.ise,
+            peak_tau: m.peak_tau,
+            control_energy: m.control_energy,
+            chattering: m.chattering,
+            guard_activations: m.guard_activations,
+            final_position_error_m: m.final_position_error_m,
+            steps,
+            wall_s,
+            specified_time_s,
+            paper_convergence_s,
+        }
+    }
+}
+
+/// `summary.json` of `airship-sim run`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// The scenario file, as given.
+    pub scenario_file: String,
+    /// Step, s.
+    pub dt_s: f64,
+    /// Horizon, s.
+    pub t_end_s: f64,
+    /// Position tolerance of the convergence time, m.
+    pub position_tol_m: f64,
+    /// One record per controller, in scenario order.
+    pub runs: Vec<RunRecord>,
+    /// Wall-clock time of the whole comparison, s.
+    pub wall_s: f64,
+}
+
+/// `trace.csv` as bytes: a header row, then one row per logged sample;
+/// floats in shortest round-trip form, so pandas, MATLAB and a re-read give
+/// back the exact values.
+pub fn trace_csv(trace: &Trace) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::with_capacity(trace.rows.len() * 37 * 20));
+    w.write_record(TRACE_HEADER)?;
+    let mut buf: Vec<String> = Vec::with_capacity(37);
+    for row in &trace.rows {
+        buf.clear();
+        buf.extend(row.fields().iter().map(|v| v.to_string()));
+        w.write_record(&buf)?;
+    }
+    w.into_inner().map_err(|e| e.into_error().into())
+}
+
+/// The comparison table printed by `airship-sim run`.
+pub fn table(runs: &[RunRecord]) -> String {
+    let fmt_t = |t: Option<f64>| t.map_or("never".to_string(), |t| format!("{t:.3}"));
+    let mut out = String::new();
+    out.push_str(&format!(
+        "{:<24} {:<10} {:<10} {:>12} {:>12} {:>10} {:>12} {:>10}\n",
+        "controller", "law", "outcome", "t_conv (s)", "paper (s)", "diff", "specified", "guard"
+    ));
+    for r in runs {
+        let diff = match (r.convergence_time_s, r.paper_convergence_s) {
+            (Some(t), Some(p)) => format!("{:+.2} %", 100.0 * (t - p) / p),
+            _ => "-".into(),
+        };
+        out.push_str(&format!(
+            "{:<24} {:<10} {:<10} {:>12} {:>12} {:>10} {:>12} {:>10}\n",
+            r.display,
+            r.controller,
+            r.outcome,
+            fmt_t(r.convergence_time_s),
+            r.paper_convergence_s.map_or("-".into(), |p| format!("{p:.2}")),
+            diff,
+            r.specified_time_s.map_or("-".into(), |p| format!("{p:.1}")),
+            r.guard_activations,
+        ));
+    }
+    out
+}
+
+/// The output folder of one controller's files.
+pub fn run_dir(out: &Path, label: &str) -> PathBuf {
+    out.join(label)
+}

@@ -1,0 +1,469 @@
+//! Scenario files (RON): the airship, the initial state, the reference, the
+//! disturbances, the dispersion for Monte Carlo, the integrator and the
+//! controllers to compare. Everything is validated before anything runs.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use airship_model::{Airship, AirshipParams, ParamId, Perturbation, State};
+use controllers::{AnyController, ControllerConfig};
+use disturbances::{Dispersion, DisturbanceModel, DisturbanceSet};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{FieldPath, ScenarioError, from_control, from_disturbance, from_model};
+use crate::reference::{PathReference, ReferenceConfig};
+use crate::run::{Bounds, IntegratorConfig, MetricsConfig, SimSettings};
+
+
+/// Position and attitude, angles by name.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pose {
+    /// North, m.
+    pub x_m: f64,
+    /// East, m.
+    pub y_m: f64,
+    /// Down, m.
+    pub z_m: f64,
+    /// Roll, rad.
+    pub roll_rad: f64,
+    /// Pitch, rad.
+    pub pitch_rad: f64,
+    /// Yaw, rad.
+    pub yaw_rad: f64,
+}
+
+/// Body velocity, components by name.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyVelocity {
+    /// Surge, m/s.
+    pub u_m_s: f64,
+    /// Sway, m/s.
+    pub v_m_s: f64,
+    /// Heave, m/s.
+    pub w_m_s: f64,
+    /// Roll rate, rad/s.
+    pub p_rad_s: f64,
+    /// Pitch rate, rad/s.
+    pub q_rad_s: f64,
+    /// Yaw rate, rad/s.
+    pub r_rad_s: f64,
+}
+
+/// The initial state.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialState {
+    /// `eta(0)`.
+    pub pose: Pose,
+    /// `V(0)`.
+    pub velocity: BodyVelocity,
+}
+
+impl InitialState {
+    /// As a model state.
+    pub fn state(&self) -> State {
+        let p = &self.pose;
+        let v = &self.velocity;
+        State {
+            eta: [p.x_m, p.y_m, p.z_m, p.roll_rad, p.pitch_rad, p.yaw_rad],
+            nu: [v.u_m_s, v.v_m_s, v.w_m_s, v.p_rad_s, v.q_rad_s, v.r_rad_s],
+        }
+    }
+}
+
+/// Which airship the plant is, for a single run (Monte Carlo draws its own).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum PlantConfig {
+    /// The nominal airship: the controllers' model is exact.
+    #[default]
+    Nominal,
+    /// Nominal parameters times the given factors, e.g. `Factors({m_kg: 1.15})`.
+    Factors(BTreeMap<ParamId, f64>),
+    /// Sample `index` of the scenario's dispersion under master seed `seed`:
+    /// the same airship Monte Carlo sample `index` flies.
+    Sample {
+        /// Master seed.
+        seed: u64,
+        /// Sample index.
+        index: u64,
+    },
+}
+
+/// One controller of the comparison.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerEntry {
+    /// Short name, used for output folders and CSV rows: letters, digits,
+    /// `-`, `_`, `.` only.
+    pub label: String,
+    /// Name for legends and tables (default: the label).
+    #[serde(default)]
+    pub display: Option<String>,
+    /// The law and its gains.
+    pub law: ControllerConfig,
+    /// The convergence time the paper reports for it, s, for the comparison table.
+    #[serde(default)]
+    pub paper_convergence_s: Option<f64>,
+}
+
+impl ControllerEntry {
+    /// The legend name.
+    pub fn display_name(&self) -> &str {
+        self.display.as_deref().unwrap_or(&self.label)
+    }
+}
+
+/// A scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name, echoed in every output.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// The nominal airship (the controllers' model; default Table 1).
+    #[serde(default)]
+    pub airship: AirshipParams,
+    /// The plant of a single run (default nominal).
+    #[serde(default)]
+    pub plant: PlantConfig,
+    /// `eta(0)`, `V(0)`.
+    pub initial: InitialState,
+    /// The desired trajectory.
+    pub reference: ReferenceConfig,
+    /// Body wrenches added to the control (default none).
+    #[serde(default)]
+    pub disturbances: Vec<DisturbanceModel>,
+    /// Parameter uncertainty for Monte Carlo (default uniform ±15 % on Table 1).
+    #[serde(default)]
+    pub dispersion: Dispersion,
+    /// Integration settings.
+    pub sim: SimConfig,
+    /// Metric tolerances.
+    #[serde(default)]
+    pub metrics: MetricsConfig,
+    /// The controllers to compare, each on the same airship.
+    pub controllers: Vec<ControllerEntry>,
+}
+
+fn default_log_interval() -> f64 {
+    0.05
+}
+
+/// Integration settings of a scenario.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimConfig {
+    /// Horizon, s (a whole number of steps).
+    pub t_end_s: f64,
+    /// Fixed step, s (also the initial step of an adaptive integrator).
+    pub dt_s: f64,
+    /// The integrator (default RK4 with the control at every stage).
+    #[serde(default)]
+    pub integrator: IntegratorConfig,
+    /// Trace logging interval, s (a whole number of steps; default 0.05).
+    #[serde(default = "default_log_interval")]
+    pub log_interval_s: f64,
+    /// State bounds past which a run counts as diverged.
+    #[serde(default)]
+    pub bounds: Bounds,
+}
+
+/// Whole multiple of `dt` within rounding, or an error naming `field`.
+fn whole_steps(path: FieldPath, value: f64, dt: f64) -> Result<u64, ScenarioError> {
+    let n = (value / dt).round();
+    if value.is_finite() && value > 0.0 && n >= 1.0 && ((n * dt - value).abs() <= 1e-9 * value) && n < 1e15 {
+        Ok(n as u64)
+    } else {
+        Err(ScenarioError::invalid(path, value, format!("must be > 0 and a whole multiple of dt_s = {dt}")))
+    }
+}
+
+const RON_EXTENSIONS: ron::extensions::Extensions = ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES
+    .union(ron::extensions::Extensions::IMPLICIT_SOME);
+
+impl Scenario {
+    /// Reads, parses and validates a scenario file. Every error names the
+    /// file, the line and column, and the field.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::io(path, e))?;
+        Self::from_ron(&text, path)
+    }
+
+    /// Parses and validates scenario text; `path` is used in messages.
+    pub fn from_ron(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+        let opts = ron::Options::default().with_default_extension(RON_EXTENSIONS);
+        let scenario: Scenario = opts.from_str(text).map_err(|e| ScenarioError::Parse {
+            path: path.to_path_buf(),
+            line: e.span.start.line,
+            col: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+        scenario.validate().map_err(|e| e.with_source(path, text))?;
+        Ok(scenario)
+    }
+
+    /// The scenario as RON text (for records).
+    pub fn to_ron(&self) -> String {
+        let opts = ron::Options::default().with_default_extension(RON_EXTENSIONS);
+        opts.to_string_pretty(self, ron::ser::PrettyConfig::default())
+            .unwrap_or_default()
+    }
+
+    /// Checks everything that can be checked without running, naming the
+    /// first bad field.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        self.prepare().map(|_| ())
+    }
+
+    /// Validates and builds everything a run needs.
+    pub fn prepare(&self) -> Result<Prepared, ScenarioError> {
+        let root = FieldPath::root();
+        if self.name.trim().is_empty() {
+            return Err(ScenarioError::invalid(root.key("name"), "\"\"", "must not be empty"));
+        }
+        let nominal = Airship::new(self.airship).map_err(|e| from_model(&root.key("airship"), e))?;
+        self.dispersion
+            .validate()
+            .map_err(|e| from_disturbance(&root.key("dispersion"), strip_prefix(e, "Dispersion.")))?;
+        let plant_params = self.plant_params()?;
+        let plant = Airship::new(plant_params).map_err(|e| from_model(&root.key("plant"), e))?;
+        let x0 = self.initial.state();
+        for (i, v) in x0.eta.iter().chain(&x0.nu).enumerate() {
+            if !v.is_finite() {
+                const FIELDS: [&str; 12] = [
+                    "pose.x_m",
+                    "pose.y_m",
+                    "pose.z_m",
+                    "pose.roll_rad",
+                    "pose.pitch_rad",
+                    "pose.yaw_rad",
+                    "velocity.u_m_s",
+                    "velocity.v_m_s",
+                    "velocity.w_m_s",
+                    "velocity.p_rad_s",
+                    "velocity.q_rad_s",
+                    "velocity.r_rad_s",
+                ];
+                return Err(ScenarioError::invalid(root.key("initial").key(FIELDS[i]), v, "must be finite"));
+            }
+        }
+        if let Err(e) = airship_model::Kinematics::new(&x0.eta) {
+            return Err(ScenarioError::invalid(
+                root.key("initial.pose.pitch_rad"),
+                x0.eta[4],
+                e.to_string(),
+            ));
+        }
+        self.reference.validate(&root.key("reference"))?;
+        let mut set = DisturbanceSet::none();
+        for (i, d) in self.disturbances.iter().enumerate() {
+            let built = d
+                .build()
+                .map_err(|e| from_disturbance(&root.key("disturbances").index(i), e))?;
+            set.push_built(built);
+        }
+        let sim = self.sim_settings()?;
+        self.metrics.validate(&root.key("metrics"))?;
+        if self.controllers.is_empty() {
+            return Err(ScenarioError::invalid(root.key("controllers"), "[]", "needs at least one controller"));
+        }
+        let mut controllers = Vec::with_capacity(self.controllers.len());
+        for (i, c) in self.controllers.iter().enumerate() {
+            let path = root.key("controllers").index(i);
+            let label_ok = !c.label.is_empty()
+                && c.label.len() <= 64
+                && c.label.chars().all(|ch| ch.is_ascii_alphanumeric() || "-_.".contains(ch))
+                && !c.label.starts_with('.');
+            if !label_ok {
+                return Err(ScenarioError::invalid(
+                    path.key("label"),
+                    format!("{:?}", c.label),
+                    "must be 1-64 of A-Z a-z 0-9 - _ . (not starting with .): it names an output folder",
+                ));
+            }
+            if self.controllers[..i].iter().any(|o| o.label == c.label) {
+                return Err(ScenarioError::invalid(path.key("label"), format!("{:?}", c.label), "is used twice"));
+            }
+            if let Some(t) = c.paper_convergence_s {
+                if !(t.is_finite() && t > 0.0) {
+                    return Err(ScenarioError::invalid(path.key("paper_convergence_s"), t, "must be finite and > 0"));
+                }
+            }
+            let built = c.law.build(nominal).map_err(|e| from_control(&path.key("law"), e))?;
+            controllers.push(built);
+        }
+        Ok(Prepared {
+            nominal,
+            plant,
+            initial: x0,
+            reference: self.reference.build(),
+            disturbances: set,
+            sim,
+            metrics: self.metrics,
+            controllers,
+        })
+    }
+
+    /// The plant's parameters for a single run.
+    pub fn plant_params(&self) -> Result<AirshipParams, ScenarioError> {
+        let root = FieldPath::root().key("plant");
+        match &self.plant {
+            PlantConfig::Nominal => Ok(self.airship),
+            PlantConfig::Factors(map) => {
+                let mut p = Perturbation::identity();
+                for (id, f) in map {
+                    if !(f.is_finite() && *f > 0.0) {
+                        return Err(ScenarioError::invalid(root.key(id.name()), f, "factor must be finite and > 0"));
+                    }
+                    p.set(*id, *f);
+                }
+                self.airship.perturbed(&p).map_err(|e| from_model(&root, e))
+            }
+            PlantConfig::Sample { seed, index } => self
+                .dispersion
+                .sample_params(&self.airship, *seed, *index)
+                .map_err(|e| from_disturbance(&root, e)),
+        }
+    }
+
+    /// The validated integration settings.
+    pub fn sim_settings(&self) -> Result<SimSettings, ScenarioError> {
+        let path = FieldPath::root().key("sim");
+        let s = &self.sim;
+        if !(s.dt_s.is_finite() && s.dt_s > 0.0) {
+            return Err(ScenarioError::invalid(path.key("dt_s"), s.dt_s, "must be finite and > 0"));
+        }
+        let n_steps = whole_steps(path.key("t_end_s"), s.t_end_s, s.dt_s)?;
+        let log_every = if s.log_interval_s == 0.0 {
+            0
+        } else {
+            whole_steps(path.key("log_interval_s"), s.log_interval_s, s.dt_s)?
+        };
+        s.integrator.validate(&path.key("integrator"), s.dt_s)?;
+        s.bounds.validate(&path.key("bounds"))?;
+        Ok(SimSettings {
+            dt_s: s.dt_s,
+            n_steps,
+            log_every,
+            integrator: s.integrator,
+            bounds: s.bounds,
+        })
+    }
+}
+
+fn strip_prefix(e: disturbances::DisturbanceError, prefix: &str) -> disturbances::DisturbanceError {
+    use disturbances::DisturbanceError;
+    match e {
+        DisturbanceError::InvalidParam { field, value, reason } => DisturbanceError::InvalidParam {
+            field: field.strip_prefix(prefix).unwrap_or(&field).to_string(),
+            value,
+            reason,
+        },
+        DisturbanceError::DuplicateParam { field, param } => DisturbanceError::DuplicateParam {
+            field: field.strip_prefix(prefix).unwrap_or(&field).to_string(),
+            param,
+        },
+        other => other,
+    }
+}
+
+/// A validated scenario, ready to run.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    /// The controllers' model.
+    pub nominal: Airship,
+    /// The single-run plant.
+    pub plant: Airship,
+    /// `x(0)`.
+    pub initial: State,
+    /// The desired trajectory.
+    pub reference: PathReference,
+    /// The disturbances.
+    pub disturbances: DisturbanceSet,
+    /// Integration settings.
+    pub sim: SimSettings,
+    /// Metric tolerances.
+    pub metrics: MetricsConfig,
+    /// One built law per scenario controller, in order.
+    pub controllers: Vec<AnyController>,
+}
+
+/// The NTSMC reaching gain that reproduces the paper's 338.12 s (SPEC 4.1):
+/// `cargo xtask kappa --tol-s 0.05` bisects it on `scenarios/paper.ron`
+/// (2.7876 gives 338.1 s; 2.75 gives 354.7 s, 2.8125 gives 326.8 s).
+pub const PAPER_NTSMC_KAPPA: f64 = 2.7876;
+
+impl Scenario {
+    /// The paper's comparison (SPEC 3-6, 8), as `scenarios/paper.ron` writes it:
+    /// nominal plant, the lateral disturbance, NTSMC and TS-NTSMC with
+    /// `t_s` = 20 s and 30 s, 400 s at `dt` = 1e-3 s.
+    pub fn paper() -> Scenario {
+        use controllers::{NtsmcParams, TsNtsmcParams};
+        let entry = |label: &str, display: &str, law, paper| ControllerEntry {
+            label: label.into(),
+            display: Some(display.into()),
+            law,
+            paper_convergence_s: Some(paper),
+        };
+        Scenario {
+            name: "paper".into(),
+            description: "NTSMC vs TS-NTSMC (t_s = 20 s, 30 s), nominal plant, lateral disturbance".into(),
+            airship: AirshipParams::paper(),
+            plant: PlantConfig::Nominal,
+            initial: InitialState {
+                pose: Pose {
+                    x_m: 50.0,
+                    y_m: -50.0,
+                    z_m: 10.0,
+                    roll_rad: 0.01,
+                    pitch_rad: 0.01,
+                    yaw_rad: 0.01,
+                },
+                velocity: BodyVelocity {
+                    u_m_s: 15.0,
+                    v_m_s: 2.5,
+                    w_m_s: 0.0,
+                    p_rad_s: 0.001,
+                    q_rad_s: 0.001,
+                    r_rad_s: 0.0,
+                },
+            },
+            reference: ReferenceConfig::paper(),
+            disturbances: vec![DisturbanceModel::paper_lateral()],
+            dispersion: Dispersion::paper(),
+            sim: SimConfig {
+                t_end_s: 400.0,
+                dt_s: 1e-3,
+                integrator: IntegratorConfig::Rk4,
+                log_interval_s: default_log_interval(),
+                bounds: Bounds::default(),
+            },
+            metrics: MetricsConfig::default(),
+            controllers: vec![
+                entry(
+                    "ntsmc",
+                    "NTSMC",
+                    ControllerConfig::Ntsmc(NtsmcParams::paper(PAPER_NTSMC_KAPPA)),
+                    338.12,
+                ),
+                entry(
+                    "ts-ntsmc-20",
+                    "TS-NTSMC (t_s = 20 s)",
+                    ControllerConfig::TsNtsmc(TsNtsmcParams::paper(20.0)),
+                    20.0,
+                ),
+                entry(
+                    "ts-ntsmc-30",
+                    "TS-NTSMC (t_s = 30 s)",
+                    ControllerConfig::TsNtsmc(TsNtsmcParams::paper(30.0)),
+                    30.0,
+                ),
+            ],
+        }
+    }
+}

@@ -1,0 +1,111 @@
+//! The decimated time series of one run, as written to `trace.csv`.
+
+use airship_model::{State, Vec6};
+use controllers::{ControlOutput, RefSample};
+
+use crate::run::Observer;
+
+/// One logged row: the state and reference at a step start, the sliding
+/// variable, and the control averaged over the log interval that ends at
+/// this row (so the step-rate chattering of a unit-vector law does not alias
+/// into the log; SPEC 4.2).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TraceRow {
+    /// Time, s.
+    pub t_s: f64,
+    /// `eta`: x, y, z (m), roll, pitch, yaw (rad).
+    pub eta: Vec6,
+    /// `eta_d`, same units.
+    pub eta_d: Vec6,
+    /// Sliding variable `s`.
+    pub s: Vec6,
+    /// Earth-frame generalised force `u` (N, N·m), interval mean.
+    pub u: Vec6,
+    /// Body wrench `tau = J^T u` (N, N·m), interval mean.
+    pub tau: Vec6,
+}
+
+impl TraceRow {
+    /// Tracking error `e = eta - eta_d`.
+    pub fn e(&self) -> Vec6 {
+        std::array::from_fn(|i| self.eta[i] - self.eta_d[i])
+    }
+
+    /// The row's values in [`TRACE_HEADER`] order.
+    pub fn fields(&self) -> [f64; 37] {
+        let e = self.e();
+        let mut out = [0.0; 37];
+        out[0] = self.t_s;
+        for i in 0..6 {
+            out[1 + i] = self.eta[i];
+            out[7 + i] = self.eta_d[i];
+            out[13 + i] = e[i];
+            out[19 + i] = self.s[i];
+            out[25 + i] = self.u[i];
+            out[31 + i] = self.tau[i];
+        }
+        out
+    }
+}
+
+/// The CSV header of `trace.csv`, matching [`TraceRow::fields`].
+pub const TRACE_HEADER: [&str; 37] = [
+    "t_s", "x", "y", "z", "roll", "pitch", "yaw", "x_d", "y_d", "z_d", "roll_d", "pitch_d", "yaw_d", "e_x", "e_y",
+    "e_z", "e_roll", "e_pitch", "e_yaw", "s1", "s2", "s3", "s4", "s5", "s6", "u1", "u2", "u3", "u4", "u5", "u6",
+    "tau1", "tau2", "tau3", "tau4", "tau5", "tau6",
+];
+
+/// A run's logged rows, in time order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trace {
+    /// The rows.
+    pub rows: Vec<TraceRow>,
+}
+
+/// An [`Observer`] that keeps every logged row of a run, with `u` and `tau`
+/// averaged over each log interval.
+#[derive(Clone, Debug, Default)]
+pub struct TraceRecorder {
+    /// The rows so far.
+    pub trace: Trace,
+    sum_u: Vec6,
+    sum_tau: Vec6,
+    n: u32,
+}
+
+impl TraceRecorder {
+    /// A recorder with room for `rows` rows.
+    pub fn with_capacity(rows: usize) -> Self {
+        TraceRecorder {
+            trace: Trace {
+                rows: Vec::with_capacity(rows),
+            },
+            ..Self::default()
+        }
+    }
+}
+
+impl Observer for TraceRecorder {
+    #[inline]
+    fn sample(&mut self, t_s: f64, x: &State, r: &RefSample, out: &ControlOutput, tau: &Vec6, log: bool) {
+        for i in 0..6 {
+            self.sum_u[i] += out.u[i];
+            self.sum_tau[i] += tau[i];
+        }
+        self.n += 1;
+        if log {
+            let k = 1.0 / f64::from(self.n);
+            self.trace.rows.push(TraceRow {
+                t_s,
+                eta: x.eta,
+                eta_d: r.eta_d,
+                s: out.s,
+                u: self.sum_u.map(|v| v * k),
+                tau: self.sum_tau.map(|v| v * k),
+            });
+            self.sum_u = [0.0; 6];
+            self.sum_tau = [0.0; 6];
+            self.n = 0;
+        }
+    }
+}

@@ -1,0 +1,215 @@
+//! The run loop: determinism, integrators, divergence as an outcome,
+//! references, metrics.
+
+use airship_model::State;
+use controllers::{ControllerConfig, LinearSmcParams, Reference, TsNtsmcParams};
+use proptest::prelude::*;
+use sim_runner::{IntegratorConfig, Outcome, ReferenceConfig, Scenario, Term, run_all};
+
+fn short_paper(t_end_s: f64) -> Scenario {
+    let mut s = Scenario::paper();
+    s.sim.t_end_s = t_end_s;
+    s
+}
+
+#[test]
+fn runs_are_bit_identical() {
+    let s = short_paper(5.0);
+    let p = s.prepare().unwrap();
+    let a = run_all(&s, &p, true);
+    let b = run_all(&s, &p, true);
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.summary, y.summary);
+        assert_eq!(x.trace, y.trace);
+    }
+}
+
+#[test]
+fn time_is_k_times_dt() {
+    let s = short_paper(10.0);
+    let p = s.prepare().unwrap();
+    let r = &run_all(&s, &p, true)[1];
+    let rows = &r.trace.as_ref().unwrap().rows;
+    assert_eq!(rows.len(), 200);
+    for (i, row) in rows.iter().enumerate() {
+        assert_eq!(row.t_s, (i as u64 * 50) as f64 * 1e-3);
+    }
+}
+
+#[test]
+fn zero_order_hold_and_dormand_prince_also_converge_by_t_s() {
+    // TS-NTSMC with a boundary layer (continuous law) for the adaptive
+    // integrator; the unit-vector law for the sampled controller. Sampled,
+    // the law's velocity loop (lambda1/lambda2 = 2000 1/s) needs a control
+    // period below 1 ms: at 2 kHz it converges, at 500 Hz it diverges.
+    for (integrator, dt) in [
+        (IntegratorConfig::ZohRk4 { control_dt_s: 5e-4 }, 2.5e-4),
+        (
+            IntegratorConfig::DormandPrince {
+                rtol: 1e-8,
+                atol: 1e-9,
+                max_dt_s: 0.01,
+                min_dt_s: 1e-9,
+            },
+            1e-3,
+        ),
+    ] {
+        let mut s = short_paper(22.0);
+        s.sim.integrator = integrator;
+        s.sim.dt_s = dt;
+        s.sim.log_interval_s = 0.5;
+        s.controllers.truncate(2);
+        s.controllers.remove(0);
+        if let IntegratorConfig::DormandPrince { .. } = integrator {
+            if let ControllerConfig::TsNtsmc(p) = &mut s.controllers[0].law {
+                p.delta = 1e-3;
+            }
+        }
+        let p = s.prepare().unwrap();
+        let r = &run_all(&s, &p, true)[0];
+        assert_eq!(r.summary.outcome, Outcome::Completed, "{integrator:?}");
+        let t = r.summary.metrics.convergence_time_s.expect("converges");
+        assert!(t <= 20.05, "{integrator:?}: {t}");
+        let rows = &r.trace.as_ref().unwrap().rows;
+        // Log rows land on the log grid whatever the integrator.
+        assert_eq!(rows.len(), 44, "{integrator:?}");
+        assert!((rows[10].t_s - 5.0).abs() < 1e-9, "{integrator:?}: {}", rows[10].t_s);
+    }
+}
+
+#[test]
+fn a_slow_sampled_ts_ntsmc_diverges_as_an_outcome() {
+    let mut s = short_paper(5.0);
+    s.sim.integrator = IntegratorConfig::ZohRk4 { control_dt_s: 0.002 };
+    s.controllers.truncate(2);
+    s.controllers.remove(0);
+    let p = s.prepare().unwrap();
+    let r = &run_all(&s, &p, false)[0];
+    assert!(matches!(r.summary.outcome, Outcome::Diverged { .. }), "{:?}", r.summary.outcome);
+}
+
+#[test]
+fn dormand_prince_agrees_with_rk4_on_a_smooth_law() {
+    let mut s = short_paper(30.0);
+    s.controllers = vec![sim_runner::ControllerEntry {
+        label: "lin".into(),
+        display: None,
+        law: ControllerConfig::LinearSmc(LinearSmcParams::example()),
+        paper_convergence_s: None,
+    }];
+    let p = s.prepare().unwrap();
+    let rk = run_all(&s, &p, false)[0].summary.final_state;
+    s.sim.integrator = IntegratorConfig::DormandPrince {
+        rtol: 1e-10,
+        atol: 1e-10,
+        max_dt_s: 0.05,
+        min_dt_s: 1e-9,
+    };
+    let p = s.prepare().unwrap();
+    let r = &run_all(&s, &p, false)[0];
+    assert!(r.summary.steps < 30_000 / 4, "adaptive steps: {}", r.summary.steps);
+    let dp = r.summary.final_state;
+    for i in 0..6 {
+        assert!((rk.eta[i] - dp.eta[i]).abs() < 1e-6, "eta[{i}]: {} vs {}", rk.eta[i], dp.eta[i]);
+    }
+}
+
+#[test]
+fn a_divergence_is_an_outcome_with_a_reason() {
+    // A linear SMC with a huge gain on an airship whose model is badly
+    // wrong spins up until a bound trips: reported, not a panic.
+    let mut s = short_paper(50.0);
+    s.plant = sim_runner::PlantConfig::Factors([(airship_model::ParamId::IX, 0.05)].into_iter().collect());
+    s.sim.dt_s = 0.01;
+    s.sim.log_interval_s = 0.1;
+    s.controllers = vec![sim_runner::ControllerEntry {
+        label: "ts".into(),
+        display: None,
+        law: ControllerConfig::TsNtsmc(TsNtsmcParams::paper(20.0)),
+        paper_convergence_s: None,
+    }];
+    let p = s.prepare().unwrap();
+    let r = &run_all(&s, &p, true)[0];
+    match &r.summary.outcome {
+        Outcome::Diverged { t_s, why } => {
+            assert!(*t_s > 0.0 && *t_s < 50.0);
+            assert!(!why.is_empty());
+            assert_eq!(r.record.outcome, "diverged");
+            assert!(r.summary.final_state.first_non_finite().is_none());
+        }
+        other => panic!("expected a divergence at dt = 0.01 s (RK4 unstable above 1.4e-3 s), got {other:?}"),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Analytic reference derivatives match central differences.
+    #[test]
+    fn reference_derivatives_match_finite_differences(
+        amp in -200.0..200.0f64, w in 0.001..0.5f64, ph in -3.0..3.0f64, c in -10.0..10.0f64,
+        rate in -2.0..2.0f64, t in 0.0..400.0f64, radius in 1.0..100.0f64, hw in -0.2..0.2f64,
+    ) {
+        prop_assume!(hw.abs() > 1e-3);
+        let refs = [
+            ReferenceConfig::PerAxis {
+                x: vec![Term::Sine { amplitude: amp, omega_rad_s: w, phase_rad: ph }, Term::Constant(c)],
+                y: vec![Term::Ramp { rate }],
+                z: vec![Term::Constant(c)],
+                roll: vec![],
+                pitch: vec![Term::Sine { amplitude: 0.1, omega_rad_s: 2.0 * w, phase_rad: 0.0 }],
+                yaw: vec![Term::Ramp { rate: 0.01 }],
+            }
+            .build(),
+            ReferenceConfig::Helix {
+                centre_m: [c, -c],
+                radius_m: radius,
+                omega_rad_s: hw,
+                z0_m: 10.0,
+                z_rate_m_s: rate,
+                heading: Default::default(),
+            }
+            .build(),
+        ];
+        let h = 1e-4;
+        for r in &refs {
+            let (m, z, p) = (r.sample(t - h), r.sample(t), r.sample(t + h));
+            for i in 0..6 {
+                let d = (p.eta_d[i] - m.eta_d[i]) / (2.0 * h);
+                let dd = (p.eta_d_dot[i] - m.eta_d_dot[i]) / (2.0 * h);
+                prop_assert!((d - z.eta_d_dot[i]).abs() <= 1e-6 * (1.0 + z.eta_d_dot[i].abs()));
+                prop_assert!((dd - z.eta_d_ddot[i]).abs() <= 1e-6 * (1.0 + z.eta_d_ddot[i].abs()));
+            }
+        }
+        // The helix heading follows the horizontal velocity.
+        let s = refs[1].sample(t);
+        let heading = s.eta_d_dot[1].atan2(s.eta_d_dot[0]);
+        let diff = (s.eta_d[5] - heading).rem_euclid(std::f64::consts::TAU);
+        prop_assert!(diff < 1e-9 || (std::f64::consts::TAU - diff) < 1e-9);
+    }
+}
+
+#[test]
+fn convergence_time_is_checked_at_every_step_not_only_logged_ones() {
+    // Log only every 10 s: the metrics must still see every step.
+    let mut s = short_paper(25.0);
+    s.sim.log_interval_s = 10.0;
+    let p = s.prepare().unwrap();
+    let coarse = run_all(&s, &p, true);
+    s.sim.log_interval_s = 0.001;
+    let p = s.prepare().unwrap();
+    let fine = run_all(&s, &p, true);
+    for (c, f) in coarse.iter().zip(&fine) {
+        assert_eq!(c.summary.metrics, f.summary.metrics);
+    }
+    // And the time is on the step grid, after the last step out of tolerance.
+    let rows = &fine[1].trace.as_ref().unwrap().rows;
+    let t_c = fine[1].summary.metrics.convergence_time_s.unwrap();
+    let last_bad = rows
+        .iter()
+        .filter(|r| (0..3).any(|i| (r.eta[i] - r.eta_d[i]).abs() > 0.01))
+        .map(|r| r.t_s)
+        .fold(f64::NAN, f64::max);
+    assert!((t_c - (last_bad + 0.001)).abs() < 1e-9, "{t_c} vs {last_bad}");
+    let _ = State::default();
+}

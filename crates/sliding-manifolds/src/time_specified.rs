@@ -1,0 +1,96 @@
+//! The time-specified nonsingular terminal sliding manifold of TS-NTSMC
+//! (paper (15), SPEC 4.2).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check_positive, check_positive_vec, indexed_names};
+use crate::{ManifoldError, QuinticZeta, Vec6, ZetaSample};
+
+const LAMBDA1_NAMES: [&str; 6] = indexed_names!("lambda1");
+const LAMBDA2_NAMES: [&str; 6] = indexed_names!("lambda2");
+
+/// `s = lambda1 (e - zeta) + lambda2 (e_dot - zeta_dot)` with diagonal
+/// `lambda1, lambda2 > 0` (paper (15): `s = Pi E - Pi xi`).
+///
+/// Because `zeta` starts at the initial error, `s(0) = 0`: there is no
+/// reaching phase, and holding `s = 0` makes `e` follow `zeta`, which is 0
+/// from `t_s` on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeSpecifiedManifold {
+    lambda1: Vec6,
+    lambda2: Vec6,
+}
+
+impl TimeSpecifiedManifold {
+    /// Validates every gain (finite, `> 0`; errors name `lambda1[i]` or
+    /// `lambda2[i]`).
+    pub fn new(lambda1: Vec6, lambda2: Vec6) -> Result<Self, ManifoldError> {
+        check_positive_vec(&LAMBDA1_NAMES, &lambda1)?;
+        check_positive_vec(&LAMBDA2_NAMES, &lambda2)?;
+        Ok(Self { lambda1, lambda2 })
+    }
+
+    /// The manifold value for errors `e`, `e_dot` and `zeta` sampled at the
+    /// same time.
+    #[inline]
+    pub fn s(&self, e: &Vec6, e_dot: &Vec6, z: &ZetaSample) -> Vec6 {
+        std::array::from_fn(|i| {
+            self.lambda1[i] * (e[i] - z.zeta[i]) + self.lambda2[i] * (e_dot[i] - z.zeta_dot[i])
+        })
+    }
+
+    /// `lambda1` (the diagonal).
+    #[inline]
+    pub fn lambda1(&self) -> &Vec6 {
+        &self.lambda1
+    }
+
+    /// `lambda2` (the diagonal).
+    #[inline]
+    pub fn lambda2(&self) -> &Vec6 {
+        &self.lambda2
+    }
+}
+
+/// Scenario-file form of the TS-NTSM manifold and its `zeta`, e.g.
+/// `(t_s: 20.0, lambda1: (2.0, 2.0, 2.0, 5.0, 5.0, 5.0), lambda2: (...))`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TsParams {
+    /// Specified convergence time, s (the paper's `t_s`; finite, `> 0`).
+    pub t_s: f64,
+    /// Diagonal of `lambda1`, axes in `eta` order (`> 0`).
+    pub lambda1: Vec6,
+    /// Diagonal of `lambda2`, axes in `eta` order (`> 0`).
+    pub lambda2: Vec6,
+}
+
+impl TsParams {
+    /// The paper's gains (SPEC 4.2): `lambda1 = diag(2,2,2,5,5,5)`,
+    /// `lambda2 = diag(0.001,0.002,0.002,0.01,0.01,0.01)`, with the given
+    /// `t_s` (the paper runs 20 s and 30 s).
+    pub fn paper(t_s: f64) -> Self {
+        Self {
+            t_s,
+            lambda1: [2.0, 2.0, 2.0, 5.0, 5.0, 5.0],
+            lambda2: [0.001, 0.002, 0.002, 0.01, 0.01, 0.01],
+        }
+    }
+
+    /// Checks `t_s` and every gain; an error names the field.
+    pub fn validate(&self) -> Result<(), ManifoldError> {
+        self.build().map(|_| ())
+    }
+
+    /// Validates everything (including `t_s`) and builds the manifold.
+    pub fn build(&self) -> Result<TimeSpecifiedManifold, ManifoldError> {
+        check_positive("t_s", self.t_s)?;
+        TimeSpecifiedManifold::new(self.lambda1, self.lambda2)
+    }
+
+    /// Freezes `zeta` for this `t_s` from the initial error, rate and
+    /// acceleration (see [`QuinticZeta::new`]).
+    pub fn zeta(&self, e0: &Vec6, de0: &Vec6, dde0: &Vec6) -> Result<QuinticZeta, ManifoldError> {
+        QuinticZeta::new(e0, de0, dde0, self.t_s)
+    }
+}
