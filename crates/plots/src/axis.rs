@@ -85,12 +85,7 @@ pub(crate) fn fixed_range(r: (f64, f64), what: &str) -> Result<(f64, f64), PlotE
 
 /// Widen one of the ranges so one data unit spans the same number of
 /// pixels on both axes of a `w` × `h` plot.
-pub(crate) fn equalize(
-    x: (f64, f64),
-    y: (f64, f64),
-    w: u32,
-    h: u32,
-) -> ((f64, f64), (f64, f64)) {
+pub(crate) fn equalize(x: (f64, f64), y: (f64, f64), w: u32, h: u32) -> ((f64, f64), (f64, f64)) {
     let (w, h) = (f64::from(w.max(1)), f64::from(h.max(1)));
     let u = ((x.1 - x.0) / w).max((y.1 - y.0) / h);
     let widen = |r: (f64, f64), px: f64| {
@@ -105,7 +100,10 @@ pub(crate) fn equalize(
 /// labels: the ticks plotters will place are computed, and the fewest
 /// decimals that print all of them exactly are used; scientific notation for
 /// very large or small magnitudes.
-pub(crate) fn tick_formatter(range: (f64, f64), max_ticks: usize) -> impl Fn(&f64) -> String + Copy {
+pub(crate) fn tick_formatter(
+    range: (f64, f64),
+    max_ticks: usize,
+) -> impl Fn(&f64) -> String + Copy {
     let ticks = RangedCoordf64::from(range.0..range.1).key_points(max_ticks);
     let span = range.1 - range.0;
     let step = ticks
@@ -114,7 +112,7 @@ pub(crate) fn tick_formatter(range: (f64, f64), max_ticks: usize) -> impl Fn(&f6
         .filter(|d| *d > 0.0)
         .fold(span, f64::min);
     let mag = range.0.abs().max(range.1.abs());
-    let scientific = mag >= 1e6 || mag < 1e-3;
+    let scientific = !(1e-3..1e6).contains(&mag);
     let zero = step * 1e-6;
     let text = move |v: f64, d: usize| {
         if v.abs() <= zero {

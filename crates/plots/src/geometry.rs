@@ -117,7 +117,7 @@ pub fn decimate(
 ) -> Vec<(f64, f64)> {
     let key = |v: f64, r: (f64, f64), px: u32| -> i64 {
         let span = r.1 - r.0;
-        if !(span > 0.0) {
+        if span.is_nan() || span <= 0.0 {
             return 0;
         }
         // `as` saturates, so points far outside the window are harmless.
@@ -224,7 +224,7 @@ pub(crate) fn dash_polylines(
     max_repeats: f64,
 ) -> Vec<Vec<(f64, f64)>> {
     let period: f64 = pattern_px.iter().sum();
-    if pattern_px.is_empty() || !(period > 0.0) {
+    if pattern_px.is_empty() || period.is_nan() || period <= 0.0 {
         return lines.to_vec();
     }
     let (sx, sy) = px_per_unit;
@@ -324,22 +324,34 @@ pub(crate) fn clip_polygon(poly: &[(f64, f64)], w: &Window) -> Vec<(f64, f64)> {
     type Inside = fn(&Window, (f64, f64)) -> bool;
     type Cut = fn(&Window, (f64, f64), (f64, f64)) -> (f64, f64);
     let edges: [(Inside, Cut); 4] = [
-        (|w, p| p.0 >= w.x.0, |w, a, b| {
-            let t = (w.x.0 - a.0) / (b.0 - a.0);
-            (w.x.0, a.1 + t * (b.1 - a.1))
-        }),
-        (|w, p| p.0 <= w.x.1, |w, a, b| {
-            let t = (w.x.1 - a.0) / (b.0 - a.0);
-            (w.x.1, a.1 + t * (b.1 - a.1))
-        }),
-        (|w, p| p.1 >= w.y.0, |w, a, b| {
-            let t = (w.y.0 - a.1) / (b.1 - a.1);
-            (a.0 + t * (b.0 - a.0), w.y.0)
-        }),
-        (|w, p| p.1 <= w.y.1, |w, a, b| {
-            let t = (w.y.1 - a.1) / (b.1 - a.1);
-            (a.0 + t * (b.0 - a.0), w.y.1)
-        }),
+        (
+            |w, p| p.0 >= w.x.0,
+            |w, a, b| {
+                let t = (w.x.0 - a.0) / (b.0 - a.0);
+                (w.x.0, a.1 + t * (b.1 - a.1))
+            },
+        ),
+        (
+            |w, p| p.0 <= w.x.1,
+            |w, a, b| {
+                let t = (w.x.1 - a.0) / (b.0 - a.0);
+                (w.x.1, a.1 + t * (b.1 - a.1))
+            },
+        ),
+        (
+            |w, p| p.1 >= w.y.0,
+            |w, a, b| {
+                let t = (w.y.0 - a.1) / (b.1 - a.1);
+                (a.0 + t * (b.0 - a.0), w.y.0)
+            },
+        ),
+        (
+            |w, p| p.1 <= w.y.1,
+            |w, a, b| {
+                let t = (w.y.1 - a.1) / (b.1 - a.1);
+                (a.0 + t * (b.0 - a.0), w.y.1)
+            },
+        ),
     ];
     let mut cur = poly.to_vec();
     for (inside, cut) in edges {
@@ -378,14 +390,27 @@ mod tests {
         let x = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
         let y = [0.0, f64::NAN, 2.0, 3.0, f64::INFINITY, 5.0];
         let s = split_finite(&x, &y);
-        assert_eq!(s, vec![vec![(0.0, 0.0)], vec![(2.0, 2.0), (3.0, 3.0)], vec![(5.0, 5.0)]]);
+        assert_eq!(
+            s,
+            vec![
+                vec![(0.0, 0.0)],
+                vec![(2.0, 2.0), (3.0, 3.0)],
+                vec![(5.0, 5.0)]
+            ]
+        );
     }
 
     #[test]
     fn clip_keeps_inside_and_cuts_crossings() {
         let pts = [(-1.0, 0.5), (0.5, 0.5), (2.0, 0.5), (2.0, 0.8), (0.5, 0.8)];
         let c = clip_polyline(&pts, &W);
-        assert_eq!(c, vec![vec![(0.0, 0.5), (0.5, 0.5), (1.0, 0.5)], vec![(1.0, 0.8), (0.5, 0.8)]]);
+        assert_eq!(
+            c,
+            vec![
+                vec![(0.0, 0.5), (0.5, 0.5), (1.0, 0.5)],
+                vec![(1.0, 0.8), (0.5, 0.8)]
+            ]
+        );
         assert!(clip_polyline(&[(3.0, 3.0), (4.0, 4.0)], &W).is_empty());
     }
 

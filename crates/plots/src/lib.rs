@@ -172,7 +172,8 @@ pub fn render_histogram_sized(
         x_label: h.x_label.clone(),
         y_label: h.y_label.clone(),
         x_range: Some((range.0 - pad, range.1 + pad)),
-        y_range: Some((0.0, max_count * 1.1)),
+        // Headroom for the legend above the tallest bar.
+        y_range: Some((0.0, max_count * (1.12 + 0.07 * groups.len() as f64))),
         ..Panel::default()
     };
     let scene = Scene {

@@ -280,7 +280,8 @@ pub struct Figure {
     pub title: String,
     /// Panels, filled row by row.
     pub panels: Vec<Panel>,
-    /// Grid columns; `0` is treated as `1`. Rows follow from the panel count.
+    /// Grid columns; `0` is treated as `1` and more columns than panels as
+    /// one row. Rows follow from the panel count.
     pub columns: usize,
     /// Image width in pixels.
     pub width_px: u32,

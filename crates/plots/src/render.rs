@@ -192,9 +192,14 @@ fn titled<DB: DrawingBackend>(
         ));
     }
     let (top, rest) = area.split_vertically(strip);
-    let style = TextStyle::from((FONT_FAMILY, px).into_font()).pos(Pos::new(HPos::Center, VPos::Center));
-    top.draw(&Text::new(text, ((w / 2) as i32, (strip / 2) as i32), style))
-        .map_err(ctx.err())?;
+    let style =
+        TextStyle::from((FONT_FAMILY, px).into_font()).pos(Pos::new(HPos::Center, VPos::Center));
+    top.draw(&Text::new(
+        text,
+        ((w / 2) as i32, (strip / 2) as i32),
+        style,
+    ))
+    .map_err(ctx.err())?;
     Ok(rest)
 }
 
@@ -245,7 +250,7 @@ impl Metrics {
 
 /// Data extents of a chart, honouring fixed ranges: with only x fixed, the
 /// y extent counts points inside that x range (and vice versa).
-fn data_ranges(c: &ChartSpec<'_>) -> Result<((f64, f64), (f64, f64)), PlotError> {
+fn data_ranges(c: &ChartSpec<'_>) -> Result<(AxisRange, AxisRange), PlotError> {
     let p = c.panel;
     let fx = p.x_range.map(|r| fixed_range(r, "x range")).transpose()?;
     let fy = p.y_range.map(|r| fixed_range(r, "y range")).transpose()?;
@@ -287,6 +292,9 @@ fn data_ranges(c: &ChartSpec<'_>) -> Result<((f64, f64), (f64, f64)), PlotError>
     ))
 }
 
+/// `(lo, hi)` of one axis.
+type AxisRange = (f64, f64);
+
 /// A series, band or scatter reduced to what is drawn in the window.
 enum Item {
     Line {
@@ -325,7 +333,10 @@ impl Item {
     /// How much of this item lies in `w` (segments, markers, edges touching it).
     fn hits(&self, w: &Window) -> usize {
         let segs = |poly: &[(f64, f64)], closed: bool| -> usize {
-            let mut n = poly.windows(2).filter(|s| w.hits_segment(s[0], s[1])).count();
+            let mut n = poly
+                .windows(2)
+                .filter(|s| w.hits_segment(s[0], s[1]))
+                .count();
             if closed && poly.len() > 2 && w.hits_segment(poly[poly.len() - 1], poly[0]) {
                 n += 1;
             }
@@ -362,6 +373,14 @@ fn prepare_items(c: &ChartSpec<'_>, win: &Window, pw: u32, ph: u32, m: &Metrics)
         let pieces: Vec<Vec<(f64, f64)>> = split_finite(&s.x, &s.y)
             .iter()
             .flat_map(|seg| clip_polyline(&decimate(seg, win.x, win.y, pw, ph), win))
+            .map(|piece| {
+                // A polyline that never moves is drawn as a dot.
+                if piece.iter().all(|q| *q == piece[0]) {
+                    vec![piece[0]]
+                } else {
+                    piece
+                }
+            })
             .collect();
         items.push(Item::Line {
             label: s.label.clone(),
@@ -410,20 +429,19 @@ fn prepare_items(c: &ChartSpec<'_>, win: &Window, pw: u32, ph: u32, m: &Metrics)
             f64::from(ph) / (win.y.1 - win.y.0),
         );
         let mut seen = HashSet::new();
-        let pts = s
-            .x
-            .iter()
-            .zip(&s.y)
-            .map(|(&x, &y)| (x, y))
-            .filter(|&(x, y)| drawable(x) && drawable(y) && win.contains((x, y)))
-            .filter(|&(x, y)| {
-                let key = (
-                    ((x - win.x.0) * sx / cell).floor() as i64,
-                    ((y - win.y.0) * sy / cell).floor() as i64,
-                );
-                seen.insert(key)
-            })
-            .collect();
+        let pts =
+            s.x.iter()
+                .zip(&s.y)
+                .map(|(&x, &y)| (x, y))
+                .filter(|&(x, y)| drawable(x) && drawable(y) && win.contains((x, y)))
+                .filter(|&(x, y)| {
+                    let key = (
+                        ((x - win.x.0) * sx / cell).floor() as i64,
+                        ((y - win.y.0) * sy / cell).floor() as i64,
+                    );
+                    seen.insert(key)
+                })
+                .collect();
         items.push(Item::Points {
             label: s.label.clone(),
             color,
@@ -479,7 +497,7 @@ fn draw_chart<DB: DrawingBackend>(
     let plot_dims = |y_area: u32| -> Option<(u32, u32)> {
         let w = i64::from(aw) - i64::from(y_area) - 3 * i64::from(m.margin);
         let h = i64::from(ah) - i64::from(x_area) - 2 * i64::from(m.margin);
-        (w >= 30 && h >= 30).then(|| (w as u32, h as u32))
+        (w >= 30 && h >= 30).then_some((w as u32, h as u32))
     };
     let (data_x, data_y) = (xr, yr);
     if p.equal_aspect {
@@ -531,10 +549,7 @@ fn draw_chart<DB: DrawingBackend>(
 
     let win = Window { x: xr, y: yr };
     let items = prepare_items(c, &win, pw, ph, &m);
-    let px_per_unit = (
-        f64::from(pw) / (xr.1 - xr.0),
-        f64::from(ph) / (yr.1 - yr.0),
-    );
+    let px_per_unit = (f64::from(pw) / (xr.1 - xr.0), f64::from(ph) / (yr.1 - yr.0));
     draw_items(&mut chart, &items, &m, px_per_unit, target, ctx)?;
     draw_legend(&chart, &items, &win, &m, ctx)
 }
@@ -633,7 +648,12 @@ struct LegendLayout {
 /// The legend corner (top-left pixel, relative to the plot area) that
 /// covers the least data, preferring upper right, then upper left,
 /// lower right, lower left.
-fn legend_origin(items: &[Item], win: &Window, plot_px: (u32, u32), l: &LegendLayout) -> (i32, i32) {
+fn legend_origin(
+    items: &[Item],
+    win: &Window,
+    plot_px: (u32, u32),
+    l: &LegendLayout,
+) -> (i32, i32) {
     let (pw, ph) = (plot_px.0 as i32, plot_px.1 as i32);
     let inset = 6;
     let left = inset;
@@ -700,8 +720,12 @@ fn draw_glyph<DB: DrawingBackend>(
                 .map_err(ctx.err())?;
         }
         Item::Points { color, .. } => {
-            area.draw(&Circle::new((x + len / 2, y), m.marker_r, rgb(*color).filled()))
-                .map_err(ctx.err())?;
+            area.draw(&Circle::new(
+                (x + len / 2, y),
+                m.marker_r,
+                rgb(*color).filled(),
+            ))
+            .map_err(ctx.err())?;
         }
     }
     Ok(())

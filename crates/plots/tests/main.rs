@@ -58,7 +58,11 @@ fn png_dims(path: &Path) -> (u32, u32) {
 
 fn read_svg(path: &Path) -> String {
     let s = fs::read_to_string(path).expect("svg is UTF-8 text");
-    assert!(s.starts_with("<svg") || s.starts_with("<?xml"), "{}", &s[..80.min(s.len())]);
+    assert!(
+        s.starts_with("<svg") || s.starts_with("<?xml"),
+        "{}",
+        &s[..80.min(s.len())]
+    );
     assert!(s.trim_end().ends_with("</svg>"));
     s
 }
@@ -69,7 +73,12 @@ fn svg_texts(svg: &str) -> Vec<String> {
         .skip(1)
         .filter_map(|t| {
             let body = &t[t.find('>')? + 1..t.find("</text>")?];
-            Some(body.trim().replace("&amp;", "&").replace("&lt;", "<").replace("&gt;", ">"))
+            Some(
+                body.trim()
+                    .replace("&amp;", "&")
+                    .replace("&lt;", "<")
+                    .replace("&gt;", ">"),
+            )
         })
         .collect()
 }
@@ -99,7 +108,13 @@ fn paper_like_figure() -> Figure {
     let err: Vec<f64> = t.iter().map(|&t| 50.0 * (-t / 40.0).exp()).collect();
     let err2: Vec<f64> = t
         .iter()
-        .map(|&t| if t < 20.0 { 50.0 * (1.0 - t / 20.0).powf(1.5) } else { 0.0 })
+        .map(|&t| {
+            if t < 20.0 {
+                50.0 * (1.0 - t / 20.0).powf(1.5)
+            } else {
+                0.0
+            }
+        })
         .collect();
     let lo: Vec<f64> = err.iter().map(|e| e * 0.8).collect();
     let hi: Vec<f64> = err.iter().map(|e| e * 1.2 + 0.5).collect();
@@ -109,8 +124,12 @@ fn paper_like_figure() -> Figure {
         .enumerate()
         .map(|(i, &t)| (-t / 10.0).exp() * 5.0 + if i % 2 == 0 { 0.3 } else { -0.3 })
         .collect();
-    let fx: Vec<f64> = (0..200).map(|i| ((i * 37) % 101) as f64 / 100.0 - 0.5).collect();
-    let fy: Vec<f64> = (0..200).map(|i| ((i * 53) % 97) as f64 / 97.0 - 0.5).collect();
+    let fx: Vec<f64> = (0..200)
+        .map(|i| ((i * 37) % 101) as f64 / 100.0 - 0.5)
+        .collect();
+    let fy: Vec<f64> = (0..200)
+        .map(|i| ((i * 53) % 97) as f64 / 97.0 - 0.5)
+        .collect();
 
     Figure::new("Airship tracking", 2, 1600, 1200)
         .with_panel(
@@ -118,7 +137,11 @@ fn paper_like_figure() -> Figure {
                 .equal_aspect()
                 .with_series(Series::new("desired", xd, yd).dotted().color(Color::RED))
                 .with_series(Series::new("NTSMC", x1, y1).color(Color::BLUE))
-                .with_series(Series::new("TS-NTSMC A", x2.clone(), y2.clone()).dash_dot().color(Color::GREEN))
+                .with_series(
+                    Series::new("TS-NTSMC A", x2.clone(), y2.clone())
+                        .dash_dot()
+                        .color(Color::GREEN),
+                )
                 .with_series(
                     Series::new("TS-NTSMC B", x2.iter().map(|x| x * 0.98).collect(), y2)
                         .dashed()
@@ -197,10 +220,16 @@ fn degenerate_series_render_without_error() {
     let nan = f64::NAN;
     let inf = f64::INFINITY;
     let panels = vec![
-        Panel::new("flat", "t (s)", "y (m)")
-            .with_series(Series::new("flat", linspace(0.0, 10.0, 50), vec![3.0; 50])),
-        Panel::new("zero flat", "t (s)", "y (m)")
-            .with_series(Series::new("zeros", vec![1.0; 5], vec![0.0; 5])),
+        Panel::new("flat", "t (s)", "y (m)").with_series(Series::new(
+            "flat",
+            linspace(0.0, 10.0, 50),
+            vec![3.0; 50],
+        )),
+        Panel::new("zero flat", "t (s)", "y (m)").with_series(Series::new(
+            "zeros",
+            vec![1.0; 5],
+            vec![0.0; 5],
+        )),
         Panel::new("empty", "t (s)", "y (m)").with_series(Series::new("none", vec![], vec![])),
         Panel::new("", "", ""),
         Panel::new("nan", "t (s)", "y (m)").with_series(
@@ -213,18 +242,30 @@ fn degenerate_series_render_without_error() {
         ),
         Panel::new("all nan", "t (s)", "y (m)")
             .with_series(Series::new("nan", vec![nan; 3], vec![nan; 3]))
-            .with_band(Band::new("nan band", vec![nan; 3], vec![nan; 3], vec![1.0; 3]))
+            .with_band(Band::new(
+                "nan band",
+                vec![nan; 3],
+                vec![nan; 3],
+                vec![1.0; 3],
+            ))
             .with_points(Scatter::new("nan pts", vec![inf], vec![nan])),
         Panel::new("single", "t (s)", "y (m)")
             .with_series(Series::new("one", vec![2.0], vec![5.0]).dash_dot())
             .with_points(Scatter::new("one pt", vec![2.0], vec![5.0])),
-        Panel::new("tiny", "t (s)", "y (m)")
-            .with_series(Series::new("tiny", vec![1e6, 1e6 + 1e-9], vec![1e-300, 2e-300])),
+        Panel::new("tiny", "t (s)", "y (m)").with_series(Series::new(
+            "tiny",
+            vec![1e6, 1e6 + 1e-9],
+            vec![1e-300, 2e-300],
+        )),
         Panel::new("fixed range", "t (s)", "y (m)")
             .x_range(5.0, 5.0)
             .y_range(2.0, -2.0)
             .equal_aspect()
-            .with_series(Series::new("out", linspace(-100.0, 100.0, 10), linspace(-9.0, 9.0, 10))),
+            .with_series(Series::new(
+                "out",
+                linspace(-100.0, 100.0, 10),
+                linspace(-9.0, 9.0, 10),
+            )),
     ];
     let fig = Figure {
         title: "degenerate".into(),
@@ -262,17 +303,29 @@ fn bad_input_is_an_error_not_a_panic() {
     assert!(matches!(e, PlotError::InvalidInput { .. }), "{e}");
     assert!(e.to_string().contains("short"), "{e}");
 
-    let band = Figure::default().with_panel(
-        Panel::new("p", "x", "y").with_band(Band::new("b", vec![1.0], vec![], vec![2.0])),
-    );
-    assert!(matches!(render_figure(&band, &stem), Err(PlotError::InvalidInput { .. })));
+    let band = Figure::default().with_panel(Panel::new("p", "x", "y").with_band(Band::new(
+        "b",
+        vec![1.0],
+        vec![],
+        vec![2.0],
+    )));
+    assert!(matches!(
+        render_figure(&band, &stem),
+        Err(PlotError::InvalidInput { .. })
+    ));
 
     let range = Figure::default().with_panel(Panel::new("p", "x", "y").y_range(0.0, f64::NAN));
-    assert!(matches!(render_figure(&range, &stem), Err(PlotError::InvalidInput { .. })));
+    assert!(matches!(
+        render_figure(&range, &stem),
+        Err(PlotError::InvalidInput { .. })
+    ));
 
     for (w, h) in [(0, 600), (800, 10), (100_000, 100_000)] {
         let fig = Figure::new("", 1, w, h);
-        assert!(matches!(render_figure(&fig, &stem), Err(PlotError::InvalidInput { .. })));
+        assert!(matches!(
+            render_figure(&fig, &stem),
+            Err(PlotError::InvalidInput { .. })
+        ));
     }
     let crowded = Figure {
         panels: vec![Panel::new("p", "x (m)", "y (m)"); 64],
@@ -281,12 +334,21 @@ fn bad_input_is_an_error_not_a_panic() {
         height_px: 300,
         ..Figure::default()
     };
-    assert!(matches!(render_figure(&crowded, &stem), Err(PlotError::InvalidInput { .. })));
+    assert!(matches!(
+        render_figure(&crowded, &stem),
+        Err(PlotError::InvalidInput { .. })
+    ));
 
     let h = Histogram::new("h", "x", "n", 0).with_group("a", vec![1.0]);
-    assert!(matches!(render_histogram(&h, &stem), Err(PlotError::InvalidInput { .. })));
+    assert!(matches!(
+        render_histogram(&h, &stem),
+        Err(PlotError::InvalidInput { .. })
+    ));
     let h = Histogram::new("h", "x", "n", 5).range(f64::INFINITY, 1.0);
-    assert!(matches!(render_histogram(&h, &stem), Err(PlotError::InvalidInput { .. })));
+    assert!(matches!(
+        render_histogram(&h, &stem),
+        Err(PlotError::InvalidInput { .. })
+    ));
 
     let e = render_figure(&Figure::default(), Path::new("/")).unwrap_err();
     assert!(matches!(e, PlotError::InvalidInput { .. }), "{e}");
@@ -341,7 +403,10 @@ fn histogram_with_two_groups() {
 
 #[test]
 fn bin_counts_edges() {
-    assert_eq!(bin_counts(&[0.0, 1.0, 2.0, 3.0, 4.0], 4, (0.0, 4.0)), [1, 1, 1, 2]);
+    assert_eq!(
+        bin_counts(&[0.0, 1.0, 2.0, 3.0, 4.0], 4, (0.0, 4.0)),
+        [1, 1, 1, 2]
+    );
     assert_eq!(bin_counts(&[-1.0, 5.0, f64::NAN], 2, (0.0, 4.0)), [0, 0]);
     assert!(bin_counts(&[1.0], 0, (0.0, 1.0)).is_empty());
 }
@@ -371,14 +436,23 @@ fn missing_directory_is_an_error_naming_it_and_leaves_nothing() {
 fn no_temporaries_after_success() {
     let dir = TempDir::new("tmp-clean");
     let fig = Figure::new("t", 2, 800, 400)
-        .with_panel(Panel::new("a", "x (m)", "y (m)").with_series(Series::new("s", vec![0.0, 1.0], vec![0.0, 1.0])))
+        .with_panel(Panel::new("a", "x (m)", "y (m)").with_series(Series::new(
+            "s",
+            vec![0.0, 1.0],
+            vec![0.0, 1.0],
+        )))
         .with_panel(Panel::new("b", "x (m)", "y (m)"));
     for i in 0..3 {
         render_figure(&fig, &dir.path().join(format!("f{i}"))).unwrap();
     }
     let names = dir.names();
     assert_eq!(names.len(), 6);
-    assert!(names.iter().all(|n| !n.contains("tmp") && !n.starts_with('.')), "{names:?}");
+    assert!(
+        names
+            .iter()
+            .all(|n| !n.contains("tmp") && !n.starts_with('.')),
+        "{names:?}"
+    );
 }
 
 #[test]
@@ -387,7 +461,9 @@ fn long_series_svg_stays_small() {
     let n = 100_000;
     let t = linspace(0.0, 500.0, n);
     // Chattering (worst case for dashes), smooth, and noisy.
-    let chatter: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 1.0 } else { -1.0 }).collect();
+    let chatter: Vec<f64> = (0..n)
+        .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+        .collect();
     let smooth: Vec<f64> = t.iter().map(|t| (t / 30.0).sin()).collect();
     let noisy: Vec<f64> = (0..n)
         .map(|i| ((i as f64 * 12.9898).sin() * 43_758.545).fract() * 0.5)
@@ -410,10 +486,86 @@ fn long_series_svg_stays_small() {
 }
 
 #[test]
+fn equal_aspect_draws_a_square_as_a_square() {
+    let dir = TempDir::new("aspect");
+    let sq_x = vec![0.0, 10.0, 10.0, 0.0, 0.0];
+    let sq_y = vec![0.0, 0.0, 10.0, 10.0, 0.0];
+    for (w, h) in [(900, 400), (400, 900)] {
+        let fig = Figure::new("", 1, w, h).with_panel(
+            Panel::new("square", "x (m)", "y (m)")
+                .equal_aspect()
+                .with_series(Series::new("", sq_x.clone(), sq_y.clone()).color(Color::RED)),
+        );
+        let [svg, _] = render_figure(&fig, &dir.path().join(format!("sq{w}"))).unwrap();
+        let s = read_svg(&svg);
+        let line = s
+            .lines()
+            .find(|l| l.starts_with("<polyline") && l.contains("stroke=\"#DC1414\""))
+            .expect("square polyline");
+        let pts = line
+            .split("points=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
+        let xy: Vec<(f64, f64)> = pts
+            .split_whitespace()
+            .map(|p| {
+                let (a, b) = p.split_once(',').unwrap();
+                (a.parse().unwrap(), b.parse().unwrap())
+            })
+            .collect();
+        assert_eq!(xy.len(), 5, "{pts}");
+        let span = |f: fn(&(f64, f64)) -> f64| {
+            let v: Vec<f64> = xy.iter().map(f).collect();
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - v.iter().copied().fold(f64::INFINITY, f64::min)
+        };
+        let (pw, ph) = (span(|p| p.0), span(|p| p.1));
+        assert!(
+            (pw - ph).abs() <= 1.0,
+            "{w}x{h}: square drawn {pw} x {ph} px"
+        );
+    }
+}
+
+#[test]
+fn labels_with_markup_characters_stay_well_formed() {
+    let dir = TempDir::new("escape");
+    let label = "η_d & <ψ> \"quoted\"";
+    let fig = Figure::new("a & b", 1, 600, 400).with_panel(
+        Panel::new("<title>", "ψ (rad)", "r & s (m/s)").with_series(Series::new(
+            label,
+            vec![0.0, 1.0],
+            vec![1.0, 0.0],
+        )),
+    );
+    let [svg, png] = render_figure(&fig, &dir.path().join("esc")).unwrap();
+    let s = read_svg(&svg);
+    assert!(
+        !s.contains("<ψ>") && !s.contains("<title>"),
+        "raw markup leaked"
+    );
+    let texts = svg_texts(&s);
+    for t in ["a & b", "<title>", "ψ (rad)", "r & s (m/s)"] {
+        assert!(texts.iter().any(|x| x == t), "missing {t:?} in {texts:?}");
+    }
+    assert!(
+        texts.iter().any(|x| x.starts_with("η_d & <ψ>")),
+        "{texts:?}"
+    );
+    assert_eq!(png_dims(&png), (600, 400));
+}
+
+#[test]
 fn decimation_keeps_global_extremes() {
     let n = 100_000;
     let x: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
-    let mut y: Vec<f64> = x.iter().map(|t| (t * 3.0).sin() + 0.1 * (t * 97.0).cos()).collect();
+    let mut y: Vec<f64> = x
+        .iter()
+        .map(|t| (t * 3.0).sin() + 0.1 * (t * 97.0).cos())
+        .collect();
     y[12_345] = 42.0; // a lone spike
     y[77_777] = -17.0; // a lone dip
     let pts: Vec<(f64, f64)> = x.iter().copied().zip(y.iter().copied()).collect();
@@ -439,7 +591,11 @@ fn decimation_keeps_global_extremes() {
     let d = decimate(&traj, (-110.0, 110.0), (-70.0, 70.0), 600, 400);
     assert!(d.len() < n / 10, "{}", d.len());
     let ext = |f: fn(&(f64, f64)) -> f64, pts: &[(f64, f64)]| {
-        pts.iter().map(f).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)))
+        pts.iter()
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            })
     };
     assert_eq!(ext(|p| p.0, &d), ext(|p| p.0, &traj));
     assert_eq!(ext(|p| p.1, &d), ext(|p| p.1, &traj));
@@ -454,7 +610,10 @@ fn split_finite_makes_gaps() {
 #[test]
 fn line_style_default_is_solid() {
     assert_eq!(LineStyle::default(), LineStyle::Solid);
-    assert_eq!(Series::new("a", vec![], vec![]).dashed().style, LineStyle::Dashed);
+    assert_eq!(
+        Series::new("a", vec![], vec![]).dashed().style,
+        LineStyle::Dashed
+    );
 }
 
 mod properties {
