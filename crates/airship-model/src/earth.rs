@@ -79,6 +79,18 @@ impl Airship {
         }
     }
 
+    /// The blocks of `M_eta^-1`, `(R M1^-1 R^T, T M2^-1 T^T)`, alone: what a
+    /// law needs when it inverts the dynamics with
+    /// [`Airship::earth_inverse_dynamics`] but also shapes a term by `M_eta^-1`.
+    #[inline]
+    pub fn m_eta_inv_blocks(&self, kin: &Kinematics) -> (Mat3, Mat3) {
+        let (m1_inv, m2_inv) = self.inv_mass_blocks();
+        (
+            Mat3::congruence_diag(&kin.r, m1_inv),
+            Mat3::congruence_diag(&kin.t, m2_inv),
+        )
+    }
+
     /// `N_eta eta_dot = J^-T (C(V) V + D(V) V - M J^-1 J_dot V)`.
     #[inline]
     pub fn n_eta_dot(&self, state: &State, kin: &Kinematics) -> Vec6 {

@@ -24,6 +24,8 @@ pub struct Kinematics {
     pub cp: f64,
     /// `tan(pitch)`.
     pub tp: f64,
+    /// `1 / cos(pitch)`.
+    pub inv_cp: f64,
     /// Body-to-earth rotation `R = Rz(yaw) Ry(pitch) Rx(roll)`.
     pub r: Mat3,
     /// Euler-rate matrix `T`: `[roll, pitch, yaw]_dot = T [p, q, r]`.
@@ -75,6 +77,7 @@ impl Kinematics {
             sp,
             cp,
             tp,
+            inv_cp,
             r,
             t,
             t_inv,
@@ -118,18 +121,20 @@ impl Kinematics {
     pub fn jdot_nu(&self, nu: &Vec6) -> Vec6 {
         let (v, w) = split(nu);
         let top = self.r.mul_vec(w.cross(v));
-        let Kinematics { sr, cr, cp, tp, .. } = *self;
+        let Kinematics {
+            sr, cr, tp, inv_cp, ..
+        } = *self;
         let [p, q, r] = w.0;
         let roll_dot = p + (sr * q + cr * r) * tp;
         let pitch_dot = cr * q - sr * r;
-        let sec2 = 1.0 / (cp * cp);
+        let sec2 = inv_cp * inv_cp;
         // Row by row, d/dt of T's entries, applied to w (T_dot's first column is zero).
         let t01 = cr * roll_dot * tp + sr * pitch_dot * sec2;
         let t02 = -sr * roll_dot * tp + cr * pitch_dot * sec2;
         let t11 = -sr * roll_dot;
         let t12 = -cr * roll_dot;
-        let t21 = (cr * roll_dot + sr * tp * pitch_dot) / cp;
-        let t22 = (-sr * roll_dot + cr * tp * pitch_dot) / cp;
+        let t21 = (cr * roll_dot + sr * tp * pitch_dot) * inv_cp;
+        let t22 = (-sr * roll_dot + cr * tp * pitch_dot) * inv_cp;
         let bottom = Vec3([t01 * q + t02 * r, t11 * q + t12 * r, t21 * q + t22 * r]);
         join(top, bottom)
     }

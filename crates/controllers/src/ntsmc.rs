@@ -1,6 +1,7 @@
 //! The nonsingular terminal sliding mode controller (paper (4)-(5), SPEC 4.1).
 
-use airship_model::{Airship, Kinematics, State, Vec6};
+use airship_model::linalg::join;
+use airship_model::{Airship, Kinematics, State, Vec3, Vec6};
 use serde::{Deserialize, Serialize};
 use sliding_manifolds::{NtsmManifold, norm};
 
@@ -121,26 +122,26 @@ impl Controller for Ntsmc {
     ) -> ControlOutput {
         let (e, e_dot) = tracking_error(state, kin, r);
         let ns = self.manifold.evaluate(&e, &e_dot);
-        let terms = self.nominal.earth_terms(state, kin);
+        let (mi_pos, mi_att) = self.nominal.m_eta_inv_blocks(kin);
         let c = self.manifold.c();
         // k_i = c_i |e_dot_i|^(a/b - 1): Phi = diag(k) M_eta^-1.
         let k: Vec6 = std::array::from_fn(|i| ns.ds_de_dot[i] * self.b_over_a);
-        let ks: Vec6 = std::array::from_fn(|i| k[i] * ns.s[i]);
+        let ks = Vec3::new(k[0] * ns.s[0], k[1] * ns.s[1], k[2] * ns.s[2]);
+        let ks_att = Vec3::new(k[3] * ns.s[3], k[4] * ns.s[4], k[5] * ns.s[5]);
         // M_eta^-1 is symmetric, so h = Phi^T s = M_eta^-1 (k ∘ s).
-        let h = terms.mul_m_eta_inv(&ks);
+        let h = join(mi_pos.mul_vec(ks), mi_att.mul_vec(ks_att));
         let mut phi_f2 = 0.0;
         for i in 0..3 {
-            phi_f2 += k[i] * k[i] * terms.m_eta_inv_pos.row(i).dot(terms.m_eta_inv_pos.row(i));
-            phi_f2 +=
-                k[i + 3] * k[i + 3] * terms.m_eta_inv_att.row(i).dot(terms.m_eta_inv_att.row(i));
+            phi_f2 += k[i] * k[i] * mi_pos.row(i).dot(mi_pos.row(i));
+            phi_f2 += k[i + 3] * k[i + 3] * mi_att.row(i).dot(mi_att.row(i));
         }
         let hh: f64 = h.iter().map(|x| x * x).sum();
         let gain = self.kappa * norm(&ns.s) * phi_f2.sqrt() / (hh + self.eps);
+        // M_eta a_des + N_eta eta_dot + G_eta, without forming M_eta.
         let a_des: Vec6 =
             std::array::from_fn(|i| r.eta_d_ddot[i] - self.b_over_a / c[i] * ns.e_dot_two_minus[i]);
-        let inertial = terms.mul_m_eta(&a_des);
-        let bias = terms.bias();
-        let u = std::array::from_fn(|i| inertial[i] + bias[i] - gain * h[i]);
+        let m_a = self.nominal.earth_inverse_dynamics(state, kin, &a_des);
+        let u = std::array::from_fn(|i| m_a[i] - gain * h[i]);
         ControlOutput {
             u,
             s: ns.s,

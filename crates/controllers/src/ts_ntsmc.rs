@@ -171,7 +171,9 @@ impl Controller for TsNtsmc {
         kin: &Kinematics,
         r: &RefSample,
     ) -> ControlOutput {
-        let z = match self.start {
+        // By reference: the frozen quintic is 720 bytes, and copying it per
+        // call was a measurable memcpy.
+        let z = match &self.start {
             Some((t0, zeta)) => zeta.eval(t_s - t0),
             None => self.initialise(t_s, state, kin, r).eval(0.0),
         };

@@ -105,7 +105,7 @@ pub use error::DisturbanceError;
 pub use gust::{DrydenAxis, GustField, dryden_psd};
 pub use model::{
     BodyAxis, BuiltDisturbance, CustomDisturbance, Disturbance, DisturbanceModel, DisturbanceSet,
-    MAX_GUST_COMPONENTS,
+    MAX_GUST_COMPONENTS, TimeParts,
 };
 pub use seed::sample_rng;
 

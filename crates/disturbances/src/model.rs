@@ -40,6 +40,47 @@ pub trait Disturbance {
     /// The body-frame wrench `[X, Y, Z, K, M, N]` (N, N, N, N·m, N·m, N·m)
     /// at time `t_s` (s) and `state`, with `kin` evaluated at `state.eta`.
     fn wrench(&self, t_s: f64, state: &State, kin: &Kinematics) -> Vec6;
+
+    /// The wrench split into parts that depend on time only, if it can be:
+    /// `wrench(t, state, kin) == parts.apply(kin)`. An integrator that
+    /// evaluates several stages at one time (RK4's two middle stages, a
+    /// step's end and the next step's start) then computes them once. The
+    /// default, `None`, means the wrench depends on the state otherwise.
+    #[inline]
+    fn time_parts(&self, _t_s: f64) -> Option<TimeParts> {
+        None
+    }
+}
+
+/// A disturbance that depends on time only: a body wrench plus a force
+/// fixed in the earth frame, applied at the CG.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TimeParts {
+    /// Body-frame wrench `[X, Y, Z, K, M, N]`, N and N·m.
+    pub body: Vec6,
+    /// Earth-frame (NED) force, N.
+    pub earth_force_n: Vec3,
+}
+
+impl TimeParts {
+    /// The body wrench at the attitude of `kin`: `body + [R^T f; 0]`.
+    #[inline(always)]
+    pub fn apply(&self, kin: &Kinematics) -> Vec6 {
+        let f = kin.r.tr_mul_vec(self.earth_force_n);
+        let mut w = self.body;
+        for i in 0..3 {
+            w[i] += f.0[i];
+        }
+        w
+    }
+
+    #[inline(always)]
+    fn add(&mut self, o: &TimeParts) {
+        for i in 0..6 {
+            self.body[i] += o.body[i];
+        }
+        self.earth_force_n += o.earth_force_n;
+    }
 }
 
 impl<F> Disturbance for F
@@ -438,6 +479,23 @@ impl Disturbance for BuiltDisturbance {
             BuiltDisturbance::DrydenGust(g) => force_only(kin.r.tr_mul_vec(g.force_earth_n(t_s))),
         }
     }
+
+    #[inline]
+    fn time_parts(&self, t_s: f64) -> Option<TimeParts> {
+        let mut p = TimeParts::default();
+        match self {
+            BuiltDisturbance::BodySinusoid {
+                axis,
+                amplitude,
+                omega_rad_s,
+                phase_rad,
+            } => p.body[axis.index()] = amplitude * (omega_rad_s * t_s + phase_rad).cos(),
+            BuiltDisturbance::ConstantBody { wrench } => p.body = *wrench,
+            BuiltDisturbance::ConstantEarthForce { force_n } => p.earth_force_n = *force_n,
+            BuiltDisturbance::DrydenGust(g) => p.earth_force_n = g.force_earth_n(t_s),
+        }
+        Some(p)
+    }
 }
 
 /// A user-supplied disturbance in a [`DisturbanceSet`].
@@ -569,5 +627,22 @@ impl Disturbance for DisturbanceSet {
             }
         }
         w
+    }
+
+    /// `Some` unless a custom member is state-dependent (custom members
+    /// are asked too).
+    #[inline]
+    fn time_parts(&self, t_s: f64) -> Option<TimeParts> {
+        let mut p = TimeParts {
+            body: self.constant_body,
+            earth_force_n: self.constant_earth_n,
+        };
+        for m in &self.members {
+            p.add(&m.time_parts(t_s)?);
+        }
+        for c in &self.custom {
+            p.add(&c.time_parts(t_s)?);
+        }
+        Some(p)
     }
 }

@@ -991,3 +991,47 @@ mod ron_files {
         assert_eq!(back, d);
     }
 }
+
+mod time_parts {
+    use disturbances::{Disturbance, DisturbanceModel, DisturbanceSet};
+    use proptest::prelude::*;
+
+    use super::*;
+
+    proptest! {
+        /// The time-only split reproduces the full wrench of every built-in
+        /// model, so an integrator may cache it per stage time.
+        #[test]
+        fn time_parts_reproduce_the_wrench(
+            t in 0.0..500.0f64,
+            roll in -1.0..1.0f64, pitch in -1.2..1.2f64, yaw in -3.0..3.0f64,
+            f in [-5.0..5.0f64, -5.0..5.0f64, -5.0..5.0f64],
+        ) {
+            let set = DisturbanceSet::from_models(&[
+                DisturbanceModel::paper_lateral(),
+                DisturbanceModel::ConstantBody { wrench: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6] },
+                DisturbanceModel::ConstantEarthForce { force_n: f },
+                gust_model(3),
+            ]).unwrap();
+            let (s, k) = state_at(roll, pitch, yaw);
+            let parts = set.time_parts(t).expect("built-in models are time-only");
+            let a = parts.apply(&k);
+            let b = set.wrench(t, &s, &k);
+            for i in 0..6 {
+                prop_assert!((a[i] - b[i]).abs() <= 1e-12 * (1.0 + b[i].abs()), "{a:?} vs {b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_state_dependent_custom_member_opts_out() {
+        let set = DisturbanceSet::paper().with_custom(|_t: f64, s: &State, _k: &Kinematics| {
+            let mut w = [0.0; 6];
+            w[0] = -0.1 * s.nu[0];
+            w
+        });
+        assert!(set.time_parts(1.0).is_none());
+        assert!(DisturbanceSet::paper().time_parts(1.0).is_some());
+        let _ = Vec3::ZERO;
+    }
+}

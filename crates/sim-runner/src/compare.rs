@@ -76,7 +76,11 @@ pub fn run_one(
         entry.law.specified_time_s(),
         entry.paper_convergence_s,
     );
-    RunResult { record, summary, trace }
+    RunResult {
+        record,
+        summary,
+        trace,
+    }
 }
 
 /// Every controller of the scenario on its single-run plant, one thread
@@ -89,7 +93,14 @@ pub fn run_all(scenario: &Scenario, prepared: &Prepared, record_trace: bool) -> 
             .zip(&prepared.controllers)
             .map(|(entry, law)| {
                 scope.spawn(move || {
-                    run_one(prepared, entry, law, &prepared.plant, &prepared.disturbances, record_trace)
+                    run_one(
+                        prepared,
+                        entry,
+                        law,
+                        &prepared.plant,
+                        &prepared.disturbances,
+                        record_trace,
+                    )
                 })
             })
             .collect();
@@ -129,9 +140,11 @@ pub fn run_and_write(
         let dir = run_dir(out, &r.record.label);
         std::fs::create_dir_all(&dir).map_err(|e| ScenarioError::io(&dir, e))?;
         let path = dir.join("trace.csv");
-        let bytes = trace_csv(r.trace.as_ref().unwrap_or(&Trace::default())).map_err(|e| ScenarioError::Output {
-            path: path.clone(),
-            message: e.to_string(),
+        let bytes = trace_csv(r.trace.as_ref().unwrap_or(&Trace::default())).map_err(|e| {
+            ScenarioError::Output {
+                path: path.clone(),
+                message: e.to_string(),
+            }
         })?;
         write_atomic(&path, &bytes)?;
         files.push(path);

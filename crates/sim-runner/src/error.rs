@@ -229,7 +229,11 @@ impl ScenarioError {
                 ..
             } => ScenarioError::Invalid {
                 // `a/b` is a ratio, not a key: point at `a`.
-                location: location.or_else(|| FieldPath::root().key(&field.replace("a/b", "a")).locate(text)),
+                location: location.or_else(|| {
+                    FieldPath::root()
+                        .key(&field.replace("a/b", "a"))
+                        .locate(text)
+                }),
                 field,
                 value,
                 reason,
@@ -250,9 +254,11 @@ impl ScenarioError {
 /// Converts another crate's validation error into an `Invalid` at `base`.
 pub(crate) fn from_model(base: &FieldPath, e: airship_model::ModelError) -> ScenarioError {
     match e {
-        airship_model::ModelError::InvalidParam { field, value, reason } => {
-            ScenarioError::invalid(base.key(field), value, reason)
-        }
+        airship_model::ModelError::InvalidParam {
+            field,
+            value,
+            reason,
+        } => ScenarioError::invalid(base.key(field), value, reason),
         other => ScenarioError::invalid(base.clone(), "?", other.to_string()),
     }
 }
@@ -261,7 +267,10 @@ pub(crate) fn from_control(base: &FieldPath, e: controllers::ControlError) -> Sc
     use controllers::ControlError;
     match e {
         ControlError::InvalidParam {
-            field, value, reason, ..
+            field,
+            value,
+            reason,
+            ..
         } => ScenarioError::invalid(base.key(field), value, reason),
         ControlError::Manifold { source, .. } => from_manifold(base, source),
         ControlError::Model(m) => from_model(&FieldPath::root().key("airship"), m),
@@ -269,20 +278,32 @@ pub(crate) fn from_control(base: &FieldPath, e: controllers::ControlError) -> Sc
     }
 }
 
-pub(crate) fn from_manifold(base: &FieldPath, e: sliding_manifolds::ManifoldError) -> ScenarioError {
+pub(crate) fn from_manifold(
+    base: &FieldPath,
+    e: sliding_manifolds::ManifoldError,
+) -> ScenarioError {
     use sliding_manifolds::ManifoldError;
     match e {
-        ManifoldError::InvalidParam { field, value, reason } => ScenarioError::invalid(base.key(field), value, reason),
+        ManifoldError::InvalidParam {
+            field,
+            value,
+            reason,
+        } => ScenarioError::invalid(base.key(field), value, reason),
         other => ScenarioError::invalid(base.clone(), "?", other.to_string()),
     }
 }
 
-pub(crate) fn from_disturbance(base: &FieldPath, e: disturbances::DisturbanceError) -> ScenarioError {
+pub(crate) fn from_disturbance(
+    base: &FieldPath,
+    e: disturbances::DisturbanceError,
+) -> ScenarioError {
     use disturbances::DisturbanceError;
     match e {
-        DisturbanceError::InvalidParam { field, value, reason } => {
-            ScenarioError::invalid(base.key(&field), value, reason)
-        }
+        DisturbanceError::InvalidParam {
+            field,
+            value,
+            reason,
+        } => ScenarioError::invalid(base.key(&field), value, reason),
         DisturbanceError::DuplicateParam { field, param } => {
             ScenarioError::invalid(base.key(&field), param, "listed twice")
         }

@@ -37,7 +37,13 @@ fn series(label: &str, x: Vec<f64>, y: Vec<f64>, (color, style): (Color, LineSty
     }
 }
 
-fn panel(title: &str, x_label: &str, y_label: &str, series: Vec<Series>, x_range: Option<(f64, f64)>) -> Panel {
+fn panel(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: Vec<Series>,
+    x_range: Option<(f64, f64)>,
+) -> Panel {
     Panel {
         title: title.to_string(),
         x_label: x_label.to_string(),
@@ -94,7 +100,10 @@ fn time_figure(
 }
 
 /// Writes the five figures of the paper into `out` and returns their paths.
-pub fn paper_figures(out: &Path, runs: &[(&ControllerEntry, &Trace)]) -> Result<Vec<PathBuf>, ScenarioError> {
+pub fn paper_figures(
+    out: &Path,
+    runs: &[(&ControllerEntry, &Trace)],
+) -> Result<Vec<PathBuf>, ScenarioError> {
     let mut files = Vec::new();
     let t_end = runs
         .iter()
@@ -110,7 +119,13 @@ pub fn paper_figures(out: &Path, runs: &[(&ControllerEntry, &Trace)]) -> Result<
         let (x, y) = trace.rows.iter().map(|r| (r.eta[0], r.eta[1])).unzip();
         xy.push(series(entry.display_name(), x, y, style(i)));
     }
-    let mut p = panel("Desired and actual trajectories", "x (m, north)", "y (m, east)", xy, None);
+    let mut p = panel(
+        "Desired and actual trajectories",
+        "x (m, north)",
+        "y (m, east)",
+        xy,
+        None,
+    );
     p.equal_aspect = true;
     let fig = Figure {
         title: "Fig. 3: trajectory in the x-y plane".into(),
@@ -124,15 +139,29 @@ pub fn paper_figures(out: &Path, runs: &[(&ControllerEntry, &Trace)]) -> Result<
     let err_panels = [("e_x", "e_x (m)"), ("e_y", "e_y (m)"), ("e_z", "e_z (m)")];
     for (name, title, t_max) in [
         ("tracking_errors", "Fig. 4: position tracking errors", t_end),
-        ("tracking_errors_70s", "Fig. 5: position tracking errors, 0-70 s", t_end.min(70.0)),
+        (
+            "tracking_errors_70s",
+            "Fig. 5: position tracking errors, 0-70 s",
+            t_end.min(70.0),
+        ),
     ] {
         let fig = time_figure(title, runs, t_max, err_panels, |r, k| r.eta[k] - r.eta_d[k]);
         files.extend(render_figure(&fig, &out.join(name))?);
     }
     // Figs. 6-7: sliding variables.
     for (name, title, first, labels) in [
-        ("sliding_s1_s3", "Fig. 6: sliding variables s1-s3", 0, [("s1", "s1"), ("s2", "s2"), ("s3", "s3")]),
-        ("sliding_s4_s6", "Fig. 7: sliding variables s4-s6", 3, [("s4", "s4"), ("s5", "s5"), ("s6", "s6")]),
+        (
+            "sliding_s1_s3",
+            "Fig. 6: sliding variables s1-s3",
+            0,
+            [("s1", "s1"), ("s2", "s2"), ("s3", "s3")],
+        ),
+        (
+            "sliding_s4_s6",
+            "Fig. 7: sliding variables s4-s6",
+            3,
+            [("s4", "s4"), ("s5", "s5"), ("s6", "s6")],
+        ),
     ] {
         let fig = time_figure(title, runs, t_end, labels, |r, k| r.s[first + k]);
         files.extend(render_figure(&fig, &out.join(name))?);

@@ -37,6 +37,8 @@ pub mod trace;
 pub use compare::{Comparison, RunResult, run_all, run_and_write, run_one};
 pub use error::{FieldPath, ScenarioError};
 pub use reference::{PathReference, ReferenceConfig, Term};
-pub use run::{IntegratorConfig, Metrics, MetricsConfig, Observer, Outcome, RunSummary, SimSettings, simulate};
+pub use run::{
+    IntegratorConfig, Metrics, MetricsConfig, Observer, Outcome, RunSummary, SimSettings, simulate,
+};
 pub use scenario::{ControllerEntry, PlantConfig, Prepared, Scenario};
 pub use trace::{Trace, TraceRecorder, TraceRow};

@@ -3,14 +3,18 @@
 //! Exit codes: 0 success, 2 invalid scenario or arguments (nothing is
 //! written), 1 a failure while writing results.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use sim_runner::{Scenario, ScenarioError, output, run_and_write};
 
 #[derive(Parser)]
-#[command(name = "airship-sim", version, about = "Trajectory-tracking simulations of a 6-DOF robotic airship")]
+#[command(
+    name = "airship-sim",
+    version,
+    about = "Trajectory-tracking simulations of a 6-DOF robotic airship"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -39,7 +43,7 @@ enum Command {
     },
 }
 
-fn load(path: &PathBuf) -> Result<(Scenario, sim_runner::Prepared), ExitCode> {
+fn load(path: &Path) -> Result<(Scenario, sim_runner::Prepared), ExitCode> {
     let scenario = Scenario::load(path).map_err(|e| {
         eprintln!("error: {e}");
         ExitCode::from(2)

@@ -13,7 +13,10 @@ use crate::trace::{TRACE_HEADER, Trace};
 /// folder, flushed to disk, then renamed over `path`. A reader sees the old
 /// file or the new one, never a mix; a failure leaves the old file intact.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ScenarioError> {
-    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let file_name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{file_name}.tmp-{}", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
@@ -168,7 +171,8 @@ pub fn table(runs: &[RunRecord]) -> String {
             r.controller,
             r.outcome,
             fmt_t(r.convergence_time_s),
-            r.paper_convergence_s.map_or("-".into(), |p| format!("{p:.2}")),
+            r.paper_convergence_s
+                .map_or("-".into(), |p| format!("{p:.2}")),
             diff,
             r.specified_time_s.map_or("-".into(), |p| format!("{p:.1}")),
             r.guard_activations,

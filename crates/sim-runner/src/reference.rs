@@ -160,7 +160,14 @@ impl ReferenceConfig {
                 pitch,
                 yaw,
             } => {
-                for (name, terms) in [("x", x), ("y", y), ("z", z), ("roll", roll), ("pitch", pitch), ("yaw", yaw)] {
+                for (name, terms) in [
+                    ("x", x),
+                    ("y", y),
+                    ("z", z),
+                    ("roll", roll),
+                    ("pitch", pitch),
+                    ("yaw", yaw),
+                ] {
                     for (i, t) in terms.iter().enumerate() {
                         t.validate(&path.key(name).index(i))?;
                     }
@@ -187,7 +194,11 @@ impl ReferenceConfig {
                 finite("z0_m", *z0_m)?;
                 finite("z_rate_m_s", *z_rate_m_s)?;
                 if !(radius_m.is_finite() && *radius_m > 0.0) {
-                    return Err(ScenarioError::invalid(path.key("radius_m"), *radius_m, "must be finite and > 0"));
+                    return Err(ScenarioError::invalid(
+                        path.key("radius_m"),
+                        *radius_m,
+                        "must be finite and > 0",
+                    ));
                 }
                 if !(omega_rad_s.is_finite() && *omega_rad_s != 0.0) {
                     return Err(ScenarioError::invalid(

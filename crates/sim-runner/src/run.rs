@@ -5,9 +5,9 @@
 //! or held over a sample period (zero-order hold), or at every stage of an
 //! adaptive Dormand-Prince 5(4) step.
 
-use airship_model::{Airship, Kinematics, Plant, State, Vec6};
+use airship_model::{Airship, Kinematics, ModelError, Plant, State, Vec6};
 use controllers::{ControlOutput, Controller, RefSample, Reference};
-use disturbances::Disturbance;
+use disturbances::{Disturbance, TimeParts};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{FieldPath, ScenarioError};
@@ -46,14 +46,21 @@ impl IntegratorConfig {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(ScenarioError::invalid(path.key(name), v, "must be finite and > 0"))
+                Err(ScenarioError::invalid(
+                    path.key(name),
+                    v,
+                    "must be finite and > 0",
+                ))
             }
         };
         match *self {
             IntegratorConfig::Rk4 => Ok(()),
             IntegratorConfig::ZohRk4 { control_dt_s } => {
                 let n = (control_dt_s / dt_s).round();
-                if control_dt_s.is_finite() && n >= 1.0 && (n * dt_s - control_dt_s).abs() <= 1e-9 * control_dt_s {
+                if control_dt_s.is_finite()
+                    && n >= 1.0
+                    && (n * dt_s - control_dt_s).abs() <= 1e-9 * control_dt_s
+                {
                     Ok(())
                 } else {
                     Err(ScenarioError::invalid(
@@ -74,7 +81,11 @@ impl IntegratorConfig {
                 pos("max_dt_s", max_dt_s)?;
                 pos("min_dt_s", min_dt_s)?;
                 if min_dt_s > max_dt_s {
-                    return Err(ScenarioError::invalid(path.key("min_dt_s"), min_dt_s, "must be <= max_dt_s"));
+                    return Err(ScenarioError::invalid(
+                        path.key("min_dt_s"),
+                        min_dt_s,
+                        "must be <= max_dt_s",
+                    ));
                 }
                 Ok(())
             }
@@ -111,7 +122,7 @@ impl Bounds {
             ("max_speed_m_s", self.max_speed_m_s),
             ("max_rate_rad_s", self.max_rate_rad_s),
         ] {
-            if !(v > 0.0) || v.is_nan() {
+            if v.is_nan() || v <= 0.0 {
                 return Err(ScenarioError::invalid(path.key(name), v, "must be > 0"));
             }
         }
@@ -145,7 +156,11 @@ impl MetricsConfig {
             ("attitude_tol_rad", self.attitude_tol_rad),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(ScenarioError::invalid(path.key(name), v, "must be finite and > 0"));
+                return Err(ScenarioError::invalid(
+                    path.key(name),
+                    v,
+                    "must be finite and > 0",
+                ));
             }
         }
         Ok(())
@@ -245,12 +260,26 @@ pub struct RunSummary {
 /// wrench it produced. `log` marks the samples that belong in a trace.
 pub trait Observer {
     /// One sample.
-    fn sample(&mut self, t_s: f64, x: &State, r: &RefSample, out: &ControlOutput, tau: &Vec6, log: bool);
+    fn sample(
+        &mut self,
+        t_s: f64,
+        x: &State,
+        r: &RefSample,
+        out: &ControlOutput,
+        tau: &Vec6,
+        log: bool,
+    );
 }
 
 impl Observer for () {
     #[inline(always)]
     fn sample(&mut self, _: f64, _: &State, _: &RefSample, _: &ControlOutput, _: &Vec6, _: bool) {}
+}
+
+/// `|e| <= tol`, false for a NaN error (which then counts as out of tolerance).
+#[inline(always)]
+fn within(abs_e: f64, tol: f64) -> bool {
+    abs_e <= tol
 }
 
 /// Running SPEC 7 metrics.
@@ -299,15 +328,27 @@ impl MetricsAcc {
         let mut max_att: f64 = 0.0;
         for i in 0..6 {
             let a = e[i].abs();
-            Self::track(&mut self.m.axis_convergence_s[i], !(a <= self.tol[i]), t);
+            Self::track(
+                &mut self.m.axis_convergence_s[i],
+                !within(a, self.tol[i]),
+                t,
+            );
             if i < 3 {
                 max_pos = max_pos.max(a);
             } else {
                 max_att = max_att.max(a);
             }
         }
-        Self::track(&mut self.m.convergence_time_s, !(max_pos <= self.tol_pos), t);
-        Self::track(&mut self.m.attitude_convergence_s, !(max_att <= self.tol_att), t);
+        Self::track(
+            &mut self.m.convergence_time_s,
+            !within(max_pos, self.tol_pos),
+            t,
+        );
+        Self::track(
+            &mut self.m.attitude_convergence_s,
+            !within(max_att, self.tol_att),
+            t,
+        );
         let e2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
         self.m.final_position_error_m = e2.sqrt();
         self.m.iae += e2.sqrt() * weight_s;
@@ -333,7 +374,11 @@ impl MetricsAcc {
     }
 
     fn finish(mut self, duration_s: f64) -> Metrics {
-        self.m.chattering = if duration_s > 0.0 { self.tv / duration_s } else { 0.0 };
+        self.m.chattering = if duration_s > 0.0 {
+            self.tv / duration_s
+        } else {
+            0.0
+        };
         self.m
     }
 }
@@ -355,11 +400,20 @@ struct Loop<'a, C, R, D> {
 }
 
 impl<C: Controller, R: Reference, D: Disturbance> Loop<'_, C, R, D> {
-    /// Kinematics once, then the law and the plant share it. With `held`,
-    /// the law is not called and that body wrench is applied (ZOH).
+    /// Kinematics once, then the law, the disturbance and the plant share
+    /// it. With `held`, the law is not called and that body wrench is
+    /// applied (ZOH). `parts` is the disturbance's time-only split at `t`,
+    /// when it has one (computed once per distinct stage time).
     #[inline(always)]
-    fn eval(&mut self, t: f64, x: &State, r: &RefSample, held: Option<&Stage>) -> Result<Stage, String> {
-        let kin = Kinematics::new(&x.eta).map_err(|e| e.to_string())?;
+    fn eval(
+        &mut self,
+        t: f64,
+        x: &State,
+        r: &RefSample,
+        held: Option<&Stage>,
+        parts: Option<&TimeParts>,
+    ) -> Result<Stage, ModelError> {
+        let kin = Kinematics::new(&x.eta)?;
         let (out, tau) = match held {
             Some(h) => (h.out, h.tau),
             None => {
@@ -367,7 +421,10 @@ impl<C: Controller, R: Reference, D: Disturbance> Loop<'_, C, R, D> {
                 (out, kin.tau_from_u(&out.u))
             }
         };
-        let d = self.disturbance.wrench(t, x, &kin);
+        let d = match parts {
+            Some(p) => p.apply(&kin),
+            None => self.disturbance.wrench(t, x, &kin),
+        };
         let total: Vec6 = std::array::from_fn(|i| tau[i] + d[i]);
         Ok(Stage {
             xdot: self.plant.derivative(x, &kin, &total),
@@ -385,13 +442,22 @@ fn check_state(x: &State, r: &RefSample, b: &Bounds) -> Option<String> {
         let (name, v) = x.first_non_finite().unwrap_or(("state", sum));
         return Some(format!("state component `{name}` is not finite ({v})"));
     }
-    let ep = ((x.eta[0] - r.eta_d[0]).powi(2) + (x.eta[1] - r.eta_d[1]).powi(2) + (x.eta[2] - r.eta_d[2]).powi(2)).sqrt();
+    let ep = ((x.eta[0] - r.eta_d[0]).powi(2)
+        + (x.eta[1] - r.eta_d[1]).powi(2)
+        + (x.eta[2] - r.eta_d[2]).powi(2))
+    .sqrt();
     if ep > b.max_position_error_m {
-        return Some(format!("position error {ep:.4e} m exceeds bounds.max_position_error_m"));
+        return Some(format!(
+            "position error {ep:.4e} m exceeds bounds.max_position_error_m"
+        ));
     }
     for i in 0..3 {
         if x.nu[i].abs() > b.max_speed_m_s {
-            return Some(format!("body speed {} = {:.4e} m/s exceeds bounds.max_speed_m_s", State::NAMES[6 + i], x.nu[i]));
+            return Some(format!(
+                "body speed {} = {:.4e} m/s exceeds bounds.max_speed_m_s",
+                State::NAMES[6 + i],
+                x.nu[i]
+            ));
         }
         if x.nu[3 + i].abs() > b.max_rate_rad_s {
             return Some(format!(
@@ -454,7 +520,14 @@ pub fn simulate<C: Controller, R: Reference, D: Disturbance, O: Observer>(
             atol,
             max_dt_s,
             min_dt_s,
-        } => dormand_prince(&mut lp, x0, sim, metrics, observer, [rtol, atol, max_dt_s, min_dt_s]),
+        } => dormand_prince(
+            &mut lp,
+            x0,
+            sim,
+            metrics,
+            observer,
+            [rtol, atol, max_dt_s, min_dt_s],
+        ),
     }
 }
 
@@ -472,6 +545,7 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
     let mut acc = MetricsAcc::new(mcfg, 0.0);
     let mut x = x0;
     let mut r = lp.reference.sample(0.0);
+    let mut d_now = lp.disturbance.time_parts(0.0);
     let mut held: Option<Stage> = None;
     let diverged = |t: f64, why: String, acc: MetricsAcc, steps: u64, x: State| RunSummary {
         outcome: Outcome::Diverged { t_s: t, why },
@@ -487,17 +561,25 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
         let t_mid = (k as f64 + 0.5) * dt;
         let t_next = (k + 1) as f64 * dt;
         let continuous = hold_every == 1;
+        let d_mid = lp.disturbance.time_parts(t_mid);
+        let d_next = lp.disturbance.time_parts(t_next);
         let s1 = if continuous || k % hold_every == 0 {
-            lp.eval(t, &x, &r, None)
+            lp.eval(t, &x, &r, None, d_now.as_ref())
         } else {
-            lp.eval(t, &x, &r, held.as_ref())
+            lp.eval(t, &x, &r, held.as_ref(), d_now.as_ref())
         };
         let s1 = match s1 {
             Ok(s) => s,
-            Err(why) => return diverged(t, why, acc, k, x),
+            Err(e) => return diverged(t, e.to_string(), acc, k, x),
         };
         if !s1.out.u.iter().sum::<f64>().is_finite() {
-            return diverged(t, "the control law returned a non-finite u".into(), acc, k, x);
+            return diverged(
+                t,
+                "the control law returned a non-finite u".into(),
+                acc,
+                k,
+                x,
+            );
         }
         let log = sim.log_every > 0 && k % sim.log_every == 0;
         observer.sample(t, &x, &r, &s1.out, &s1.tau, log);
@@ -509,18 +591,22 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
         let hold = if continuous { None } else { held.as_ref() };
         let rm = lp.reference.sample(t_mid);
         let r_next = lp.reference.sample(t_next);
+        // Stages 2-4, each a plain match: no closure, no tuple of stages to
+        // move around (that was a measurable memcpy per step).
         let x2 = x.add_scaled(0.5 * dt, &s1.xdot);
-        let stages = (|| {
-            let s2 = lp.eval(t_mid, &x2, &rm, hold)?;
-            let x3 = x.add_scaled(0.5 * dt, &s2.xdot);
-            let s3 = lp.eval(t_mid, &x3, &rm, hold)?;
-            let x4 = x.add_scaled(dt, &s3.xdot);
-            let s4 = lp.eval(t_next, &x4, &r_next, hold)?;
-            Ok::<_, String>((s2, s3, s4))
-        })();
-        let (s2, s3, s4) = match stages {
+        let s2 = match lp.eval(t_mid, &x2, &rm, hold, d_mid.as_ref()) {
             Ok(s) => s,
-            Err(why) => return diverged(t, why, acc, k, x),
+            Err(e) => return diverged(t, e.to_string(), acc, k, x),
+        };
+        let x3 = x.add_scaled(0.5 * dt, &s2.xdot);
+        let s3 = match lp.eval(t_mid, &x3, &rm, hold, d_mid.as_ref()) {
+            Ok(s) => s,
+            Err(e) => return diverged(t, e.to_string(), acc, k, x),
+        };
+        let x4 = x.add_scaled(dt, &s3.xdot);
+        let s4 = match lp.eval(t_next, &x4, &r_next, hold, d_next.as_ref()) {
+            Ok(s) => s,
+            Err(e) => return diverged(t, e.to_string(), acc, k, x),
         };
         // The control integrals use the RK4 weights of the stages.
         let w = dt / 6.0;
@@ -537,6 +623,7 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
         }
         x = x_next;
         r = r_next;
+        d_now = d_next;
     }
     // The final state counts for convergence (no integral weight).
     let t_end = sim.t_end_s();
@@ -565,9 +652,30 @@ fn dormand_prince<C: Controller, R: Reference, D: Disturbance, O: Observer>(
         [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
         [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-        [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-        [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-        [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+        [
+            19372.0 / 6561.0,
+            -25360.0 / 2187.0,
+            64448.0 / 6561.0,
+            -212.0 / 729.0,
+            0.0,
+            0.0,
+        ],
+        [
+            9017.0 / 3168.0,
+            -355.0 / 33.0,
+            46732.0 / 5247.0,
+            49.0 / 176.0,
+            -5103.0 / 18656.0,
+            0.0,
+        ],
+        [
+            35.0 / 384.0,
+            0.0,
+            500.0 / 1113.0,
+            125.0 / 192.0,
+            -2187.0 / 6784.0,
+            11.0 / 84.0,
+        ],
     ];
     // 5th-order weights are A[6]; the error is (b5 - b4) · k.
     const E: [f64; 7] = [
@@ -596,9 +704,9 @@ fn dormand_prince<C: Controller, R: Reference, D: Disturbance, O: Observer>(
         final_state: x,
     };
     // First-same-as-last: k1 of a step is the last stage of the previous one.
-    let mut k1 = match lp.eval(t, &x, &r, None) {
+    let mut k1 = match lp.eval(t, &x, &r, None, None) {
         Ok(s) => s,
-        Err(why) => return diverged(t, why, acc, 0, x),
+        Err(e) => return diverged(t, e.to_string(), acc, 0, x),
     };
     while t < t_end {
         let on_log = log_dt > 0.0 && t >= log_idx as f64 * log_dt - 1e-9 * log_dt;
@@ -619,10 +727,10 @@ fn dormand_prince<C: Controller, R: Reference, D: Disturbance, O: Observer>(
                 }
             }
             let ts = t + C[s] * h_try;
-            match lp.eval(ts, &xs, &lp.reference.sample(ts), None) {
+            match lp.eval(ts, &xs, &lp.reference.sample(ts), None, None) {
                 Ok(st) => ks[s] = st,
-                Err(why) => {
-                    failed = Some(why);
+                Err(e) => {
+                    failed = Some(e.to_string());
                     break;
                 }
             }
@@ -654,7 +762,11 @@ fn dormand_prince<C: Controller, R: Reference, D: Disturbance, O: Observer>(
             acc.control(&k1.out.u, &k1.tau, h_try);
             acc.m.guard_activations += u64::from(ks.iter().any(|st| st.out.guard_active));
             log_idx += u64::from(on_log);
-            let t_new = if target - (t + h_try) <= 1e-12 * target.max(1.0) { target } else { t + h_try };
+            let t_new = if target - (t + h_try) <= 1e-12 * target.max(1.0) {
+                target
+            } else {
+                t + h_try
+            };
             let r_new = lp.reference.sample(t_new);
             if let Some(why) = check_state(&x5, &r_new, &sim.bounds) {
                 return diverged(t_new, why, acc, steps + 1, x);
@@ -668,7 +780,8 @@ fn dormand_prince<C: Controller, R: Reference, D: Disturbance, O: Observer>(
         } else {
             h = h_try * (0.9 * err.powf(-0.25)).clamp(0.1, 0.5);
             if !h.is_finite() || h < min_dt {
-                let why = failed.unwrap_or_else(|| format!("step size fell below min_dt_s = {min_dt} s"));
+                let why =
+                    failed.unwrap_or_else(|| format!("step size fell below min_dt_s = {min_dt} s"));
                 return diverged(t, why, acc, steps, x);
             }
         }

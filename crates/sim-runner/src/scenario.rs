@@ -14,7 +14,6 @@ use crate::error::{FieldPath, ScenarioError, from_control, from_disturbance, fro
 use crate::reference::{PathReference, ReferenceConfig};
 use crate::run::{Bounds, IntegratorConfig, MetricsConfig, SimSettings};
 
-
 /// Position and attitude, angles by name.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -176,15 +175,25 @@ pub struct SimConfig {
 /// Whole multiple of `dt` within rounding, or an error naming `field`.
 fn whole_steps(path: FieldPath, value: f64, dt: f64) -> Result<u64, ScenarioError> {
     let n = (value / dt).round();
-    if value.is_finite() && value > 0.0 && n >= 1.0 && ((n * dt - value).abs() <= 1e-9 * value) && n < 1e15 {
+    if value.is_finite()
+        && value > 0.0
+        && n >= 1.0
+        && ((n * dt - value).abs() <= 1e-9 * value)
+        && n < 1e15
+    {
         Ok(n as u64)
     } else {
-        Err(ScenarioError::invalid(path, value, format!("must be > 0 and a whole multiple of dt_s = {dt}")))
+        Err(ScenarioError::invalid(
+            path,
+            value,
+            format!("must be > 0 and a whole multiple of dt_s = {dt}"),
+        ))
     }
 }
 
-const RON_EXTENSIONS: ron::extensions::Extensions = ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES
-    .union(ron::extensions::Extensions::IMPLICIT_SOME);
+const RON_EXTENSIONS: ron::extensions::Extensions =
+    ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES
+        .union(ron::extensions::Extensions::IMPLICIT_SOME);
 
 impl Scenario {
     /// Reads, parses and validates a scenario file. Every error names the
@@ -224,12 +233,17 @@ impl Scenario {
     pub fn prepare(&self) -> Result<Prepared, ScenarioError> {
         let root = FieldPath::root();
         if self.name.trim().is_empty() {
-            return Err(ScenarioError::invalid(root.key("name"), "\"\"", "must not be empty"));
+            return Err(ScenarioError::invalid(
+                root.key("name"),
+                "\"\"",
+                "must not be empty",
+            ));
         }
-        let nominal = Airship::new(self.airship).map_err(|e| from_model(&root.key("airship"), e))?;
-        self.dispersion
-            .validate()
-            .map_err(|e| from_disturbance(&root.key("dispersion"), strip_prefix(e, "Dispersion.")))?;
+        let nominal =
+            Airship::new(self.airship).map_err(|e| from_model(&root.key("airship"), e))?;
+        self.dispersion.validate().map_err(|e| {
+            from_disturbance(&root.key("dispersion"), strip_prefix(e, "Dispersion."))
+        })?;
         let plant_params = self.plant_params()?;
         let plant = Airship::new(plant_params).map_err(|e| from_model(&root.key("plant"), e))?;
         let x0 = self.initial.state();
@@ -249,7 +263,11 @@ impl Scenario {
                     "velocity.q_rad_s",
                     "velocity.r_rad_s",
                 ];
-                return Err(ScenarioError::invalid(root.key("initial").key(FIELDS[i]), v, "must be finite"));
+                return Err(ScenarioError::invalid(
+                    root.key("initial").key(FIELDS[i]),
+                    v,
+                    "must be finite",
+                ));
             }
         }
         if let Err(e) = airship_model::Kinematics::new(&x0.eta) {
@@ -270,14 +288,20 @@ impl Scenario {
         let sim = self.sim_settings()?;
         self.metrics.validate(&root.key("metrics"))?;
         if self.controllers.is_empty() {
-            return Err(ScenarioError::invalid(root.key("controllers"), "[]", "needs at least one controller"));
+            return Err(ScenarioError::invalid(
+                root.key("controllers"),
+                "[]",
+                "needs at least one controller",
+            ));
         }
         let mut controllers = Vec::with_capacity(self.controllers.len());
         for (i, c) in self.controllers.iter().enumerate() {
             let path = root.key("controllers").index(i);
             let label_ok = !c.label.is_empty()
                 && c.label.len() <= 64
-                && c.label.chars().all(|ch| ch.is_ascii_alphanumeric() || "-_.".contains(ch))
+                && c.label
+                    .chars()
+                    .all(|ch| ch.is_ascii_alphanumeric() || "-_.".contains(ch))
                 && !c.label.starts_with('.');
             if !label_ok {
                 return Err(ScenarioError::invalid(
@@ -287,14 +311,25 @@ impl Scenario {
                 ));
             }
             if self.controllers[..i].iter().any(|o| o.label == c.label) {
-                return Err(ScenarioError::invalid(path.key("label"), format!("{:?}", c.label), "is used twice"));
+                return Err(ScenarioError::invalid(
+                    path.key("label"),
+                    format!("{:?}", c.label),
+                    "is used twice",
+                ));
             }
-            if let Some(t) = c.paper_convergence_s {
-                if !(t.is_finite() && t > 0.0) {
-                    return Err(ScenarioError::invalid(path.key("paper_convergence_s"), t, "must be finite and > 0"));
-                }
+            if let Some(t) = c.paper_convergence_s
+                && !(t.is_finite() && t > 0.0)
+            {
+                return Err(ScenarioError::invalid(
+                    path.key("paper_convergence_s"),
+                    t,
+                    "must be finite and > 0",
+                ));
             }
-            let built = c.law.build(nominal).map_err(|e| from_control(&path.key("law"), e))?;
+            let built = c
+                .law
+                .build(nominal)
+                .map_err(|e| from_control(&path.key("law"), e))?;
             controllers.push(built);
         }
         Ok(Prepared {
@@ -318,7 +353,11 @@ impl Scenario {
                 let mut p = Perturbation::identity();
                 for (id, f) in map {
                     if !(f.is_finite() && *f > 0.0) {
-                        return Err(ScenarioError::invalid(root.key(id.name()), f, "factor must be finite and > 0"));
+                        return Err(ScenarioError::invalid(
+                            root.key(id.name()),
+                            f,
+                            "factor must be finite and > 0",
+                        ));
                     }
                     p.set(*id, *f);
                 }
@@ -336,7 +375,11 @@ impl Scenario {
         let path = FieldPath::root().key("sim");
         let s = &self.sim;
         if !(s.dt_s.is_finite() && s.dt_s > 0.0) {
-            return Err(ScenarioError::invalid(path.key("dt_s"), s.dt_s, "must be finite and > 0"));
+            return Err(ScenarioError::invalid(
+                path.key("dt_s"),
+                s.dt_s,
+                "must be finite and > 0",
+            ));
         }
         let n_steps = whole_steps(path.key("t_end_s"), s.t_end_s, s.dt_s)?;
         let log_every = if s.log_interval_s == 0.0 {
@@ -359,7 +402,11 @@ impl Scenario {
 fn strip_prefix(e: disturbances::DisturbanceError, prefix: &str) -> disturbances::DisturbanceError {
     use disturbances::DisturbanceError;
     match e {
-        DisturbanceError::InvalidParam { field, value, reason } => DisturbanceError::InvalidParam {
+        DisturbanceError::InvalidParam {
+            field,
+            value,
+            reason,
+        } => DisturbanceError::InvalidParam {
             field: field.strip_prefix(prefix).unwrap_or(&field).to_string(),
             value,
             reason,
@@ -412,7 +459,8 @@ impl Scenario {
         };
         Scenario {
             name: "paper".into(),
-            description: "NTSMC vs TS-NTSMC (t_s = 20 s, 30 s), nominal plant, lateral disturbance".into(),
+            description: "NTSMC vs TS-NTSMC (t_s = 20 s, 30 s), nominal plant, lateral disturbance"
+                .into(),
             airship: AirshipParams::paper(),
             plant: PlantConfig::Nominal,
             initial: InitialState {

@@ -36,13 +36,11 @@ impl TraceRow {
         let e = self.e();
         let mut out = [0.0; 37];
         out[0] = self.t_s;
-        for i in 0..6 {
-            out[1 + i] = self.eta[i];
-            out[7 + i] = self.eta_d[i];
-            out[13 + i] = e[i];
-            out[19 + i] = self.s[i];
-            out[25 + i] = self.u[i];
-            out[31 + i] = self.tau[i];
+        for (k, block) in [self.eta, self.eta_d, e, self.s, self.u, self.tau]
+            .iter()
+            .enumerate()
+        {
+            out[1 + 6 * k..7 + 6 * k].copy_from_slice(block);
         }
         out
     }
@@ -50,9 +48,9 @@ impl TraceRow {
 
 /// The CSV header of `trace.csv`, matching [`TraceRow::fields`].
 pub const TRACE_HEADER: [&str; 37] = [
-    "t_s", "x", "y", "z", "roll", "pitch", "yaw", "x_d", "y_d", "z_d", "roll_d", "pitch_d", "yaw_d", "e_x", "e_y",
-    "e_z", "e_roll", "e_pitch", "e_yaw", "s1", "s2", "s3", "s4", "s5", "s6", "u1", "u2", "u3", "u4", "u5", "u6",
-    "tau1", "tau2", "tau3", "tau4", "tau5", "tau6",
+    "t_s", "x", "y", "z", "roll", "pitch", "yaw", "x_d", "y_d", "z_d", "roll_d", "pitch_d",
+    "yaw_d", "e_x", "e_y", "e_z", "e_roll", "e_pitch", "e_yaw", "s1", "s2", "s3", "s4", "s5", "s6",
+    "u1", "u2", "u3", "u4", "u5", "u6", "tau1", "tau2", "tau3", "tau4", "tau5", "tau6",
 ];
 
 /// A run's logged rows, in time order.
@@ -87,7 +85,15 @@ impl TraceRecorder {
 
 impl Observer for TraceRecorder {
     #[inline]
-    fn sample(&mut self, t_s: f64, x: &State, r: &RefSample, out: &ControlOutput, tau: &Vec6, log: bool) {
+    fn sample(
+        &mut self,
+        t_s: f64,
+        x: &State,
+        r: &RefSample,
+        out: &ControlOutput,
+        tau: &Vec6,
+        log: bool,
+    ) {
         for i in 0..6 {
             self.sum_u[i] += out.u[i];
             self.sum_tau[i] += tau[i];

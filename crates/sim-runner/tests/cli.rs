@@ -15,7 +15,10 @@ fn airship_sim(args: &[&str]) -> Output {
 }
 
 fn paper_scenario() -> String {
-    crate::root().join("scenarios/paper.ron").display().to_string()
+    crate::root()
+        .join("scenarios/paper.ron")
+        .display()
+        .to_string()
 }
 
 /// SPEC 8: the numbers of the paper, from the files a user gets.
@@ -24,11 +27,19 @@ fn run_reproduces_the_paper_and_writes_its_files() {
     let out = crate::temp_dir("paper");
     let o = airship_sim(&["run", &paper_scenario(), "--out", out.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     // The printed table compares with the paper.
-    assert!(stdout.contains("NTSMC") && stdout.contains("338.12"), "{stdout}");
+    assert!(
+        stdout.contains("NTSMC") && stdout.contains("338.12"),
+        "{stdout}"
+    );
 
-    let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["scenario"], "paper");
     let runs = summary["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 3);
@@ -57,19 +68,29 @@ fn run_reproduces_the_paper_and_writes_its_files() {
         let t = r["convergence_time_s"].as_f64().unwrap();
         assert!(t <= t_s + 0.05, "{label}: converged at {t} s");
         // ... and not trivially early: SPEC 8 says shortly before t_s.
-        assert!(t >= t_s - 1.0, "{label}: converged at {t} s, long before t_s");
+        assert!(
+            t >= t_s - 1.0,
+            "{label}: converged at {t} s, long before t_s"
+        );
         assert_eq!(r["steps"], 400_000);
     }
     // NTSMC: within 5 % of the paper's 338.12 s with the recorded kappa.
     let t = by_label("ntsmc")["convergence_time_s"].as_f64().unwrap();
-    assert!((t - 338.12).abs() <= 0.05 * 338.12, "NTSMC converged at {t} s");
+    assert!(
+        (t - 338.12).abs() <= 0.05 * 338.12,
+        "NTSMC converged at {t} s"
+    );
 
     // trace.csv: the documented header, one row per 0.05 s.
     for label in ["ntsmc", "ts-ntsmc-20", "ts-ntsmc-30"] {
         let text = std::fs::read_to_string(out.join(label).join("trace.csv")).unwrap();
         let mut lines = text.lines();
         let header = lines.next().unwrap();
-        assert!(header.starts_with("t_s,x,y,z,roll,pitch,yaw,x_d,y_d,z_d,roll_d,pitch_d,yaw_d,e_x,e_y,e_z,"));
+        assert!(
+            header.starts_with(
+                "t_s,x,y,z,roll,pitch,yaw,x_d,y_d,z_d,roll_d,pitch_d,yaw_d,e_x,e_y,e_z,"
+            )
+        );
         assert!(header.ends_with("s6,u1,u2,u3,u4,u5,u6,tau1,tau2,tau3,tau4,tau5,tau6"));
         let rows: Vec<&str> = lines.collect();
         assert_eq!(rows.len(), 8000, "{label}");
@@ -77,14 +98,29 @@ fn run_reproduces_the_paper_and_writes_its_files() {
         let first: Vec<f64> = rows[0].split(',').map(|v| v.parse().unwrap()).collect();
         assert_eq!(&first[..7], &[0.0, 50.0, -50.0, 10.0, 0.01, 0.01, 0.01]);
     }
-    for fig in ["trajectory_xy", "tracking_errors", "tracking_errors_70s", "sliding_s1_s3", "sliding_s4_s6"] {
+    for fig in [
+        "trajectory_xy",
+        "tracking_errors",
+        "tracking_errors_70s",
+        "sliding_s1_s3",
+        "sliding_s4_s6",
+    ] {
         for ext in ["svg", "png"] {
             let p = out.join(format!("{fig}.{ext}"));
-            assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{}", p.display());
+            assert!(
+                std::fs::metadata(&p)
+                    .map(|m| m.len() > 1000)
+                    .unwrap_or(false),
+                "{}",
+                p.display()
+            );
         }
     }
     // No temporary files are left behind.
-    let leftovers: Vec<_> = walk(&out).into_iter().filter(|p| p.to_string_lossy().contains(".tmp")).collect();
+    let leftovers: Vec<_> = walk(&out)
+        .into_iter()
+        .filter(|p| p.to_string_lossy().contains(".tmp"))
+        .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
 
@@ -107,7 +143,12 @@ fn check_accepts_every_shipped_scenario() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "ron") {
             let o = airship_sim(&["check", p.to_str().unwrap()]);
-            assert!(o.status.success(), "{}: {}", p.display(), String::from_utf8_lossy(&o.stderr));
+            assert!(
+                o.status.success(),
+                "{}: {}",
+                p.display(),
+                String::from_utf8_lossy(&o.stderr)
+            );
             assert!(String::from_utf8_lossy(&o.stdout).contains("ok"));
         }
     }
@@ -115,7 +156,12 @@ fn check_accepts_every_shipped_scenario() {
 
 /// A bad file: exit code 2, a message with the file position and the field,
 /// no panic, nothing written to the output folder.
-fn assert_rejected(name: &str, edit: impl Fn(&str) -> String, expect: &[&str], line: Option<usize>) {
+fn assert_rejected(
+    name: &str,
+    edit: impl Fn(&str) -> String,
+    expect: &[&str],
+    line: Option<usize>,
+) {
     let dir = crate::temp_dir(&format!("bad-{name}"));
     let text = std::fs::read_to_string(crate::root().join("scenarios/paper.ron")).unwrap();
     let bad = edit(&text);
@@ -124,19 +170,30 @@ fn assert_rejected(name: &str, edit: impl Fn(&str) -> String, expect: &[&str], l
     std::fs::write(&file, &bad).unwrap();
     let out = dir.join("out");
     for args in [
-        vec!["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        vec![
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
         vec!["check", file.to_str().unwrap()],
     ] {
         let o = airship_sim(&args);
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{name}: {stderr}");
         assert!(!stderr.contains("panicked"), "{name}: {stderr}");
-        assert!(stderr.contains(&format!("{name}.ron:")), "{name}: no file position in: {stderr}");
+        assert!(
+            stderr.contains(&format!("{name}.ron:")),
+            "{name}: no file position in: {stderr}"
+        );
         for e in expect {
             assert!(stderr.contains(e), "{name}: `{e}` not in: {stderr}");
         }
         if let Some(l) = line {
-            assert!(stderr.contains(&format!("{name}.ron:{l}:")), "{name}: expected line {l} in: {stderr}");
+            assert!(
+                stderr.contains(&format!("{name}.ron:{l}:")),
+                "{name}: expected line {l} in: {stderr}"
+            );
         }
     }
     assert!(!out.exists(), "{name}: the output folder was created");
@@ -191,7 +248,12 @@ fn bad_scenarios_are_rejected_with_position_and_field() {
         &["airship.m_v_kg"],
         Some(line_of(&text, "m_v_kg: 7.5")),
     );
-    assert_rejected("syntax", |t| t.replace("kappa: 2.7876)", "kappa: 2.7876"), &[], None);
+    assert_rejected(
+        "syntax",
+        |t| t.replace("kappa: 2.7876)", "kappa: 2.7876"),
+        &[],
+        None,
+    );
     assert_rejected(
         "nan_lambda",
         |t| t.replacen("lambda2: (0.001,", "lambda2: (NaN,", 1),
@@ -210,7 +272,13 @@ fn a_failed_run_keeps_earlier_results() {
     let good = dir.join("short.ron");
     std::fs::write(&good, &text).unwrap();
     let out = dir.join("out");
-    let o = airship_sim(&["run", good.to_str().unwrap(), "--out", out.to_str().unwrap(), "--no-plots"]);
+    let o = airship_sim(&[
+        "run",
+        good.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-plots",
+    ]);
     assert!(o.status.success());
     let before = std::fs::read(out.join("summary.json")).unwrap();
     let bad = dir.join("bad.ron");

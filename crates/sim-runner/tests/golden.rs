@@ -16,7 +16,15 @@ struct AtSteps {
 }
 
 impl Observer for AtSteps {
-    fn sample(&mut self, _t: f64, x: &State, _r: &RefSample, out: &ControlOutput, _tau: &[f64; 6], _log: bool) {
+    fn sample(
+        &mut self,
+        _t: f64,
+        x: &State,
+        _r: &RefSample,
+        out: &ControlOutput,
+        _tau: &[f64; 6],
+        _log: bool,
+    ) {
         if self.steps.contains(&self.k) {
             self.got.push((*x, *out));
         }
@@ -25,13 +33,21 @@ impl Observer for AtSteps {
 }
 
 fn check_against(file: &str, controller: usize) {
-    let text = std::fs::read_to_string(crate::root().join("crates/sim-runner/tests/golden").join(file)).unwrap();
+    let text = std::fs::read_to_string(
+        crate::root()
+            .join("crates/sim-runner/tests/golden")
+            .join(file),
+    )
+    .unwrap();
     let golden: Value = serde_json::from_str(&text).unwrap();
     let samples = golden["samples"].as_array().unwrap();
     let mut scenario = Scenario::paper();
     scenario.sim.t_end_s = 20.001;
     let p = scenario.prepare().unwrap();
-    let steps: Vec<u64> = samples.iter().map(|s| (s["t_s"].as_f64().unwrap() * 1000.0).round() as u64).collect();
+    let steps: Vec<u64> = samples
+        .iter()
+        .map(|s| (s["t_s"].as_f64().unwrap() * 1000.0).round() as u64)
+        .collect();
     let mut obs = AtSteps {
         steps,
         k: 0,
@@ -58,14 +74,39 @@ fn check_against(file: &str, controller: usize) {
     let vec6 = |v: &Value| -> [f64; 6] { std::array::from_fn(|i| v[i].as_f64().unwrap()) };
     for (s, (x, out)) in samples.iter().zip(&obs.got) {
         let t = s["t_s"].as_f64().unwrap();
-        let (eta, nu, sv, u) = (vec6(&s["eta"]), vec6(&s["nu"]), vec6(&s["s"]), vec6(&s["u"]));
+        let (eta, nu, sv, u) = (
+            vec6(&s["eta"]),
+            vec6(&s["nu"]),
+            vec6(&s["s"]),
+            vec6(&s["u"]),
+        );
         for i in 0..6 {
             // 1e-9 m (or rad): rounding differences only; a wrong term of
             // M_eta^-1 moves eta by millimetres (see the reference README).
-            assert!((x.eta[i] - eta[i]).abs() <= 1e-9 * eta[i].abs().max(1.0), "t={t} eta[{i}]: {} vs {}", x.eta[i], eta[i]);
-            assert!((x.nu[i] - nu[i]).abs() <= 1e-9 * nu[i].abs().max(1.0), "t={t} nu[{i}]: {} vs {}", x.nu[i], nu[i]);
-            assert!((out.s[i] - sv[i]).abs() <= 1e-9 * sv[i].abs().max(1e-3), "t={t} s[{i}]: {} vs {}", out.s[i], sv[i]);
-            assert!((out.u[i] - u[i]).abs() <= 1e-6 * u[i].abs().max(1.0), "t={t} u[{i}]: {} vs {}", out.u[i], u[i]);
+            assert!(
+                (x.eta[i] - eta[i]).abs() <= 1e-9 * eta[i].abs().max(1.0),
+                "t={t} eta[{i}]: {} vs {}",
+                x.eta[i],
+                eta[i]
+            );
+            assert!(
+                (x.nu[i] - nu[i]).abs() <= 1e-9 * nu[i].abs().max(1.0),
+                "t={t} nu[{i}]: {} vs {}",
+                x.nu[i],
+                nu[i]
+            );
+            assert!(
+                (out.s[i] - sv[i]).abs() <= 1e-9 * sv[i].abs().max(1e-3),
+                "t={t} s[{i}]: {} vs {}",
+                out.s[i],
+                sv[i]
+            );
+            assert!(
+                (out.u[i] - u[i]).abs() <= 1e-6 * u[i].abs().max(1.0),
+                "t={t} u[{i}]: {} vs {}",
+                out.u[i],
+                u[i]
+            );
         }
     }
 }

@@ -60,10 +60,10 @@ fn zero_order_hold_and_dormand_prince_also_converge_by_t_s() {
         s.sim.log_interval_s = 0.5;
         s.controllers.truncate(2);
         s.controllers.remove(0);
-        if let IntegratorConfig::DormandPrince { .. } = integrator {
-            if let ControllerConfig::TsNtsmc(p) = &mut s.controllers[0].law {
-                p.delta = 1e-3;
-            }
+        if let IntegratorConfig::DormandPrince { .. } = integrator
+            && let ControllerConfig::TsNtsmc(p) = &mut s.controllers[0].law
+        {
+            p.delta = 1e-3;
         }
         let p = s.prepare().unwrap();
         let r = &run_all(&s, &p, true)[0];
@@ -73,19 +73,29 @@ fn zero_order_hold_and_dormand_prince_also_converge_by_t_s() {
         let rows = &r.trace.as_ref().unwrap().rows;
         // Log rows land on the log grid whatever the integrator.
         assert_eq!(rows.len(), 44, "{integrator:?}");
-        assert!((rows[10].t_s - 5.0).abs() < 1e-9, "{integrator:?}: {}", rows[10].t_s);
+        assert!(
+            (rows[10].t_s - 5.0).abs() < 1e-9,
+            "{integrator:?}: {}",
+            rows[10].t_s
+        );
     }
 }
 
 #[test]
 fn a_slow_sampled_ts_ntsmc_diverges_as_an_outcome() {
     let mut s = short_paper(5.0);
-    s.sim.integrator = IntegratorConfig::ZohRk4 { control_dt_s: 0.002 };
+    s.sim.integrator = IntegratorConfig::ZohRk4 {
+        control_dt_s: 0.002,
+    };
     s.controllers.truncate(2);
     s.controllers.remove(0);
     let p = s.prepare().unwrap();
     let r = &run_all(&s, &p, false)[0];
-    assert!(matches!(r.summary.outcome, Outcome::Diverged { .. }), "{:?}", r.summary.outcome);
+    assert!(
+        matches!(r.summary.outcome, Outcome::Diverged { .. }),
+        "{:?}",
+        r.summary.outcome
+    );
 }
 
 #[test]
@@ -107,10 +117,19 @@ fn dormand_prince_agrees_with_rk4_on_a_smooth_law() {
     };
     let p = s.prepare().unwrap();
     let r = &run_all(&s, &p, false)[0];
-    assert!(r.summary.steps < 30_000 / 4, "adaptive steps: {}", r.summary.steps);
+    assert!(
+        r.summary.steps < 30_000 / 4,
+        "adaptive steps: {}",
+        r.summary.steps
+    );
     let dp = r.summary.final_state;
     for i in 0..6 {
-        assert!((rk.eta[i] - dp.eta[i]).abs() < 1e-6, "eta[{i}]: {} vs {}", rk.eta[i], dp.eta[i]);
+        assert!(
+            (rk.eta[i] - dp.eta[i]).abs() < 1e-6,
+            "eta[{i}]: {} vs {}",
+            rk.eta[i],
+            dp.eta[i]
+        );
     }
 }
 
@@ -119,7 +138,9 @@ fn a_divergence_is_an_outcome_with_a_reason() {
     // A linear SMC with a huge gain on an airship whose model is badly
     // wrong spins up until a bound trips: reported, not a panic.
     let mut s = short_paper(50.0);
-    s.plant = sim_runner::PlantConfig::Factors([(airship_model::ParamId::IX, 0.05)].into_iter().collect());
+    s.plant = sim_runner::PlantConfig::Factors(
+        [(airship_model::ParamId::IX, 0.05)].into_iter().collect(),
+    );
     s.sim.dt_s = 0.01;
     s.sim.log_interval_s = 0.1;
     s.controllers = vec![sim_runner::ControllerEntry {
@@ -137,7 +158,9 @@ fn a_divergence_is_an_outcome_with_a_reason() {
             assert_eq!(r.record.outcome, "diverged");
             assert!(r.summary.final_state.first_non_finite().is_none());
         }
-        other => panic!("expected a divergence at dt = 0.01 s (RK4 unstable above 1.4e-3 s), got {other:?}"),
+        other => panic!(
+            "expected a divergence at dt = 0.01 s (RK4 unstable above 1.4e-3 s), got {other:?}"
+        ),
     }
 }
 
@@ -210,6 +233,9 @@ fn convergence_time_is_checked_at_every_step_not_only_logged_ones() {
         .filter(|r| (0..3).any(|i| (r.eta[i] - r.eta_d[i]).abs() > 0.01))
         .map(|r| r.t_s)
         .fold(f64::NAN, f64::max);
-    assert!((t_c - (last_bad + 0.001)).abs() < 1e-9, "{t_c} vs {last_bad}");
+    assert!(
+        (t_c - (last_bad + 0.001)).abs() < 1e-9,
+        "{t_c} vs {last_bad}"
+    );
     let _ = State::default();
 }

@@ -23,11 +23,20 @@ fn scenarios_round_trip_through_ron() {
 #[test]
 fn field_paths_locate_lines() {
     let text = "(\n  name: \"x\",\n  controllers: [\n    (label: \"a\", law: Ntsmc(kappa: 1.0)),\n    (label: \"b\",\n     law: TsNtsmc(\n       t_s: 0.0)),\n  ],\n)";
-    let p = FieldPath::root().key("controllers").index(1).key("law").key("t_s");
+    let p = FieldPath::root()
+        .key("controllers")
+        .index(1)
+        .key("law")
+        .key("t_s");
     assert_eq!(p.to_string(), "controllers[1].law.t_s");
     assert_eq!(p.locate(text), Some((7, 8)));
     let k = FieldPath::root().key("controllers[0].law.kappa");
     assert_eq!(k.locate(text), Some((4, 29)));
     // A key only in a comment is not found there.
-    assert_eq!(FieldPath::root().key("sim").locate("// sim: 1\n(name: \"x\")"), None);
+    assert_eq!(
+        FieldPath::root()
+            .key("sim")
+            .locate("// sim: 1\n(name: \"x\")"),
+        None
+    );
 }

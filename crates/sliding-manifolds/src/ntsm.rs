@@ -49,7 +49,8 @@ impl NtsmManifold {
     /// The manifold value `s_i = e_i + c_i sign(e_dot_i)|e_dot_i|^(a/b)`.
     #[inline]
     pub fn s(&self, e: &Vec6, e_dot: &Vec6) -> Vec6 {
-        std::array::from_fn(|i| e[i] + self.c[i] * self.power.pow(e_dot[i]))
+        let [pow, _, _] = self.power.powers6(e_dot);
+        std::array::from_fn(|i| e[i] + self.c[i] * pow[i])
     }
 
     /// The diagonal of `∂s/∂e_dot`, `(a/b) c_i |e_dot_i|^(a/b-1)`: `Phi` of
@@ -58,7 +59,8 @@ impl NtsmManifold {
     #[inline]
     pub fn ds_de_dot(&self, e_dot: &Vec6) -> Vec6 {
         let p = self.power.ratio();
-        std::array::from_fn(|i| p * self.c[i] * self.power.pow_minus_one(e_dot[i]))
+        let [_, m, _] = self.power.powers6(e_dot);
+        std::array::from_fn(|i| p * self.c[i] * m[i])
     }
 
     /// `s`, `∂s/∂e_dot` and `e_dot^(2-a/b)` together, one root per axis:
@@ -66,18 +68,12 @@ impl NtsmManifold {
     #[inline]
     pub fn evaluate(&self, e: &Vec6, e_dot: &Vec6) -> NtsmSample {
         let p = self.power.ratio();
-        let mut out = NtsmSample {
-            s: [0.0; 6],
-            ds_de_dot: [0.0; 6],
-            e_dot_two_minus: [0.0; 6],
-        };
-        for (i, (&ei, &di)) in e.iter().zip(e_dot).enumerate() {
-            let pw = self.power.powers(di);
-            out.s[i] = ei + self.c[i] * pw.pow;
-            out.ds_de_dot[i] = p * self.c[i] * pw.pow_minus_one;
-            out.e_dot_two_minus[i] = pw.pow_two_minus;
+        let [pow, m, two_minus] = self.power.powers6(e_dot);
+        NtsmSample {
+            s: std::array::from_fn(|i| e[i] + self.c[i] * pow[i]),
+            ds_de_dot: std::array::from_fn(|i| p * self.c[i] * m[i]),
+            e_dot_two_minus: two_minus,
         }
-        out
     }
 
     /// The gains `c_i`.

@@ -1,6 +1,6 @@
 //! Signed fractional powers with the odd-root reading of SPEC 1.
 
-use crate::ManifoldError;
+use crate::{ManifoldError, Vec6};
 
 /// `sign(x) |x|^p`, with `sign(0) = 0` so the result is 0 at 0 for every `p`.
 ///
@@ -37,7 +37,7 @@ pub struct Powers {
 ///
 /// When `a/b` reduces to denominator 3 (the paper's 5/3 is the only such
 /// ratio in `(1, 2)`), every power comes from one cube root (see
-/// [`FractionalPower::uses_cbrt`]), about 4x faster than `powf`; otherwise
+/// [`FractionalPower::uses_cbrt`]), about 3x faster than `powf`; otherwise
 /// `powf` is used.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FractionalPower {
@@ -62,37 +62,57 @@ const INF_BITS: u64 = 0x7ff0_0000_0000_0000;
 /// relative error, 3.4 %.
 const INV_CBRT_MAGIC: u64 = 0x553e_f0d8_44d0_13aa;
 
-/// `(|x|^(2/3), |x|^(1/3))` without `cbrt` or division.
+/// Whether [`fast_parts`] handles `|x|` (bits `bits`): zero or normal.
+#[inline(always)]
+fn fast_ok(bits: u64) -> bool {
+    bits == 0 || bits.wrapping_sub(MIN_NORMAL_BITS) < INF_BITS - MIN_NORMAL_BITS
+}
+
+/// `(a^(2/3), a^(1/3))` for `a = |x|` zero or normal, without `cbrt` or
+/// division.
 ///
-/// For a normal `|x|` it refines a bit-level guess of `w = |x|^(-1/3)` with
-/// two steps of `w <- w (1 - r)^(-1/3)`, `r = 1 - |x| w³`, the binomial series
-/// cut after `r³` (each step takes the error `e` to about `0.14 (3e)⁴`:
-/// 3.4 % -> 2e-5 -> 1e-18), then `|x|^(2/3) = |x| w` and `|x|^(1/3) = |x| w²`.
-/// Relative error against libm's `cbrt` below `3·2^-52` (tested); about
-/// 2.5 ns against libm's 11 ns, with no division. Zero, subnormals,
-/// infinities and NaN go to libm.
+/// It refines a bit-level guess of `w = a^(-1/3)` with two steps of
+/// `w <- w (1 - r)^(-1/3)`, `r = 1 - a w³`, the binomial series cut after
+/// `r³` (each step takes the error `e` to about `0.14 (3e)⁴`:
+/// 3.4 % -> 2e-5 -> 1e-18), then `a^(2/3) = a w` and `a^(1/3) = a w²`
+/// (`a = 0` refines `w` for 1 instead and gives exact zeros). Relative error
+/// against libm's `cbrt` below `3·2^-52` (tested); about 3.5 ns per value
+/// in the six-wide loop against about 11 ns for libm's `cbrt` or `powf`,
+/// with no division and no branch.
+#[inline(always)]
+fn fast_parts(a: f64) -> (f64, f64) {
+    let seed = if a == 0.0 { 1.0 } else { a };
+    let mut w = f64::from_bits(INV_CBRT_MAGIC - seed.to_bits() / 3);
+    for _ in 0..2 {
+        let r = 1.0 - seed * (w * w * w);
+        w += w * (r * (1.0 / 3.0 + r * (2.0 / 9.0 + r * (14.0 / 81.0))));
+    }
+    let a23 = a * w;
+    (a23, a23 * w)
+}
+
+/// `(|x|^(2/3), |x|^(1/3))`: [`fast_parts`], or libm for subnormals,
+/// infinities and NaN.
 #[inline(always)]
 fn cube_root_parts(x: f64) -> (f64, f64) {
     let a = x.abs();
-    let bits = a.to_bits();
-    if bits.wrapping_sub(MIN_NORMAL_BITS) < INF_BITS - MIN_NORMAL_BITS {
-        let mut w = f64::from_bits(INV_CBRT_MAGIC - bits / 3);
-        for _ in 0..2 {
-            let r = 1.0 - a * (w * w * w);
-            w += w * (r * (1.0 / 3.0 + r * (2.0 / 9.0 + r * (14.0 / 81.0))));
-        }
-        let a23 = a * w;
-        (a23, a23 * w)
+    if fast_ok(a.to_bits()) {
+        fast_parts(a)
     } else {
         cube_root_parts_libm(a)
     }
 }
 
 #[cold]
+#[inline(never)]
 fn cube_root_parts_libm(a: f64) -> (f64, f64) {
     let r = a.cbrt();
     (r * r, r)
 }
+
+/// Six signed powers at once, as three vectors `[pow, pow_minus_one,
+/// pow_two_minus]`: see [`FractionalPower::powers`].
+pub(crate) type Powers6 = [Vec6; 3];
 
 fn gcd(mut x: u32, mut y: u32) -> u32 {
     while y != 0 {
@@ -222,5 +242,30 @@ impl FractionalPower {
                 pow_two_minus: if x == 0.0 { x } else { x / m },
             }
         }
+    }
+
+    /// [`FractionalPower::powers`] of six values. The cube-root path checks
+    /// once that all six are zero or normal and then runs without branches
+    /// (about twice as fast as six scalar calls); unused outputs are
+    /// optimised away after inlining.
+    #[inline(always)]
+    pub(crate) fn powers6(&self, x: &Vec6) -> Powers6 {
+        let mut out = [[0.0; 6]; 3];
+        if self.cbrt_path && x.iter().fold(true, |ok, v| ok & fast_ok(v.abs().to_bits())) {
+            for (i, &xi) in x.iter().enumerate() {
+                let (a23, a13) = fast_parts(xi.abs());
+                out[0][i] = xi * a23;
+                out[1][i] = a23;
+                out[2][i] = a13.copysign(xi);
+            }
+        } else {
+            for (i, &xi) in x.iter().enumerate() {
+                let p = self.powers(xi);
+                out[0][i] = p.pow;
+                out[1][i] = p.pow_minus_one;
+                out[2][i] = p.pow_two_minus;
+            }
+        }
+        out
     }
 }

@@ -304,6 +304,45 @@ mod ntsm {
         }
     }
 
+    proptest! {
+        /// The six-wide path (taken when every rate is zero or normal) and
+        /// the per-axis fallback (a subnormal, infinite or NaN rate) both
+        /// agree with the scalar powers, axis by axis.
+        #[test]
+        fn vector_paths_match_scalar_powers(
+            m in manifold(),
+            e in vec6(100.0),
+            mut e_dot in vec6(20.0),
+            i in 0usize..6,
+            special in prop::sample::select(vec![
+                0.0, -0.0, 1.0, f64::from_bits(1), -f64::MIN_POSITIVE / 7.0, f64::INFINITY, f64::NAN,
+            ]),
+        ) {
+            e_dot[i] = special;
+            let pw = m.power();
+            let all = m.evaluate(&e, &e_dot);
+            let (s, d) = (m.s(&e, &e_dot), m.ds_de_dot(&e_dot));
+            for j in 0..6 {
+                let p = pw.powers(e_dot[j]);
+                let want_s = e[j] + m.c()[j] * p.pow;
+                let want_d = pw.ratio() * m.c()[j] * p.pow_minus_one;
+                for (got, want) in [
+                    (s[j], want_s),
+                    (all.s[j], want_s),
+                    (d[j], want_d),
+                    (all.ds_de_dot[j], want_d),
+                    (all.e_dot_two_minus[j], p.pow_two_minus),
+                ] {
+                    prop_assert!(got == want || (got.is_nan() && want.is_nan()), "axis {}: {} vs {}", j, got, want);
+                }
+            }
+            if special == 0.0 {
+                prop_assert_eq!(s[i], e[i]);
+                prop_assert_eq!(d[i], 0.0);
+            }
+        }
+    }
+
     #[test]
     fn paper_gains_and_params_round_trip() {
         let p = NtsmParams::paper();
