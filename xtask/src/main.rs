@@ -3,9 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use clap::{Parser, Subcommand};
 use controllers::ControllerConfig;
+use montecarlo::{BatchConfig, Progress, Shard};
 use sim_runner::{Scenario, output, run_and_write, run_one};
 
 #[derive(Parser)]
@@ -41,6 +42,39 @@ enum Task {
         #[arg(long, default_value_t = 0.5)]
         tol_s: f64,
     },
+    /// Monte Carlo batch over the scenario's parameter dispersion (SPEC 5):
+    /// every controller on each perturbed airship. Resumable: rerun the same
+    /// command after an interruption.
+    Montecarlo {
+        /// The scenario.
+        #[arg(long, default_value = "scenarios/paper.ron")]
+        scenario: PathBuf,
+        /// Samples of the whole batch (all shards).
+        #[arg(long, default_value_t = 256)]
+        samples: u64,
+        /// Master seed: sample k depends only on (seed, k).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Run only the samples k with k % K == I (merge the shards with `merge`).
+        #[arg(long, value_name = "I/K")]
+        shard: Option<String>,
+        /// Output folder.
+        #[arg(long, default_value = "target/montecarlo")]
+        out: PathBuf,
+    },
+    /// Combine the folders of shards 0/K .. K-1/K of one batch into the files
+    /// the unsharded batch writes.
+    Merge {
+        /// The shard folders, in any order.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 fn workspace_root() -> PathBuf {
@@ -59,7 +93,64 @@ fn main() -> Result<()> {
             bracket,
             tol_s,
         } => kappa(&scenario, target_s, [bracket[0], bracket[1]], tol_s),
+        Task::Montecarlo {
+            scenario,
+            samples,
+            seed,
+            jobs,
+            shard,
+            out,
+        } => {
+            let shard = shard.map(|s| s.parse::<Shard>()).transpose()?;
+            let cfg = BatchConfig {
+                samples,
+                seed,
+                jobs,
+                shard,
+                out,
+                progress: Progress::Auto,
+                stop_after: None,
+            };
+            montecarlo(&scenario, &cfg)
+        }
+        Task::Merge { dirs, out } => merge(&dirs, &out),
     }
+}
+
+/// Peak resident memory of this process, from `/proc/self/status` (Linux).
+fn peak_rss() -> Option<String> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(format!("{:.1} MB", kb / 1024.0))
+}
+
+fn montecarlo(scenario_file: &Path, cfg: &BatchConfig) -> Result<()> {
+    // The engine's messages name the file, shard or sample; print them alone.
+    let r = montecarlo::run_batch_file(scenario_file, cfg).map_err(|e| anyhow!("{e}"))?;
+    let summary = r.summary.context("the batch is incomplete")?;
+    print!("{}", montecarlo::table(&summary));
+    println!(
+        "{} samples ({} computed, {} from the journal) in {:.1} s wall: {:.2} samples/s computed; peak RSS {}",
+        r.samples_in_shard,
+        r.computed,
+        r.reused,
+        r.wall_s,
+        r.computed as f64 / r.wall_s.max(1e-9),
+        peak_rss().unwrap_or_else(|| "unknown".into())
+    );
+    println!(
+        "samples.csv, summary.json and figures in {}",
+        r.dir.display()
+    );
+    Ok(())
+}
+
+fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
+    let m = montecarlo::merge(dirs, out, Progress::Auto).map_err(|e| anyhow!("{e}"))?;
+    print!("{}", montecarlo::table(&m.summary));
+    println!("{} files in {}", m.files.len(), m.dir.display());
+    Ok(())
 }
 
 fn paper(scenario_file: &Path, out: &Path) -> Result<()> {
@@ -77,7 +168,12 @@ fn paper(scenario_file: &Path, out: &Path) -> Result<()> {
     Ok(())
 }
 
-fn kappa(scenario_file: &Path, target_s: f64, [mut lo, mut hi]: [f64; 2], tol_s: f64) -> Result<()> {
+fn kappa(
+    scenario_file: &Path,
+    target_s: f64,
+    [mut lo, mut hi]: [f64; 2],
+    tol_s: f64,
+) -> Result<()> {
     let mut scenario = Scenario::load(scenario_file)?;
     let index = scenario
         .controllers
@@ -98,14 +194,19 @@ fn kappa(scenario_file: &Path, target_s: f64, [mut lo, mut hi]: [f64; 2], tol_s:
             false,
         );
         let t = r.summary.metrics.convergence_time_s;
-        println!("kappa = {kappa:.6}: convergence {}", t.map_or("never".into(), |t| format!("{t:.3} s")));
+        println!(
+            "kappa = {kappa:.6}: convergence {}",
+            t.map_or("never".into(), |t| format!("{t:.3} s"))
+        );
         Ok(t)
     };
     // A larger kappa converges sooner: t(lo) > target > t(hi).
     let t_lo = time_at(lo)?.unwrap_or(f64::INFINITY);
     let t_hi = time_at(hi)?.unwrap_or(f64::INFINITY);
     if !(t_lo > target_s && t_hi < target_s) {
-        bail!("the bracket [{lo}, {hi}] gives {t_lo} s and {t_hi} s, which do not straddle {target_s} s");
+        bail!(
+            "the bracket [{lo}, {hi}] gives {t_lo} s and {t_hi} s, which do not straddle {target_s} s"
+        );
     }
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);

@@ -1,0 +1,435 @@
+//! Running, resuming and merging batches.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use sim_runner::Scenario;
+use sim_runner::output::write_atomic;
+
+use crate::figures::write_figures;
+use crate::journal::{
+    JournalWriter, Manifest, journal_dir, read_journal, read_manifest, samples_path, write_journal,
+    write_manifest,
+};
+use crate::progress::Reporter;
+use crate::report::{Summary, samples_csv, summary};
+use crate::sample::{SampleRecord, run_sample};
+use crate::{BatchConfig, MonteCarloError, Progress, Shard};
+
+/// What [`run_batch`] did.
+#[derive(Clone, Debug)]
+pub struct BatchReport {
+    /// The output folder.
+    pub dir: PathBuf,
+    /// The shard run (`None`: the whole batch).
+    pub shard: Option<Shard>,
+    /// Samples this folder is to hold (the shard's share of the batch).
+    pub samples_in_shard: u64,
+    /// Samples found already in the journal.
+    pub reused: u64,
+    /// Samples computed by this call.
+    pub computed: u64,
+    /// Whether every sample of the shard is now in the journal (and the
+    /// final files were written).
+    pub complete: bool,
+    /// Wall-clock time of this call, s (never written to a file).
+    pub wall_s: f64,
+    /// `summary.json`'s content, when complete.
+    pub summary: Option<Summary>,
+    /// Files written, when complete.
+    pub files: Vec<PathBuf>,
+}
+
+/// What [`merge`] did.
+#[derive(Clone, Debug)]
+pub struct MergeReport {
+    /// The output folder.
+    pub dir: PathBuf,
+    /// `summary.json`'s content.
+    pub summary: Summary,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Loads `scenario_file` and runs the batch ([`run_batch`]).
+pub fn run_batch_file(
+    scenario_file: &Path,
+    cfg: &BatchConfig,
+) -> Result<BatchReport, MonteCarloError> {
+    cfg.validate()?;
+    let scenario = Scenario::load(scenario_file).map_err(|source| MonteCarloError::Scenario {
+        path: scenario_file.to_path_buf(),
+        source: Box::new(source),
+    })?;
+    run_batch(&scenario, &scenario_file.display().to_string(), cfg)
+}
+
+fn scenario_error(file: &str) -> impl FnOnce(sim_runner::ScenarioError) -> MonteCarloError + '_ {
+    move |source| MonteCarloError::Scenario {
+        path: PathBuf::from(file),
+        source: Box::new(source),
+    }
+}
+
+/// Runs (or resumes) a batch of `scenario` into `cfg.out`; `scenario_file`
+/// is recorded in the outputs.
+///
+/// Refuses a folder that holds another batch. Computes only the samples
+/// missing from the journal, appending each as it finishes; when the shard
+/// is complete, writes `samples.csv`, `summary.json` and the figures from
+/// the journal.
+pub fn run_batch(
+    scenario: &Scenario,
+    scenario_file: &str,
+    cfg: &BatchConfig,
+) -> Result<BatchReport, MonteCarloError> {
+    let start = Instant::now();
+    cfg.validate()?;
+    let prepared = scenario.prepare().map_err(scenario_error(scenario_file))?;
+    let shard = cfg.shard.unwrap_or(Shard::WHOLE);
+    let manifest = Manifest::new(
+        &scenario.name,
+        scenario_file,
+        scenario.to_ron(),
+        cfg.seed,
+        cfg.samples,
+        cfg.shard.filter(|s| *s != Shard::WHOLE),
+    );
+    let out = &cfg.out;
+    let jdir = journal_dir(out);
+    std::fs::create_dir_all(&jdir).map_err(|e| MonteCarloError::io(&jdir, e))?;
+    match read_manifest(out)? {
+        Some(existing) => {
+            let d = existing.differences(&manifest);
+            if !d.is_empty() {
+                return Err(MonteCarloError::BatchMismatch {
+                    dir: out.clone(),
+                    differences: d.join("; "),
+                });
+            }
+            if existing != manifest {
+                write_manifest(out, &manifest)?;
+            }
+        }
+        None => {
+            let journal = samples_path(out);
+            if journal.exists() {
+                return Err(MonteCarloError::Journal {
+                    path: journal,
+                    line: None,
+                    message:
+                        "a journal without journal/manifest.json: not a batch this engine wrote"
+                            .into(),
+                });
+            }
+            write_manifest(out, &manifest)?;
+        }
+    }
+    let scan = read_journal(out, cfg.samples, shard, |_| {})?;
+    let missing: Vec<u64> = shard
+        .samples(cfg.samples)
+        .filter(|k| !scan.done.contains(k))
+        .collect();
+    let reused = scan.done.len() as u64;
+    let limit = cfg.stop_after.unwrap_or(usize::MAX);
+    let to_run = missing.len().min(limit) as u64;
+    let writer = Mutex::new(JournalWriter::open(out, scan.valid_len)?);
+    let what = match cfg.shard {
+        Some(s) => format!("montecarlo {s}"),
+        None => "montecarlo".to_string(),
+    };
+    let reporter = Reporter::new(cfg.progress, to_run, reused, &what);
+    let started = AtomicUsize::new(0);
+    let computed = AtomicU64::new(0);
+    let stop = AtomicBool::new(false);
+    let failure: Mutex<Option<MonteCarloError>> = Mutex::new(None);
+    let fail = |e: MonteCarloError| {
+        stop.store(true, Ordering::SeqCst);
+        let mut f = failure.lock().unwrap_or_else(|p| p.into_inner());
+        f.get_or_insert(e);
+    };
+    let jobs = cfg
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .thread_name(|i| format!("montecarlo-{i}"))
+        .build()
+        .map_err(|e| {
+            MonteCarloError::invalid(
+                "--jobs",
+                jobs,
+                format!("cannot start the worker threads: {e}"),
+            )
+        })?;
+    pool.install(|| {
+        missing.par_iter().with_max_len(1).for_each(|&k| {
+            if stop.load(Ordering::SeqCst) || started.fetch_add(1, Ordering::SeqCst) >= limit {
+                return;
+            }
+            match run_sample(scenario, &prepared, cfg.seed, k) {
+                Ok(rec) => {
+                    let appended = writer
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .append(&rec);
+                    match appended {
+                        Ok(()) => {
+                            computed.fetch_add(1, Ordering::SeqCst);
+                            reporter.inc(&what);
+                        }
+                        Err(e) => fail(e),
+                    }
+                }
+                Err(e) => fail(e),
+            }
+        });
+    });
+    reporter.finish();
+    drop(writer);
+    if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e);
+    }
+    let computed = computed.into_inner();
+    let samples_in_shard = shard.len(cfg.samples);
+    let complete = reused + computed == samples_in_shard;
+    let (summary, files) = if complete {
+        let mut records = Vec::with_capacity(samples_in_shard as usize);
+        read_journal(out, cfg.samples, shard, |r| records.push(r))?;
+        let (s, f) = write_outputs(out, &manifest, &mut records)?;
+        (Some(s), f)
+    } else {
+        (None, Vec::new())
+    };
+    Ok(BatchReport {
+        dir: out.clone(),
+        shard: cfg.shard,
+        samples_in_shard,
+        reused,
+        computed,
+        complete,
+        wall_s: start.elapsed().as_secs_f64(),
+        summary,
+        files,
+    })
+}
+
+/// Writes `samples.csv`, `summary.json` and the figures of `records` (any
+/// order; sorted here) into `dir`. The scenario is rebuilt from the
+/// manifest, so a merge and a run write the same bytes.
+fn write_outputs(
+    dir: &Path,
+    manifest: &Manifest,
+    records: &mut [SampleRecord],
+) -> Result<(Summary, Vec<PathBuf>), MonteCarloError> {
+    records.sort_by_key(|r| r.sample);
+    let scenario = Scenario::from_ron(&manifest.scenario_ron, Path::new(&manifest.scenario_file))
+        .map_err(scenario_error(&manifest.scenario_file))?;
+    let prepared = scenario
+        .prepare()
+        .map_err(scenario_error(&manifest.scenario_file))?;
+    let mut files = Vec::new();
+    let path = dir.join("samples.csv");
+    let bytes = samples_csv(&scenario, manifest.seed, records)
+        .map_err(|e| MonteCarloError::output(&path, e))?;
+    write_atomic(&path, &bytes).map_err(|e| MonteCarloError::output(&path, e))?;
+    files.push(path);
+    let s = summary(manifest, &scenario, &prepared, manifest.shard, records);
+    let path = dir.join("summary.json");
+    let mut json = serde_json::to_vec_pretty(&s).map_err(|e| MonteCarloError::output(&path, e))?;
+    json.push(b'\n');
+    write_atomic(&path, &json).map_err(|e| MonteCarloError::output(&path, e))?;
+    files.push(path);
+    files.extend(write_figures(dir, &scenario, &prepared, &s, records)?);
+    Ok((s, files))
+}
+
+/// Lists up to 10 sample indices, then how many more.
+fn list_samples(v: &[u64]) -> String {
+    let mut s: Vec<String> = v.iter().take(10).map(u64::to_string).collect();
+    if v.len() > 10 {
+        s.push(format!("and {} more", v.len() - 10));
+    }
+    s.join(", ")
+}
+
+/// Combines the folders of shards `0/K .. K-1/K` of one batch into `out`:
+/// exactly the `samples.csv`, `summary.json` and figures the unsharded
+/// batch writes, plus a journal (sorted by sample) and a whole-batch
+/// manifest, so `out` is itself a complete batch folder.
+///
+/// Refuses, naming the shard or folder at fault: folders that are not
+/// batches, shards of different scenarios, seeds, sample counts or shard
+/// counts, a shard given twice, a missing shard, an incomplete shard, and an
+/// `out` that is one of the inputs or holds another batch.
+pub fn merge(
+    dirs: &[PathBuf],
+    out: &Path,
+    progress: Progress,
+) -> Result<MergeReport, MonteCarloError> {
+    if dirs.is_empty() {
+        return Err(MonteCarloError::merge("no shard folders given", None));
+    }
+    let same_dir = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    let mut manifests = Vec::with_capacity(dirs.len());
+    for d in dirs {
+        if same_dir(d, out) {
+            return Err(MonteCarloError::merge(
+                format!(
+                    "--out {} is one of the shard folders; merge into another folder",
+                    out.display()
+                ),
+                None,
+            ));
+        }
+        let m = read_manifest(d)?.ok_or_else(|| {
+            MonteCarloError::merge(
+                format!(
+                    "{} is not a Monte Carlo batch folder (it has no journal/manifest.json)",
+                    d.display()
+                ),
+                None,
+            )
+        })?;
+        manifests.push(m);
+    }
+    let (d0, m0) = (&dirs[0], &manifests[0]);
+    let k0 = m0.shard_or_whole().count;
+    for (d, m) in dirs.iter().zip(&manifests).skip(1) {
+        let sh = m.shard_or_whole();
+        let what = |field: &str, a: String, b: String| {
+            MonteCarloError::merge(
+                format!(
+                    "{} (shard {sh}) has {field} {a}, but {} (shard {}) has {field} {b}: shards of different batches",
+                    d.display(),
+                    d0.display(),
+                    m0.shard_or_whole()
+                ),
+                Some((sh.index, sh.count)),
+            )
+        };
+        if m.scenario_hash != m0.scenario_hash {
+            return Err(what(
+                "scenario",
+                format!("{:?} ({})", m.scenario, m.scenario_hash),
+                format!("{:?} ({})", m0.scenario, m0.scenario_hash),
+            ));
+        }
+        if m.seed != m0.seed {
+            return Err(what("seed", m.seed.to_string(), m0.seed.to_string()));
+        }
+        if m.samples != m0.samples {
+            return Err(what(
+                "samples",
+                m.samples.to_string(),
+                m0.samples.to_string(),
+            ));
+        }
+        if m.envelope_intervals != m0.envelope_intervals {
+            return Err(what(
+                "envelope intervals",
+                m.envelope_intervals.to_string(),
+                m0.envelope_intervals.to_string(),
+            ));
+        }
+        if sh.count != k0 {
+            return Err(what("shard count", sh.count.to_string(), k0.to_string()));
+        }
+    }
+    let mut by_index: BTreeMap<u64, usize> = BTreeMap::new();
+    for (i, m) in manifests.iter().enumerate() {
+        let sh = m.shard_or_whole();
+        if let Some(&first) = by_index.get(&sh.index) {
+            return Err(MonteCarloError::merge(
+                format!(
+                    "shard {sh} is given twice: {} and {}",
+                    dirs[first].display(),
+                    dirs[i].display()
+                ),
+                Some((sh.index, sh.count)),
+            ));
+        }
+        by_index.insert(sh.index, i);
+    }
+    let missing: Vec<String> = (0..k0)
+        .filter(|i| !by_index.contains_key(i))
+        .map(|i| format!("{i}/{k0}"))
+        .collect();
+    match missing.len() {
+        0 => {}
+        1 => {
+            let i = (0..k0).find(|i| !by_index.contains_key(i)).unwrap_or(0);
+            return Err(MonteCarloError::merge(
+                format!("shard {} is missing", missing[0]),
+                Some((i, k0)),
+            ));
+        }
+        _ => {
+            return Err(MonteCarloError::merge(
+                format!("shards {} are missing", missing.join(", ")),
+                None,
+            ));
+        }
+    }
+    let samples = m0.samples;
+    let mut records: Vec<SampleRecord> = Vec::with_capacity(samples as usize);
+    for (&index, &i) in &by_index {
+        let sh = Shard { index, count: k0 };
+        let scan = read_journal(&dirs[i], samples, sh, |r| records.push(r))?;
+        let lacking: Vec<u64> = sh
+            .samples(samples)
+            .filter(|k| !scan.done.contains(k))
+            .collect();
+        if !lacking.is_empty() {
+            return Err(MonteCarloError::merge(
+                format!(
+                    "shard {sh} ({}) lacks samples {}: it is incomplete; rerun it with the same arguments to finish it",
+                    dirs[i].display(),
+                    list_samples(&lacking)
+                ),
+                Some((index, k0)),
+            ));
+        }
+    }
+    // The whole batch's manifest, as an unsharded run writes it.
+    let shard0 = &manifests[by_index[&0]];
+    let manifest = Manifest {
+        shard: None,
+        ..shard0.clone()
+    };
+    let jdir = journal_dir(out);
+    std::fs::create_dir_all(&jdir).map_err(|e| MonteCarloError::io(&jdir, e))?;
+    if let Some(existing) = read_manifest(out)? {
+        let d = existing.differences(&manifest);
+        if !d.is_empty() {
+            return Err(MonteCarloError::BatchMismatch {
+                dir: out.to_path_buf(),
+                differences: d.join("; "),
+            });
+        }
+    }
+    if progress != Progress::Off {
+        eprintln!(
+            "merge: {} shards, {} samples into {}",
+            dirs.len(),
+            records.len(),
+            out.display()
+        );
+    }
+    records.sort_by_key(|r| r.sample);
+    write_manifest(out, &manifest)?;
+    write_journal(out, &records)?;
+    let (summary, files) = write_outputs(out, &manifest, &mut records)?;
+    Ok(MergeReport {
+        dir: out.to_path_buf(),
+        summary,
+        files,
+    })
+}

@@ -1,0 +1,130 @@
+//! The crate's one error type.
+
+use std::path::PathBuf;
+
+/// Everything that can stop a batch or a merge. A diverged sample is not an
+/// error: it is a [`sim_runner::Outcome`] counted in the summary.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MonteCarloError {
+    /// A command-line style argument is out of range (`--shard 3/2`,
+    /// `--samples 0`, `--jobs 0`).
+    #[error("{arg} {value}: {reason}")]
+    InvalidArgument {
+        /// The argument, as written on the command line (`--shard`).
+        arg: &'static str,
+        /// The value given.
+        value: String,
+        /// What was expected.
+        reason: String,
+    },
+    /// The scenario file could not be read, parsed or validated (the
+    /// message names the file, and the line, column and field).
+    #[error("{source}")]
+    Scenario {
+        /// The scenario file.
+        path: PathBuf,
+        /// What sim-runner said (it names the field, line and column).
+        #[source]
+        source: Box<sim_runner::ScenarioError>,
+    },
+    /// A sample's plant or disturbances could not be built.
+    #[error("sample {sample}: {message}")]
+    Sample {
+        /// The sample index.
+        sample: u64,
+        /// What went wrong.
+        message: String,
+    },
+    /// Reading or writing a file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A journal or manifest is not what this engine writes.
+    #[error("{}{}: {message}", path.display(), line.map_or(String::new(), |l| format!(":{l}")))]
+    Journal {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line, when one line is at fault.
+        line: Option<usize>,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// The output folder holds another batch: different scenario, seed,
+    /// sample count or shard.
+    #[error(
+        "{} already holds a different batch ({differences}); use another --out or delete the folder",
+        dir.display()
+    )]
+    BatchMismatch {
+        /// The output folder.
+        dir: PathBuf,
+        /// What differs, e.g. `seed: 1 in the folder, 2 asked`.
+        differences: String,
+    },
+    /// Shards cannot be merged.
+    #[error("cannot merge: {message}")]
+    Merge {
+        /// What is wrong, naming the shard (`shard 2/4 is missing`).
+        message: String,
+        /// The shard concerned, `(index, count)`, if one is.
+        shard: Option<(u64, u64)>,
+    },
+    /// Writing an output file failed.
+    #[error("{}: {message}", path.display())]
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// Rendering a figure failed.
+    #[error("figure {}: {source}", path.display())]
+    Plot {
+        /// The figure's stem (`DIR/error_envelope`).
+        path: PathBuf,
+        /// What plots said.
+        #[source]
+        source: plots::PlotError,
+    },
+}
+
+impl MonteCarloError {
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        MonteCarloError::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
+    pub(crate) fn invalid(
+        arg: &'static str,
+        value: impl ToString,
+        reason: impl Into<String>,
+    ) -> Self {
+        MonteCarloError::InvalidArgument {
+            arg,
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+
+    pub(crate) fn merge(message: impl Into<String>, shard: Option<(u64, u64)>) -> Self {
+        MonteCarloError::Merge {
+            message: message.into(),
+            shard,
+        }
+    }
+
+    pub(crate) fn output(path: impl Into<PathBuf>, e: impl ToString) -> Self {
+        MonteCarloError::Output {
+            path: path.into(),
+            message: e.to_string(),
+        }
+    }
+}

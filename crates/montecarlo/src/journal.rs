@@ -1,0 +1,297 @@
+//! The durable record of a batch: `journal/manifest.json` (what the batch
+//! is) and `journal/samples.jsonl` (one line per finished sample).
+
+use std::collections::BTreeSet;
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use sim_runner::output::write_atomic;
+
+use crate::sample::{ENVELOPE_INTERVALS, SampleRecord};
+use crate::{MonteCarloError, Shard};
+
+/// The manifest's format tag; a different one is refused.
+pub const FORMAT: &str = "airship-smc montecarlo journal v1";
+
+/// 64-bit FNV-1a of `bytes`.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// The identity of a scenario: FNV-1a of its canonical RON text
+/// ([`sim_runner::Scenario::to_ron`]), so comments and layout of the file do
+/// not matter but every value does.
+pub fn scenario_hash(scenario_ron: &str) -> String {
+    format!("fnv1a64:{:016x}", fnv1a64(scenario_ron.as_bytes()))
+}
+
+/// `journal/manifest.json`: what the batch in a folder is.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// [`FORMAT`].
+    pub format: String,
+    /// The scenario's name.
+    pub scenario: String,
+    /// The scenario file, as given (informational: not part of the identity).
+    pub scenario_file: String,
+    /// [`scenario_hash`] of `scenario_ron`.
+    pub scenario_hash: String,
+    /// Master seed.
+    pub seed: u64,
+    /// Samples of the whole batch (all shards).
+    pub samples: u64,
+    /// The shard this folder holds (`None`: the whole batch).
+    pub shard: Option<Shard>,
+    /// Intervals of the envelope grid.
+    pub envelope_intervals: usize,
+    /// The scenario, canonical RON: merges rebuild it from here.
+    pub scenario_ron: String,
+}
+
+impl Manifest {
+    /// The manifest of a batch.
+    pub fn new(
+        scenario_name: &str,
+        scenario_file: &str,
+        scenario_ron: String,
+        seed: u64,
+        samples: u64,
+        shard: Option<Shard>,
+    ) -> Self {
+        Manifest {
+            format: FORMAT.to_string(),
+            scenario: scenario_name.to_string(),
+            scenario_file: scenario_file.to_string(),
+            scenario_hash: scenario_hash(&scenario_ron),
+            seed,
+            samples,
+            shard,
+            envelope_intervals: ENVELOPE_INTERVALS,
+            scenario_ron,
+        }
+    }
+
+    /// The shard, `0/1` for a whole batch.
+    pub fn shard_or_whole(&self) -> Shard {
+        self.shard.unwrap_or(Shard::WHOLE)
+    }
+
+    /// What differs between the batch in a folder (`self`) and the one
+    /// asked for, in words; empty if they are the same batch.
+    pub fn differences(&self, asked: &Manifest) -> Vec<String> {
+        let mut d = Vec::new();
+        if self.format != asked.format {
+            d.push(format!(
+                "format: {:?} in the folder, {:?} expected",
+                self.format, asked.format
+            ));
+        }
+        if self.scenario_hash != asked.scenario_hash {
+            d.push(format!(
+                "scenario: {:?} ({}) in the folder, {:?} ({}) asked",
+                self.scenario, self.scenario_hash, asked.scenario, asked.scenario_hash
+            ));
+        }
+        if self.seed != asked.seed {
+            d.push(format!(
+                "seed: {} in the folder, {} asked",
+                self.seed, asked.seed
+            ));
+        }
+        if self.samples != asked.samples {
+            d.push(format!(
+                "samples: {} in the folder, {} asked",
+                self.samples, asked.samples
+            ));
+        }
+        if self.shard != asked.shard {
+            let s = |s: Option<Shard>| s.map_or("none".to_string(), |s| s.to_string());
+            d.push(format!(
+                "shard: {} in the folder, {} asked",
+                s(self.shard),
+                s(asked.shard)
+            ));
+        }
+        if self.envelope_intervals != asked.envelope_intervals {
+            d.push(format!(
+                "envelope grid: {} intervals in the folder, {} expected",
+                self.envelope_intervals, asked.envelope_intervals
+            ));
+        }
+        d
+    }
+}
+
+/// `DIR/journal`.
+pub fn journal_dir(dir: &Path) -> PathBuf {
+    dir.join("journal")
+}
+
+/// `DIR/journal/manifest.json`.
+pub fn manifest_path(dir: &Path) -> PathBuf {
+    journal_dir(dir).join("manifest.json")
+}
+
+/// `DIR/journal/samples.jsonl`.
+pub fn samples_path(dir: &Path) -> PathBuf {
+    journal_dir(dir).join("samples.jsonl")
+}
+
+/// Reads `DIR/journal/manifest.json`; `Ok(None)` if there is none.
+pub fn read_manifest(dir: &Path) -> Result<Option<Manifest>, MonteCarloError> {
+    let path = manifest_path(dir);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(MonteCarloError::io(path, e)),
+    };
+    let m: Manifest = serde_json::from_str(&text).map_err(|e| MonteCarloError::Journal {
+        path: path.clone(),
+        line: Some(e.line()),
+        message: format!("not a Monte Carlo manifest: {e}"),
+    })?;
+    if m.format != FORMAT {
+        return Err(MonteCarloError::Journal {
+            path,
+            line: None,
+            message: format!("format {:?}, this engine reads {FORMAT:?}", m.format),
+        });
+    }
+    Ok(Some(m))
+}
+
+/// Writes the manifest atomically.
+pub fn write_manifest(dir: &Path, m: &Manifest) -> Result<(), MonteCarloError> {
+    let path = manifest_path(dir);
+    let mut json = serde_json::to_vec_pretty(m).map_err(|e| MonteCarloError::output(&path, e))?;
+    json.push(b'\n');
+    write_atomic(&path, &json).map_err(|e| MonteCarloError::output(&path, e))
+}
+
+/// What [`read_journal`] found.
+#[derive(Debug, Default)]
+pub struct JournalScan {
+    /// Length of the valid prefix, bytes (everything before a torn last line).
+    pub valid_len: u64,
+    /// Whether a torn last line (no newline) was found after `valid_len`.
+    pub torn: bool,
+    /// The samples recorded, increasing.
+    pub done: BTreeSet<u64>,
+}
+
+/// Streams the journal of a batch of `samples` in shard `shard`, calling
+/// `each` on every record in file order. A last line without its newline
+/// (a write cut short by a kill) is ignored; any other unreadable line, a
+/// sample outside the shard or recorded twice, is an error naming the line.
+/// A missing journal is empty.
+pub fn read_journal(
+    dir: &Path,
+    samples: u64,
+    shard: Shard,
+    mut each: impl FnMut(SampleRecord),
+) -> Result<JournalScan, MonteCarloError> {
+    let path = samples_path(dir);
+    let file = match File::open(&path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(JournalScan::default()),
+        Err(e) => return Err(MonteCarloError::io(path, e)),
+    };
+    let mut reader = BufReader::with_capacity(1 << 16, file);
+    let mut scan = JournalScan::default();
+    let mut buf = Vec::new();
+    let mut line_no = 0usize;
+    loop {
+        buf.clear();
+        let n = reader
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| MonteCarloError::io(&path, e))?;
+        if n == 0 {
+            break;
+        }
+        line_no += 1;
+        if buf.last() != Some(&b'\n') {
+            scan.torn = true;
+            break;
+        }
+        let bad = |message: String| MonteCarloError::Journal {
+            path: path.clone(),
+            line: Some(line_no),
+            message,
+        };
+        let rec: SampleRecord = serde_json::from_slice(&buf)
+            .map_err(|e| bad(format!("unreadable sample record: {e}")))?;
+        if rec.sample >= samples || !shard.contains(rec.sample) {
+            return Err(bad(format!(
+                "sample {} does not belong to this batch ({samples} samples, shard {shard})",
+                rec.sample
+            )));
+        }
+        if !scan.done.insert(rec.sample) {
+            return Err(bad(format!("sample {} is recorded twice", rec.sample)));
+        }
+        scan.valid_len += n as u64;
+        each(rec);
+    }
+    Ok(scan)
+}
+
+/// The journal opened for appending, after cutting a torn last line.
+pub struct JournalWriter {
+    path: PathBuf,
+    file: File,
+}
+
+impl JournalWriter {
+    /// Opens (creating) the journal and truncates it to `valid_len` bytes,
+    /// dropping a torn last line so the next record starts on a fresh line.
+    pub fn open(dir: &Path, valid_len: u64) -> Result<Self, MonteCarloError> {
+        let path = samples_path(dir);
+        let file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .map_err(|e| MonteCarloError::io(&path, e))?;
+        let len = file
+            .metadata()
+            .map_err(|e| MonteCarloError::io(&path, e))?
+            .len();
+        if len != valid_len {
+            file.set_len(valid_len)
+                .map_err(|e| MonteCarloError::io(&path, e))?;
+            file.sync_data()
+                .map_err(|e| MonteCarloError::io(&path, e))?;
+        }
+        Ok(JournalWriter { path, file })
+    }
+
+    /// Appends one record as one line and waits until it is on disk.
+    pub fn append(&mut self, rec: &SampleRecord) -> Result<(), MonteCarloError> {
+        let mut line =
+            serde_json::to_vec(rec).map_err(|e| MonteCarloError::output(&self.path, e))?;
+        line.push(b'\n');
+        self.file
+            .write_all(&line)
+            .and_then(|()| self.file.sync_data())
+            .map_err(|e| MonteCarloError::io(&self.path, e))
+    }
+}
+
+/// Writes a whole journal (records sorted by sample) atomically: the
+/// journal of a merged batch.
+pub fn write_journal(dir: &Path, records: &[SampleRecord]) -> Result<(), MonteCarloError> {
+    let path = samples_path(dir);
+    let mut bytes = Vec::new();
+    for r in records {
+        serde_json::to_writer(&mut bytes, r).map_err(|e| MonteCarloError::output(&path, e))?;
+        bytes.push(b'\n');
+    }
+    write_atomic(&path, &bytes).map_err(|e| MonteCarloError::output(&path, e))
+}

@@ -1,0 +1,130 @@
+//! # montecarlo
+//!
+//! Robustness of the controllers over the parameter uncertainty (SPEC 5):
+//! the batch engine behind `cargo xtask montecarlo` and `cargo xtask merge`.
+//!
+//! ## A batch
+//! A batch is `N` samples of one scenario under one master seed `S`.
+//! Sample `k` (0-based) is an airship whose parameters are
+//! `scenario.dispersion.sample_params(&scenario.airship, S, k)` (the
+//! dispersion's distribution, spread and parameter list; zero nominal values
+//! stay zero), disturbed by `scenario.disturbances`, each with
+//! [`DisturbanceModel::for_sample`](disturbances::DisturbanceModel::for_sample)`(k)`
+//! (so a gust's realisation differs per sample). Every controller of the
+//! scenario, built on the NOMINAL model, flies that same airship from the
+//! scenario's initial state with [`sim_runner::simulate`] ([`run_sample`]).
+//! No trace is kept: an observer records only the position-error norm on a
+//! coarse grid of [`ENVELOPE_INTERVALS`]` + 1` times for the envelope figure.
+//! A scenario with `plant: Sample(seed: S, index: k)` replays sample `k`
+//! alone in `airship-sim run`.
+//!
+//! ## Independent of threads and shards
+//! Sample `k` depends only on `(S, k)`: its random draws come from
+//! [`disturbances::sample_rng`]`(S, k)`, its plant and disturbances are built
+//! afresh, and the controllers are reset per run. Samples run in parallel on a
+//! local rayon pool of `jobs` threads and finish in any order, but every
+//! final file is computed from the records sorted by `k`, with sums in that
+//! order and a sequential least-squares solve. So `--jobs 1` and `--jobs 8`,
+//! a single run and any sharding merged, and a run resumed after a kill
+//! all write byte-identical `samples.csv`, `summary.json` and figures.
+//! (No wall-clock time is written to any file.)
+//!
+//! ## Journal and resume
+//! `DIR/journal/manifest.json` records the batch identity: the scenario's
+//! canonical RON text and its FNV-1a hash, the seed, `N` and the shard.
+//! `DIR/journal/samples.jsonl` holds one JSON line per finished sample (all
+//! its controllers' metrics, its factors and parameter values, and its
+//! envelope data), appended and flushed with `sync_data` as each sample
+//! completes; floats are strings in shortest round-trip form, read back
+//! exactly. A rerun with the same arguments reads the journal, drops a torn
+//! last line (a write cut short by a kill), computes only the missing
+//! samples, and, once the shard is complete, writes the final files from the
+//! journal alone, so they equal those of an uninterrupted run. A rerun into
+//! the same folder with a different scenario, seed, sample count or shard is
+//! refused ([`MonteCarloError::BatchMismatch`]). Memory stays flat while
+//! running: records go to the journal, not to memory. Two processes must
+//! not write one folder at once (there is no lock).
+//!
+//! ## Shards
+//! `--shard I/K` runs the samples with `k % K == I`. A shard folder is a
+//! batch folder like any other: its journal and manifest, and final files
+//! that describe only its samples (`summary.json` names the shard). [`merge`]
+//! (`cargo xtask merge DIR... --out DIR`) checks that the folders are shards
+//! `0/K .. K-1/K` of one batch, each once and each complete, and writes
+//! exactly the files the unsharded batch writes (plus a sorted journal and a
+//! whole-batch manifest).
+//!
+//! ## Outputs
+//! Written atomically (temporary file, then rename) into `DIR`:
+//! - `samples.csv`: one row per (sample, controller), samples increasing,
+//!   controllers in scenario order: `sample`, `seed` (the master seed),
+//!   `label`, `controller` (the law), `outcome` (`completed`/`diverged`),
+//!   `diverged_at_s`, `why`, `convergence_time_s` (empty if never or
+//!   diverged), `attitude_convergence_s`, `converged_by_t_s` (TS-NTSMC:
+//!   `true` when `convergence_time_s <= t_s`; empty for other laws), `iae`,
+//!   `ise`, `peak_tau1..6`, `control_energy`, `chattering`,
+//!   `guard_activations`, `final_position_error_m`, `steps`, then the true
+//!   value of each dispersion parameter (`m_kg`, ...) and its factor
+//!   (`f_m_kg`, ...). Floats in shortest round-trip form (`f64::to_string`).
+//! - `summary.json` ([`Summary`]): scenario, file, hash, seed, sample count,
+//!   shard, the dispersion; per controller the outcome counts, converged
+//!   count and fraction, the fraction converged by `t_s` (TS-NTSMC), and
+//!   `{n, mean, std, min, p5, p50, p95, max}` ([`Stats`]) of the convergence
+//!   time (converged runs), the IAE and the peak force `max(peak_tau1..3)`
+//!   (completed runs); the `diverged` runs with their parameters; and the
+//!   `sensitivity` table: per controller and metric, the standardised
+//!   regression coefficients ([`standardized_regression`]) on the factors of
+//!   the parameters with a non-zero nominal value (the others are listed as
+//!   left out), with `R²`. Absent values are `null`, never NaN.
+//! - `convergence_histogram`, `error_envelope` (p5-p95 band and median of
+//!   `log10 ||e_pos||` per controller) and `sensitivity_scatter`
+//!   (convergence time against each controller's most influential factor),
+//!   each as `.svg` and `.png`.
+//!
+//! A diverged run is counted and listed, never an error.
+//!
+//! ## Example
+//! ```
+//! use montecarlo::{BatchConfig, Progress, run_batch};
+//! use sim_runner::Scenario;
+//!
+//! let mut scenario = Scenario::paper();
+//! scenario.sim.t_end_s = 1.0; // a quick look
+//! scenario.controllers.truncate(2);
+//! let dir = std::env::temp_dir().join(format!("montecarlo-doc-{}", std::process::id()));
+//! let cfg = BatchConfig::new(&dir).samples(2).seed(7).jobs(2).progress(Progress::Off);
+//!
+//! let report = run_batch(&scenario, "paper (1 s)", &cfg)?;
+//! assert!(report.complete && report.computed == 2);
+//! let summary = report.summary.unwrap();
+//! assert_eq!(summary.controllers.len(), 2);
+//! assert_eq!(summary.controllers[0].outcomes.get("completed"), Some(&2));
+//! let csv = std::fs::read_to_string(dir.join("samples.csv"))?;
+//! assert_eq!(csv.lines().count(), 1 + 2 * 2); // header + (sample, controller) rows
+//! assert!(csv.lines().next().unwrap().contains(",m_kg,") && csv.contains("f_z_c_m"));
+//!
+//! // Rerunning finds every sample in the journal and computes none.
+//! let again = run_batch(&scenario, "paper (1 s)", &cfg)?;
+//! assert_eq!((again.reused, again.computed), (2, 0));
+//! std::fs::remove_dir_all(&dir)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod config;
+mod engine;
+mod error;
+mod figures;
+pub mod journal;
+mod progress;
+mod real;
+pub mod report;
+mod sample;
+pub mod stats;
+
+pub use config::{BatchConfig, Progress, Shard};
+pub use engine::{BatchReport, MergeReport, merge, run_batch, run_batch_file};
+pub use error::MonteCarloError;
+pub use journal::{Manifest, fnv1a64};
+pub use report::{Summary, table};
+pub use sample::{ENVELOPE_INTERVALS, RunRecord, SampleRecord, run_sample};
+pub use stats::{Regression, Stats, quantile_sorted, standardized_regression};

@@ -1,0 +1,233 @@
+//! One Monte Carlo sample: a perturbed airship flown by every controller.
+
+use airship_model::{Airship, State, Vec6};
+use controllers::{ControlOutput, RefSample};
+use disturbances::DisturbanceSet;
+use serde::{Deserialize, Serialize};
+use sim_runner::{Observer, Outcome, Prepared, Scenario, simulate};
+
+use crate::{MonteCarloError, real};
+
+/// Intervals of the coarse time grid on which each run records its
+/// position-error norm for the envelope figure (`ENVELOPE_INTERVALS + 1`
+/// points from 0 to the horizon).
+pub const ENVELOPE_INTERVALS: usize = 200;
+
+/// One controller's run on one sample: the SPEC 7 metrics and the envelope
+/// data. One element of [`SampleRecord::runs`]; one row of `samples.csv`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunRecord {
+    /// The scenario's label of the controller.
+    pub label: String,
+    /// The law (`Ntsmc`, `TsNtsmc`, `LinearSmc`).
+    pub controller: String,
+    /// `completed` or `diverged`.
+    pub outcome: String,
+    /// Time of the divergence, s.
+    #[serde(with = "real::opt")]
+    pub diverged_at_s: Option<f64>,
+    /// Why it diverged.
+    pub why: Option<String>,
+    /// Position convergence time, s (`None`: never, or the run diverged).
+    #[serde(with = "real::opt")]
+    pub convergence_time_s: Option<f64>,
+    /// Attitude convergence time, s (`None`: never, or the run diverged).
+    #[serde(with = "real::opt")]
+    pub attitude_convergence_s: Option<f64>,
+    /// TS-NTSMC only: converged no later than its specified time `t_s`.
+    pub converged_by_t_s: Option<bool>,
+    /// `∫ ||e_pos|| dt`, m·s.
+    #[serde(with = "real")]
+    pub iae: f64,
+    /// `∫ ||e_pos||² dt`, m²·s.
+    #[serde(with = "real")]
+    pub ise: f64,
+    /// Peak `|tau_i|` per body axis, N or N·m.
+    #[serde(with = "real::arr6")]
+    pub peak_tau: [f64; 6],
+    /// `∫ ||tau||² dt`, N²·s.
+    #[serde(with = "real")]
+    pub control_energy: f64,
+    /// Total variation of `u` per second, N/s.
+    #[serde(with = "real")]
+    pub chattering: f64,
+    /// Steps with the NTSMC's eps guard active.
+    pub guard_activations: u64,
+    /// `||e_pos||` at the end (or at the divergence), m.
+    #[serde(with = "real")]
+    pub final_position_error_m: f64,
+    /// Integration steps taken.
+    pub steps: u64,
+    /// `||e_pos||` (m, as `f32`) at the grid times `j * t_end / 200`,
+    /// `j = 0..=200`; shorter when the run diverged.
+    #[serde(with = "real::vec32")]
+    pub envelope: Vec<f32>,
+}
+
+impl RunRecord {
+    /// Whether the run completed and its position error converged.
+    pub fn converged(&self) -> bool {
+        self.convergence_time_s.is_some()
+    }
+
+    /// Whether the run completed.
+    pub fn completed(&self) -> bool {
+        self.diverged_at_s.is_none()
+    }
+
+    /// The largest peak force, `max(peak_tau[0..3])`, N.
+    pub fn peak_force_n(&self) -> f64 {
+        self.peak_tau[0].max(self.peak_tau[1]).max(self.peak_tau[2])
+    }
+}
+
+/// Everything sample `k` produced: one line of the journal.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SampleRecord {
+    /// The sample index `k`.
+    pub sample: u64,
+    /// The factor `1 + d` of each dispersion parameter, in the dispersion's order.
+    #[serde(with = "real::vec")]
+    pub factors: Vec<f64>,
+    /// The plant's true value of each dispersion parameter, same order.
+    #[serde(with = "real::vec")]
+    pub values: Vec<f64>,
+    /// One run per scenario controller, in scenario order.
+    pub runs: Vec<RunRecord>,
+}
+
+/// Records `||e_pos||` at the first step at or after each grid time.
+struct EnvelopeObserver {
+    t_end_s: f64,
+    next: usize,
+    next_t: f64,
+    values: Vec<f32>,
+}
+
+impl EnvelopeObserver {
+    fn new(t_end_s: f64) -> Self {
+        EnvelopeObserver {
+            t_end_s,
+            next: 0,
+            next_t: 0.0,
+            values: Vec::with_capacity(ENVELOPE_INTERVALS + 1),
+        }
+    }
+
+    fn grid_t(&self, j: usize) -> f64 {
+        self.t_end_s * j as f64 / ENVELOPE_INTERVALS as f64
+    }
+
+    #[inline(always)]
+    fn push_until(&mut self, t: f64, value: f64) {
+        let slack = 1e-9 * self.t_end_s;
+        while self.next <= ENVELOPE_INTERVALS && t >= self.next_t - slack {
+            self.values.push(value as f32);
+            self.next += 1;
+            self.next_t = self.grid_t(self.next);
+        }
+    }
+}
+
+impl Observer for EnvelopeObserver {
+    #[inline(always)]
+    fn sample(&mut self, t_s: f64, x: &State, r: &RefSample, _: &ControlOutput, _: &Vec6, _: bool) {
+        if t_s >= self.next_t - 1e-9 * self.t_end_s {
+            let e: f64 = (0..3).map(|i| (x.eta[i] - r.eta_d[i]).powi(2)).sum();
+            self.push_until(t_s, e.sqrt());
+        }
+    }
+}
+
+/// Runs sample `k` of the batch with master seed `seed`: the plant is
+/// `scenario.dispersion.sample_params(&scenario.airship, seed, k)`, the
+/// disturbances are `scenario.disturbances` with
+/// [`DisturbanceModel::for_sample`](disturbances::DisturbanceModel::for_sample)`(k)`, and every
+/// controller of `prepared` (built on the nominal model) flies it from the
+/// scenario's initial state. A pure function of `(scenario, seed, k)`.
+pub fn run_sample(
+    scenario: &Scenario,
+    prepared: &Prepared,
+    seed: u64,
+    k: u64,
+) -> Result<SampleRecord, MonteCarloError> {
+    let fail = |message: String| MonteCarloError::Sample { sample: k, message };
+    let dispersion = &scenario.dispersion;
+    let params = dispersion
+        .sample_params(&scenario.airship, seed, k)
+        .map_err(|e| fail(format!("perturbed parameters: {e}")))?;
+    let perturbation = dispersion.sample_at(seed, k);
+    let plant = Airship::new(params).map_err(|e| fail(format!("perturbed airship: {e}")))?;
+    let models: Vec<_> = scenario
+        .disturbances
+        .iter()
+        .map(|d| d.for_sample(k))
+        .collect();
+    let dist =
+        DisturbanceSet::from_models(&models).map_err(|e| fail(format!("disturbances: {e}")))?;
+    let t_end_s = prepared.sim.t_end_s();
+    let runs = scenario
+        .controllers
+        .iter()
+        .zip(&prepared.controllers)
+        .map(|(entry, law)| {
+            let mut law = *law;
+            let mut obs = EnvelopeObserver::new(t_end_s);
+            let s = simulate(
+                &plant,
+                &mut law,
+                &prepared.reference,
+                &dist,
+                prepared.initial,
+                &prepared.sim,
+                &prepared.metrics,
+                &mut obs,
+            );
+            let m = &s.metrics;
+            let (diverged_at_s, why) = match &s.outcome {
+                Outcome::Diverged { t_s, why } => (Some(*t_s), Some(why.clone())),
+                _ => (None, None),
+            };
+            if diverged_at_s.is_none() {
+                // The final state at the horizon is not an observer sample.
+                obs.push_until(t_end_s, m.final_position_error_m);
+            }
+            let completed = diverged_at_s.is_none();
+            let convergence_time_s = m.convergence_time_s.filter(|_| completed);
+            RunRecord {
+                label: entry.label.clone(),
+                controller: entry.law.kind().to_string(),
+                outcome: s.outcome.name().to_string(),
+                diverged_at_s,
+                why,
+                convergence_time_s,
+                attitude_convergence_s: m.attitude_convergence_s.filter(|_| completed),
+                converged_by_t_s: entry
+                    .law
+                    .specified_time_s()
+                    .map(|t_s| convergence_time_s.is_some_and(|t| t <= t_s)),
+                iae: m.iae,
+                ise: m.ise,
+                peak_tau: m.peak_tau,
+                control_energy: m.control_energy,
+                chattering: m.chattering,
+                guard_activations: m.guard_activations,
+                final_position_error_m: m.final_position_error_m,
+                steps: s.steps,
+                envelope: obs.values,
+            }
+        })
+        .collect();
+    Ok(SampleRecord {
+        sample: k,
+        factors: dispersion
+            .params
+            .iter()
+            .map(|&id| perturbation.get(id))
+            .collect(),
+        values: dispersion.params.iter().map(|&id| params.get(id)).collect(),
+        runs,
+    })
+}

@@ -1,0 +1,523 @@
+//! The Monte Carlo engine's tests: one binary (see docs/architecture.md).
+//!
+//! Most batches use a shortened paper scenario (35 s, the two TS-NTSMC
+//! controllers) so the whole suite stays within seconds in release.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use montecarlo::{BatchConfig, MonteCarloError, Progress, Shard, merge, run_batch_file};
+use sim_runner::Scenario;
+
+/// A fresh, empty temporary folder for one test.
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("montecarlo-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The paper scenario cut to `t_end_s`, TS-NTSMC controllers only, written
+/// to `dir/scenario.ron`.
+fn short_paper(dir: &Path, t_end_s: f64) -> PathBuf {
+    let mut s = Scenario::paper();
+    s.name = "paper-short".into();
+    s.sim.t_end_s = t_end_s;
+    s.controllers.retain(|c| c.law.specified_time_s().is_some());
+    assert_eq!(s.controllers.len(), 2);
+    let path = dir.join("scenario.ron");
+    std::fs::write(&path, s.to_ron()).unwrap();
+    path
+}
+
+fn cfg(out: &Path, samples: u64, jobs: usize) -> BatchConfig {
+    BatchConfig::new(out)
+        .samples(samples)
+        .jobs(jobs)
+        .progress(Progress::Off)
+}
+
+/// Every final file of a batch folder.
+const FINAL_FILES: [&str; 8] = [
+    "samples.csv",
+    "summary.json",
+    "convergence_histogram.svg",
+    "convergence_histogram.png",
+    "error_envelope.svg",
+    "error_envelope.png",
+    "sensitivity_scatter.svg",
+    "sensitivity_scatter.png",
+];
+
+fn assert_same_files(a: &Path, b: &Path) {
+    for f in FINAL_FILES {
+        let x = std::fs::read(a.join(f)).unwrap_or_else(|e| panic!("{}: {e}", a.join(f).display()));
+        let y = std::fs::read(b.join(f)).unwrap_or_else(|e| panic!("{}: {e}", b.join(f).display()));
+        assert!(
+            x == y,
+            "{f} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+mod batch {
+    use super::*;
+
+    #[test]
+    fn jobs_do_not_change_the_bytes() {
+        let root = temp_dir("jobs");
+        let scenario = short_paper(&root, 35.0);
+        let a = run_batch_file(&scenario, &cfg(&root.join("j1"), 6, 1)).unwrap();
+        let b = run_batch_file(&scenario, &cfg(&root.join("j2"), 6, 2)).unwrap();
+        assert!(a.complete && b.complete);
+        assert_eq!((a.computed, b.computed), (6, 6));
+        assert_same_files(&root.join("j1"), &root.join("j2"));
+        let csv = std::fs::read_to_string(root.join("j1/samples.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 6 * 2);
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn shards_merged_equal_the_whole_and_bad_sets_are_refused() {
+        let root = temp_dir("shards");
+        let scenario = short_paper(&root, 35.0);
+        let n = 6;
+        run_batch_file(&scenario, &cfg(&root.join("whole"), n, 2)).unwrap();
+        let shard_dir = |i: u64| root.join(format!("s{i}"));
+        for i in 0..3 {
+            let r = run_batch_file(
+                &scenario,
+                &cfg(&shard_dir(i), n, 1).shard(Shard::new(i, 3).unwrap()),
+            )
+            .unwrap();
+            assert!(r.complete);
+            assert_eq!(r.computed, 2);
+            // A shard's own files describe its samples only.
+            let s = r.summary.unwrap();
+            assert_eq!(
+                (s.samples_in_file, s.shard),
+                (2, Some(Shard { index: i, count: 3 }))
+            );
+        }
+        // Given in any order.
+        let dirs = vec![shard_dir(2), shard_dir(0), shard_dir(1)];
+        let m = merge(&dirs, &root.join("merged"), Progress::Off).unwrap();
+        assert_eq!(m.summary.samples_in_file, 6);
+        assert_same_files(&root.join("whole"), &root.join("merged"));
+        // The merged folder is a complete batch: rerunning it computes nothing.
+        let again = run_batch_file(&scenario, &cfg(&root.join("merged"), n, 1)).unwrap();
+        assert_eq!((again.reused, again.computed), (6, 0));
+        assert_same_files(&root.join("whole"), &root.join("merged"));
+
+        let err = |dirs: Vec<PathBuf>| {
+            merge(&dirs, &root.join("bad"), Progress::Off)
+                .unwrap_err()
+                .to_string()
+        };
+        let e = err(vec![shard_dir(0), shard_dir(1)]);
+        assert!(e.contains("shard 2/3 is missing"), "{e}");
+        let e = err(vec![shard_dir(0), shard_dir(1), shard_dir(1), shard_dir(2)]);
+        assert!(e.contains("shard 1/3 is given twice"), "{e}");
+        // Shard 2/3 of another seed.
+        let other = root.join("other-seed");
+        run_batch_file(
+            &scenario,
+            &cfg(&other, n, 1).seed(2).shard(Shard::new(2, 3).unwrap()),
+        )
+        .unwrap();
+        let e = err(vec![shard_dir(0), shard_dir(1), other]);
+        assert!(
+            e.contains("has seed 2") && e.contains("has seed 1") && e.contains("different batches"),
+            "{e}"
+        );
+        // An incomplete shard 1/3: only one of its samples 1, 4.
+        let partial = root.join("partial");
+        let mut c = cfg(&partial, n, 1).shard(Shard::new(1, 3).unwrap());
+        c.stop_after = Some(1);
+        let r = run_batch_file(&scenario, &c).unwrap();
+        assert!(!r.complete && r.summary.is_none());
+        let e = err(vec![shard_dir(0), partial, shard_dir(2)]);
+        assert!(
+            e.contains("shard 1/3") && e.contains("lacks samples 4"),
+            "{e}"
+        );
+        // Not a batch folder; merging into an input.
+        let e = err(vec![shard_dir(0), root.clone()]);
+        assert!(e.contains("not a Monte Carlo batch folder"), "{e}");
+        let e = merge(&dirs, &shard_dir(0), Progress::Off)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("is one of the shard folders"), "{e}");
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn a_killed_batch_resumes_to_the_same_bytes() {
+        let root = temp_dir("resume");
+        let scenario = short_paper(&root, 35.0);
+        let n = 6;
+        run_batch_file(&scenario, &cfg(&root.join("straight"), n, 2)).unwrap();
+
+        let dir = root.join("killed");
+        let mut c = cfg(&dir, n, 2);
+        c.stop_after = Some(2);
+        let first = run_batch_file(&scenario, &c).unwrap();
+        assert_eq!(
+            (first.reused, first.computed, first.complete),
+            (0, 2, false)
+        );
+        assert!(!dir.join("samples.csv").exists());
+        // A write cut short by the kill: half a line, no newline.
+        let journal = dir.join("journal/samples.jsonl");
+        let text = std::fs::read_to_string(&journal).unwrap();
+        assert_eq!(text.lines().count(), 2);
+        let line = text.lines().next().unwrap();
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&journal)
+            .unwrap();
+        f.write_all(&line.as_bytes()[..line.len() / 2]).unwrap();
+        drop(f);
+
+        c.stop_after = None;
+        let second = run_batch_file(&scenario, &c).unwrap();
+        assert_eq!(
+            (second.reused, second.computed, second.complete),
+            (2, 4, true)
+        );
+        assert_same_files(&root.join("straight"), &dir);
+        let text = std::fs::read_to_string(&journal).unwrap();
+        assert_eq!(text.lines().count(), 6);
+        assert!(text.ends_with('\n'));
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn every_ts_ntsmc_sample_converges_by_t_s_under_15_percent() {
+        let root = temp_dir("paper8");
+        let scenario = short_paper(&root, 35.0);
+        let r = run_batch_file(&scenario, &cfg(&root.join("out"), 8, 2)).unwrap();
+        let s = r.summary.unwrap();
+        assert!(s.diverged.is_empty());
+        for c in &s.controllers {
+            let t_s = c.specified_time_s.unwrap();
+            assert_eq!(c.outcomes.get("completed"), Some(&8), "{}", c.label);
+            assert_eq!(
+                (c.converged, c.converged_by_t_s),
+                (8, Some(8)),
+                "{}",
+                c.label
+            );
+            assert_eq!(c.fraction_converged_by_t_s, Some(1.0));
+            let t = c.convergence_time_s.unwrap();
+            assert!(t.max <= t_s && t.min > 0.8 * t_s, "{}: {t:?}", c.label);
+        }
+        // The uncertainty is really there: factors spread within ±15 %.
+        let csv = std::fs::read_to_string(root.join("out/samples.csv")).unwrap();
+        let mut rows = csv.lines();
+        let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+        let (f_m, by) = (col("f_m_kg"), col("converged_by_t_s"));
+        let fs: Vec<f64> = rows
+            .map(|r| {
+                let cells: Vec<&str> = r.split(',').collect();
+                assert_eq!(cells[by], "true");
+                cells[f_m].parse().unwrap()
+            })
+            .collect();
+        assert!(fs.iter().all(|f| (0.85..=1.15).contains(f)));
+        assert!(fs.iter().any(|f| *f < 0.97) && fs.iter().any(|f| *f > 1.03));
+        // The sensitivity table leaves out the zero nominal values.
+        let left: Vec<&str> = s
+            .sensitivity
+            .left_out
+            .iter()
+            .map(|l| l.param.as_str())
+            .collect();
+        assert_eq!(left, ["i_p_kg_m2", "x_c_m", "y_c_m"]);
+        let json = std::fs::read_to_string(root.join("out/summary.json")).unwrap();
+        assert!(!json.contains("NaN") && !json.contains(": inf") && !json.contains(": -inf"));
+        serde_json::from_str::<serde_json::Value>(&json).unwrap();
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn sample_k_replays_alone() {
+        // The plant of sample k is the one `plant: Sample(seed, index: k)` flies.
+        let s = Scenario::paper();
+        let mut short = s.clone();
+        short.sim.t_end_s = 1.0;
+        short.controllers.truncate(1);
+        let p = short.prepare().unwrap();
+        let rec = montecarlo::run_sample(&short, &p, 5, 3).unwrap();
+        let mut replay = s.clone();
+        replay.plant = sim_runner::PlantConfig::Sample { seed: 5, index: 3 };
+        let params = replay.plant_params().unwrap();
+        for (i, id) in s.dispersion.params.iter().enumerate() {
+            assert_eq!(rec.values[i], params.get(*id));
+        }
+        assert_ne!(params, airship_model::AirshipParams::paper());
+        assert_eq!(rec, montecarlo::run_sample(&short, &p, 5, 3).unwrap());
+    }
+}
+
+mod args {
+    use super::*;
+
+    #[test]
+    fn shard_arguments() {
+        let e = "3/2".parse::<Shard>().unwrap_err().to_string();
+        assert!(
+            e.contains("--shard 3/2") && e.contains("less than K = 2"),
+            "{e}"
+        );
+        let e = "0/0".parse::<Shard>().unwrap_err().to_string();
+        assert!(e.contains("--shard 0/0") && e.contains("at least 1"), "{e}");
+        let e = "two".parse::<Shard>().unwrap_err().to_string();
+        assert!(e.contains("expected I/K"), "{e}");
+        assert_eq!(
+            "1/4".parse::<Shard>().unwrap(),
+            Shard { index: 1, count: 4 }
+        );
+        let s = Shard::new(1, 4).unwrap();
+        assert_eq!(s.samples(10).collect::<Vec<_>>(), [1, 5, 9]);
+        assert_eq!((s.len(10), Shard::new(3, 4).unwrap().len(3)), (3, 0));
+    }
+
+    #[test]
+    fn bad_batches_are_refused_before_anything_runs() {
+        let root = temp_dir("args");
+        let scenario = short_paper(&root, 1.0);
+        let e = run_batch_file(&scenario, &cfg(&root.join("a"), 0, 1))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--samples 0"), "{e}");
+        let e = run_batch_file(&scenario, &cfg(&root.join("a"), 4, 0))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--jobs 0"), "{e}");
+        let e = run_batch_file(
+            &scenario,
+            &cfg(&root.join("a"), 2, 1).shard(Shard { index: 2, count: 3 }),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("--shard 2/3") && e.contains("no sample"), "{e}");
+        let e = run_batch_file(
+            &scenario,
+            &cfg(&root.join("a"), 2, 1).shard(Shard { index: 3, count: 2 }),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("--shard 3/2"), "{e}");
+        let missing = root.join("no-such.ron");
+        let e = run_batch_file(&missing, &cfg(&root.join("a"), 2, 1)).unwrap_err();
+        assert!(matches!(e, MonteCarloError::Scenario { .. }));
+        assert!(e.to_string().contains("no-such.ron"), "{e}");
+        assert!(
+            !root.join("a").exists(),
+            "nothing is written for bad arguments"
+        );
+
+        // A different batch into the same folder.
+        let dir = root.join("b");
+        run_batch_file(&scenario, &cfg(&dir, 2, 1)).unwrap();
+        let e = run_batch_file(&scenario, &cfg(&dir, 2, 1).seed(2))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("different batch") && e.contains("seed: 1 in the folder, 2 asked"),
+            "{e}"
+        );
+        let e = run_batch_file(&scenario, &cfg(&dir, 3, 1))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("samples: 2 in the folder, 3 asked"), "{e}");
+        let e = run_batch_file(&scenario, &cfg(&dir, 2, 1).shard(Shard::new(0, 2).unwrap()))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("shard: none in the folder, 0/2 asked"), "{e}");
+        std::fs::create_dir_all(root.join("longer")).unwrap();
+        let other = short_paper(&root.join("longer"), 2.0);
+        let e = run_batch_file(&other, &cfg(&dir, 2, 1))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("scenario:"), "{e}");
+        let _ = std::fs::remove_dir_all(&root);
+    }
+}
+
+mod stats {
+    use montecarlo::{Stats, fnv1a64, quantile_sorted, standardized_regression};
+
+    /// A small deterministic generator (xorshift64*), uniform on [-1, 1).
+    struct Xs(u64);
+    impl Xs {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            let u = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
+            2.0 * u - 1.0
+        }
+    }
+
+    #[test]
+    fn src_recovers_signs_and_order() {
+        let mut g = Xs(0x9E37_79B9_7F4A_7C15);
+        let n = 400;
+        let z1: Vec<f64> = (0..n).map(|_| g.next()).collect();
+        let z2: Vec<f64> = (0..n).map(|_| g.next()).collect();
+        let z3: Vec<f64> = (0..n).map(|_| g.next()).collect();
+        // Shifted and scaled, like factors around 1: SRCs do not care.
+        let x1: Vec<f64> = z1.iter().map(|z| 1.0 + 0.15 * z).collect();
+        let constant = vec![1.0; n];
+        let y: Vec<f64> = (0..n)
+            .map(|i| 3.0 * z1[i] - z2[i] + 0.2 * g.next())
+            .collect();
+        let fit = standardized_regression(&[&x1, &z2, &z3, &constant], &y).unwrap();
+        let b: Vec<f64> = fit.coefficients[..3].iter().map(|b| b.unwrap()).collect();
+        assert_eq!(
+            fit.coefficients[3], None,
+            "a constant column has no coefficient"
+        );
+        assert!(b[0] > 0.0 && b[1] < 0.0, "{b:?}");
+        assert!(b[0].abs() > b[1].abs() && b[1].abs() > b[2].abs(), "{b:?}");
+        // SRC_j = beta_j sd(x_j) / sd(y): the ratio is -3 sd(z1) / sd(z2).
+        let sd = |v: &[f64]| {
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+        };
+        let expected = -3.0 * sd(&z1) / sd(&z2);
+        assert!(
+            (b[0] / b[1] - expected).abs() < 0.03,
+            "{b:?} vs ratio {expected}"
+        );
+        assert!(
+            b[2].abs() < 0.05 && fit.r2 > 0.99 && fit.r2 <= 1.0,
+            "{fit:?}"
+        );
+        assert_eq!(fit.n, n);
+        // Deterministic.
+        assert_eq!(
+            standardized_regression(&[&x1, &z2, &z3, &constant], &y).unwrap(),
+            fit
+        );
+        // Undetermined fits.
+        assert!(standardized_regression(&[&x1[..3], &z2[..3]], &y[..3]).is_none());
+        assert!(standardized_regression(&[&x1], &constant).is_none());
+        assert!(
+            standardized_regression(&[&x1, &x1], &y).is_none(),
+            "collinear"
+        );
+    }
+
+    #[test]
+    fn quantiles_and_moments_by_hand() {
+        let v = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(quantile_sorted(&v, 0.5), Some(2.5));
+        assert!((quantile_sorted(&v, 0.05).unwrap() - 1.15).abs() < 1e-15);
+        assert!((quantile_sorted(&v, 0.95).unwrap() - 3.85).abs() < 1e-15);
+        assert_eq!(quantile_sorted(&v, 0.0), Some(1.0));
+        assert_eq!(quantile_sorted(&v, 1.0), Some(4.0));
+        assert_eq!(quantile_sorted(&[], 0.5), None);
+        // Unsorted input with a NaN (skipped).
+        let s = Stats::of(&[9.0, 4.0, 2.0, 4.0, f64::NAN, 5.0, 4.0, 7.0, 5.0]).unwrap();
+        assert_eq!((s.n, s.mean, s.min, s.max, s.p50), (8, 5.0, 2.0, 9.0, 4.5));
+        assert!((s.std.unwrap() - (32.0_f64 / 7.0).sqrt()).abs() < 1e-14);
+        // p5: h = 7 * 0.05 = 0.35 between 2 and 4; p95: h = 6.65 between 7 and 9.
+        assert!(
+            (s.p5 - 2.7).abs() < 1e-14 && (s.p95 - 8.3).abs() < 1e-14,
+            "{s:?}"
+        );
+        let one = Stats::of(&[3.0]).unwrap();
+        assert_eq!((one.std, one.p5, one.p95), (None, 3.0, 3.0));
+        assert!(Stats::of(&[f64::NAN]).is_none());
+    }
+
+    #[test]
+    fn fnv1a_test_vectors() {
+        assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
+    }
+}
+
+mod journal {
+    use montecarlo::{RunRecord, SampleRecord};
+    use sim_runner::Scenario;
+
+    #[test]
+    fn records_round_trip_exactly_even_non_finite() {
+        let run = RunRecord {
+            label: "x".into(),
+            controller: "TsNtsmc".into(),
+            outcome: "diverged".into(),
+            diverged_at_s: Some(12.345678901234567),
+            why: Some("state, \"quoted\"".into()),
+            convergence_time_s: None,
+            attitude_convergence_s: Some(1e-300),
+            converged_by_t_s: Some(false),
+            iae: 0.1 + 0.2,
+            ise: f64::INFINITY,
+            peak_tau: [f64::NAN, -0.0, 5e-324, f64::MAX, 1.0 / 3.0, -2.5],
+            control_energy: f64::NEG_INFINITY,
+            chattering: 123_456_789.123_456_79,
+            guard_activations: u64::MAX,
+            final_position_error_m: 2.0_f64.sqrt(),
+            steps: 7,
+            envelope: vec![0.1, f32::MIN_POSITIVE, 70.7],
+        };
+        let rec = SampleRecord {
+            sample: 42,
+            factors: vec![1.0 + 1e-16, 0.85],
+            values: vec![9.5 * 1.1, -0.05],
+            runs: vec![run],
+        };
+        let line = serde_json::to_string(&rec).unwrap();
+        assert!(!line.contains('\n'));
+        let back: SampleRecord = serde_json::from_str(&line).unwrap();
+        let bits = |r: &SampleRecord| {
+            let x = &r.runs[0];
+            let mut v: Vec<u64> = r
+                .factors
+                .iter()
+                .chain(&r.values)
+                .map(|f| f.to_bits())
+                .collect();
+            v.extend(x.peak_tau.iter().map(|f| f.to_bits()));
+            v.extend(
+                [
+                    x.iae,
+                    x.ise,
+                    x.control_energy,
+                    x.chattering,
+                    x.final_position_error_m,
+                ]
+                .map(f64::to_bits),
+            );
+            v.extend(x.envelope.iter().map(|f| u64::from(f.to_bits())));
+            v
+        };
+        assert_eq!(bits(&back), bits(&rec));
+        assert_eq!(back.runs[0].why, rec.runs[0].why);
+    }
+
+    #[test]
+    fn scenarios_round_trip_through_their_ron() {
+        // Merges rebuild the scenario from the manifest's RON.
+        let s = Scenario::paper();
+        assert_eq!(
+            Scenario::from_ron(&s.to_ron(), "x.ron".as_ref()).unwrap(),
+            s
+        );
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper.ron");
+        let f = Scenario::load(path.as_ref()).unwrap();
+        assert_eq!(
+            Scenario::from_ron(&f.to_ron(), "x.ron".as_ref()).unwrap(),
+            f
+        );
+    }
+}
