@@ -1,6 +1,8 @@
 //! `cargo xtask`: project automation. It drives the runner; it holds no
 //! physics or control of its own (see `docs/architecture.md`).
 
+mod bench;
+
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
@@ -65,6 +67,22 @@ enum Task {
         #[arg(long, default_value = "target/montecarlo")]
         out: PathBuf,
     },
+    /// Measure throughput: steps/s per controller, the paper comparison's
+    /// wall time, and Monte Carlo sample-steps/s; writes a JSON record.
+    Bench {
+        /// The scenario.
+        #[arg(long, default_value = "scenarios/paper.ron")]
+        scenario: PathBuf,
+        /// Monte Carlo samples (TS-NTSMC t_s = 20 s).
+        #[arg(long, default_value_t = 16)]
+        samples: u64,
+        /// Repeats; the best is kept.
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// The JSON record.
+        #[arg(long, default_value = "target/bench/bench.json")]
+        out: PathBuf,
+    },
     /// Combine the folders of shards 0/K .. K-1/K of one batch into the files
     /// the unsharded batch writes.
     Merge {
@@ -114,6 +132,12 @@ fn main() -> Result<()> {
             montecarlo(&scenario, &cfg)
         }
         Task::Merge { dirs, out } => merge(&dirs, &out),
+        Task::Bench {
+            scenario,
+            samples,
+            repeats,
+            out,
+        } => bench::run(&scenario, samples, repeats, &out),
     }
 }
 

@@ -1,0 +1,90 @@
+//! Tidy: the architecture invariants of `docs/architecture.md`, checked
+//! against every crate's manifest, so the layering cannot drift silently.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+const WORKSPACE_CRATES: [&str; 8] = [
+    "airship-model",
+    "sliding-manifolds",
+    "disturbances",
+    "controllers",
+    "plots",
+    "sim-runner",
+    "montecarlo",
+    "xtask",
+];
+
+/// Workspace crates named in a manifest's `[dependencies]` (not dev-dependencies).
+fn workspace_deps(manifest: &str) -> BTreeSet<String> {
+    let mut in_deps = false;
+    let mut out = BTreeSet::new();
+    for line in manifest.lines() {
+        let line = line.trim();
+        if line.starts_with('[') {
+            in_deps = line == "[dependencies]";
+            continue;
+        }
+        if !in_deps {
+            continue;
+        }
+        let name = line.split(['=', '.', ' ']).next().unwrap_or("").trim();
+        if WORKSPACE_CRATES.contains(&name) {
+            out.insert(name.to_string());
+        }
+    }
+    out
+}
+
+#[test]
+fn dependencies_point_one_way() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let allowed: BTreeMap<&str, &[&str]> = [
+        ("airship-model", &[][..]),
+        ("sliding-manifolds", &[][..]),
+        ("plots", &[][..]),
+        ("disturbances", &["airship-model"][..]),
+        ("controllers", &["airship-model", "sliding-manifolds"][..]),
+        (
+            "sim-runner",
+            &["airship-model", "sliding-manifolds", "disturbances", "controllers", "plots"][..],
+        ),
+        (
+            "montecarlo",
+            &["airship-model", "sliding-manifolds", "disturbances", "controllers", "plots", "sim-runner"][..],
+        ),
+        ("xtask", &["montecarlo", "sim-runner", "controllers"][..]),
+    ]
+    .into_iter()
+    .collect();
+    let mut seen = 0;
+    for entry in std::fs::read_dir(root.join("crates")).unwrap() {
+        let dir = entry.unwrap().path();
+        let name = dir.file_name().unwrap().to_string_lossy().into_owned();
+        let manifest = std::fs::read_to_string(dir.join("Cargo.toml")).unwrap();
+        let ok = allowed
+            .get(name.as_str())
+            .unwrap_or_else(|| panic!("crate `{name}` is not in docs/architecture.md's map; add it there and here"));
+        for dep in workspace_deps(&manifest) {
+            assert!(ok.contains(&dep.as_str()), "`{name}` must not depend on `{dep}` (docs/architecture.md)");
+        }
+        seen += 1;
+    }
+    let xtask = std::fs::read_to_string(root.join("xtask/Cargo.toml")).unwrap();
+    for dep in workspace_deps(&xtask) {
+        assert!(allowed["xtask"].contains(&dep.as_str()), "`xtask` must not depend on `{dep}`");
+    }
+    assert_eq!(seen, allowed.len() - 1, "every crate under crates/ is checked");
+}
+
+#[test]
+fn faer_serves_only_the_batch_statistics() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    for entry in std::fs::read_dir(root.join("crates")).unwrap() {
+        let dir = entry.unwrap().path();
+        let name = dir.file_name().unwrap().to_string_lossy().into_owned();
+        let manifest = std::fs::read_to_string(dir.join("Cargo.toml")).unwrap();
+        let uses_faer = manifest.lines().any(|l| l.trim_start().starts_with("faer"));
+        assert_eq!(uses_faer, name == "montecarlo", "`{name}`: faer belongs to montecarlo only");
+    }
+}
