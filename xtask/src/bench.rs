@@ -33,7 +33,10 @@ pub fn run(scenario_file: &Path, samples: u64, repeats: usize, out: &Path) -> Re
     let prepared = scenario.prepare()?;
     let steps = prepared.sim.n_steps;
     let mut single = Vec::new();
-    println!("single run, one thread ({} steps of {} s):", steps, prepared.sim.dt_s);
+    println!(
+        "single run, one thread ({} steps of {} s):",
+        steps, prepared.sim.dt_s
+    );
     for (entry, law) in scenario.controllers.iter().zip(&prepared.controllers) {
         let (wall, _) = best_of(repeats, || {
             let mut law = *law;
@@ -77,8 +80,11 @@ pub fn run(scenario_file: &Path, samples: u64, repeats: usize, out: &Path) -> Re
     let dir = Path::new("target/bench/montecarlo");
     let (mc_wall, report) = best_of(repeats, || {
         let _ = std::fs::remove_dir_all(dir);
-        let cfg = BatchConfig::new(dir).samples(samples).progress(Progress::Off);
-        montecarlo::run_batch(&mc, &scenario_file.display().to_string(), &cfg).map_err(|e| anyhow!("{e}"))
+        let cfg = BatchConfig::new(dir)
+            .samples(samples)
+            .progress(Progress::Off);
+        montecarlo::run_batch(&mc, &scenario_file.display().to_string(), &cfg)
+            .map_err(|e| anyhow!("{e}"))
     })?;
     let sample_steps = samples as f64 * steps as f64;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());

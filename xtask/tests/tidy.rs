@@ -47,11 +47,24 @@ fn dependencies_point_one_way() {
         ("controllers", &["airship-model", "sliding-manifolds"][..]),
         (
             "sim-runner",
-            &["airship-model", "sliding-manifolds", "disturbances", "controllers", "plots"][..],
+            &[
+                "airship-model",
+                "sliding-manifolds",
+                "disturbances",
+                "controllers",
+                "plots",
+            ][..],
         ),
         (
             "montecarlo",
-            &["airship-model", "sliding-manifolds", "disturbances", "controllers", "plots", "sim-runner"][..],
+            &[
+                "airship-model",
+                "sliding-manifolds",
+                "disturbances",
+                "controllers",
+                "plots",
+                "sim-runner",
+            ][..],
         ),
         ("xtask", &["montecarlo", "sim-runner", "controllers"][..]),
     ]
@@ -62,19 +75,29 @@ fn dependencies_point_one_way() {
         let dir = entry.unwrap().path();
         let name = dir.file_name().unwrap().to_string_lossy().into_owned();
         let manifest = std::fs::read_to_string(dir.join("Cargo.toml")).unwrap();
-        let ok = allowed
-            .get(name.as_str())
-            .unwrap_or_else(|| panic!("crate `{name}` is not in docs/architecture.md's map; add it there and here"));
+        let ok = allowed.get(name.as_str()).unwrap_or_else(|| {
+            panic!("crate `{name}` is not in docs/architecture.md's map; add it there and here")
+        });
         for dep in workspace_deps(&manifest) {
-            assert!(ok.contains(&dep.as_str()), "`{name}` must not depend on `{dep}` (docs/architecture.md)");
+            assert!(
+                ok.contains(&dep.as_str()),
+                "`{name}` must not depend on `{dep}` (docs/architecture.md)"
+            );
         }
         seen += 1;
     }
     let xtask = std::fs::read_to_string(root.join("xtask/Cargo.toml")).unwrap();
     for dep in workspace_deps(&xtask) {
-        assert!(allowed["xtask"].contains(&dep.as_str()), "`xtask` must not depend on `{dep}`");
+        assert!(
+            allowed["xtask"].contains(&dep.as_str()),
+            "`xtask` must not depend on `{dep}`"
+        );
     }
-    assert_eq!(seen, allowed.len() - 1, "every crate under crates/ is checked");
+    assert_eq!(
+        seen,
+        allowed.len() - 1,
+        "every crate under crates/ is checked"
+    );
 }
 
 #[test]
@@ -85,6 +108,10 @@ fn faer_serves_only_the_batch_statistics() {
         let name = dir.file_name().unwrap().to_string_lossy().into_owned();
         let manifest = std::fs::read_to_string(dir.join("Cargo.toml")).unwrap();
         let uses_faer = manifest.lines().any(|l| l.trim_start().starts_with("faer"));
-        assert_eq!(uses_faer, name == "montecarlo", "`{name}`: faer belongs to montecarlo only");
+        assert_eq!(
+            uses_faer,
+            name == "montecarlo",
+            "`{name}`: faer belongs to montecarlo only"
+        );
     }
 }
