@@ -2,6 +2,7 @@
 //! physics or control of its own (see `docs/architecture.md`).
 
 mod bench;
+mod slurm;
 
 use std::path::{Path, PathBuf};
 
@@ -83,6 +84,9 @@ enum Task {
         #[arg(long, default_value = "target/bench/bench.json")]
         out: PathBuf,
     },
+    /// Write (and with --submit, submit) the batch as a Slurm job array plus
+    /// a merge job that runs when every task succeeded (docs/cluster.md).
+    Slurm(slurm::SlurmArgs),
     /// Combine the folders of shards 0/K .. K-1/K of one batch into the files
     /// the unsharded batch writes.
     Merge {
@@ -101,8 +105,12 @@ fn workspace_root() -> PathBuf {
 
 fn main() -> Result<()> {
     let cli = Cli::parse();
-    // Relative paths are relative to the workspace root, wherever cargo runs.
-    std::env::set_current_dir(workspace_root())?;
+    // Under `cargo xtask` relative paths are taken from the workspace root,
+    // wherever cargo was started; the bare binary (e.g. a Slurm task) keeps
+    // its working directory.
+    if std::env::var_os("CARGO").is_some() {
+        std::env::set_current_dir(workspace_root())?;
+    }
     match cli.task {
         Task::Paper { scenario, out } => paper(&scenario, &out),
         Task::Kappa {
@@ -132,6 +140,7 @@ fn main() -> Result<()> {
             montecarlo(&scenario, &cfg)
         }
         Task::Merge { dirs, out } => merge(&dirs, &out),
+        Task::Slurm(args) => slurm::run(&args, &workspace_root()),
         Task::Bench {
             scenario,
             samples,
