@@ -242,26 +242,48 @@ proptest! {
     fn energy_is_conserved_without_input_or_damping(
         p in params_strategy(),
         s in state_strategy(),
-        beta in 0.9..1.1f64,
-        zc in -0.2..0.2f64,
+        beta in 0.98..1.02f64,
+        zc in -0.2..-0.01f64,
     ) {
         let mut p = p;
         p.buoyancy_ratio = beta;
         p.z_c_m = zc;
+        // The centre of buoyancy mostly above the CG (a tilted equilibrium
+        // within about 11 degrees), so the swing stays far from gimbal lock.
+        p.x_c_m = p.x_c_m.clamp(-0.2 * zc.abs(), 0.2 * zc.abs());
+        p.y_c_m = p.y_c_m.clamp(-0.2 * zc.abs(), 0.2 * zc.abs());
         let a = Airship::new(p).unwrap();
-        // Keep the attitude well clear of the pitch singularity over 10 s.
+        // Keep the attitude well clear of the pitch singularity over 10 s
+        // (start within 1 rad of level, centre of buoyancy above the CG, so
+        // the airship swings but does not tumble through gimbal lock, where
+        // Euler-angle rates, not the model, would limit RK4's accuracy),
+        // and the speed at 1 m/s or less, B within 2 % of W: the Munk
+        // moment destabilises a free airship in pitch and yaw once it moves
+        // at a few m/s (it then tumbles through gimbal lock), and that would
+        // measure RK4 on Euler angles rather than the model.
         let mut s0 = s;
+        s0.eta[3] *= 0.3;
         s0.eta[4] *= 0.3;
+        for v in &mut s0.nu[..3] {
+            *v *= 0.05;
+        }
         for w in &mut s0.nu[3..] {
             *w *= 0.05;
         }
         let e0 = a.energy(&s0).unwrap();
-        let scale = a.kinetic_energy(&s0.nu) + a.potential_energy(&s0.eta, &Kinematics::new(&s0.eta).unwrap()).abs();
+        // Relative to the largest energy in play during the run: with
+        // B != W the airship falls or rises and kinetic energy grows from
+        // almost nothing, so the initial value alone is no scale.
+        let size = |x: &State| {
+            a.kinetic_energy(&x.nu) + a.potential_energy(&x.eta, &Kinematics::new(&x.eta).unwrap()).abs()
+        };
+        let mut scale = size(&s0);
         let mut x = s0;
         let mut max_drift: f64 = 0.0;
         for _ in 0..10_000 {
             x = rk4(&a, &x, 1e-3);
             max_drift = max_drift.max((a.energy(&x).unwrap() - e0).abs());
+            scale = scale.max(size(&x));
         }
         prop_assert!(max_drift / scale < 1e-6, "relative drift {}", max_drift / scale);
     }
@@ -429,26 +451,35 @@ proptest! {
         (p.x_c_m, p.y_c_m, p.z_c_m) = (0.0, 0.0, 0.0);
         let a = Airship::new(p).unwrap();
         let (m1, m2) = a.mass_blocks();
+        let mut x = s;
+        x.eta[4] *= 0.3;
+        // Slow enough that the Munk moment (an ideal-fluid airship is unstable
+        // and tumbles) keeps the rates moderate over 2 s, so RK4 stays accurate.
+        for v in &mut x.nu[..3] {
+            *v *= 0.1;
+        }
+        for w in &mut x.nu[3..] {
+            *w *= 0.05;
+        }
+        // Angular impulse about the start point, so `p x P` starts at 0.
+        let origin = Vec3::new(x.eta[0], x.eta[1], x.eta[2]);
         let impulse = |x: &State| {
             let kin = Kinematics::new(&x.eta).unwrap();
             let (v, w) = split(&x.nu);
             let big_p = kin.r.mul_vec(m1.hadamard(v));
-            let pos = Vec3::new(x.eta[0], x.eta[1], x.eta[2]);
-            (big_p, kin.r.mul_vec(m2.hadamard(w)) + pos.cross(big_p))
+            let pos = Vec3::new(x.eta[0], x.eta[1], x.eta[2]) - origin;
+            let spin = kin.r.mul_vec(m2.hadamard(w));
+            (big_p, spin + pos.cross(big_p), pos.norm() * big_p.norm() + spin.norm())
         };
-        let mut x = s;
-        x.eta[4] *= 0.3;
-        for w in &mut x.nu[3..] {
-            *w *= 0.05;
-        }
-        let (p0, h0) = impulse(&x);
-        // 2 s at dt = 2.5e-4 keeps the RK4 truncation error below 1e-8
-        // (at dt = 1e-3 it reaches 1e-7 on H); a sign error in C gives O(1).
+        let (p0, h0, _) = impulse(&x);
+        // 2 s at dt = 2.5e-4 keeps the RK4 truncation error far below the
+        // tolerance; a sign error in either block of C moves H by O(0.1).
         for _ in 0..8000 {
             x = rk4(&a, &x, 2.5e-4);
         }
-        let (p1, h1) = impulse(&x);
+        let (p1, h1, h_scale) = impulse(&x);
         prop_assert!((p1 - p0).norm() <= 1e-8 * p0.norm().max(1.0), "P {p0:?} -> {p1:?}");
-        prop_assert!((h1 - h0).norm() <= 1e-8 * h0.norm().max(1.0), "H {h0:?} -> {h1:?}");
+        // H is a difference of terms as large as |p - p0| |P|: the error scales with them.
+        prop_assert!((h1 - h0).norm() <= 1e-8 * h_scale.max(1.0), "H {h0:?} -> {h1:?} (scale {h_scale})");
     }
 }
