@@ -102,6 +102,12 @@ fn plan(a: &SlurmArgs, root: &Path) -> Result<(PathBuf, Plan)> {
     // Validate it now rather than in K failed tasks.
     sim_runner::Scenario::load(&scenario)?;
     let run = absolute(&a.out)?;
+    if run.display().to_string().contains('%') {
+        bail!(
+            "--out {} contains `%`, which sbatch expands in --output file names",
+            run.display()
+        );
+    }
     let xtask = std::env::current_exe().context("locating the xtask binary")?;
     let scripts = root
         .canonicalize()
@@ -209,6 +215,7 @@ pub fn run(a: &SlurmArgs, root: &Path) -> Result<()> {
          # Written by `cargo xtask slurm`: {} samples in {} array tasks, seed {}.\n\
          set -euo pipefail\n\
          array=$({})\n\
+         array=${{array%%;*}}  # --parsable may print JOBID;CLUSTER\n\
          merge=$({} --dependency=afterok:\"$array\" {})\n\
          echo \"array job $array, merge job $merge; outputs in {}\"\n",
         a.samples,

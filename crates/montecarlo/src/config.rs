@@ -9,13 +9,30 @@ use serde::{Deserialize, Serialize};
 use crate::MonteCarloError;
 
 /// One shard of a batch: the samples `k` with `k % count == index`.
+/// Read back from a manifest it is checked like `--shard` (a damaged
+/// manifest with `count: 0` is an error, not a division by zero).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "RawShard")]
 pub struct Shard {
     /// `I` of `I/K`, `0 <= index < count`.
     pub index: u64,
     /// `K` of `I/K`, `>= 1`.
     pub count: u64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawShard {
+    index: u64,
+    count: u64,
+}
+
+impl TryFrom<RawShard> for Shard {
+    type Error = String;
+
+    fn try_from(r: RawShard) -> Result<Shard, String> {
+        Shard::new(r.index, r.count).map_err(|e| e.to_string())
+    }
 }
 
 impl Shard {

@@ -39,7 +39,10 @@ pub fn run_one(
     let sim = &prepared.sim;
     let start = Instant::now();
     let (summary, trace) = if record_trace && sim.log_every > 0 {
-        let mut rec = TraceRecorder::with_capacity((sim.n_steps / sim.log_every + 2) as usize);
+        // Reserve for the rows a run will log, but no more than a million up
+        // front: a huge horizon grows the trace as it goes.
+        let rows = (sim.n_steps / sim.log_every + 2).min(1 << 20) as usize;
+        let mut rec = TraceRecorder::with_capacity(rows);
         let s = simulate(
             plant,
             &mut law,

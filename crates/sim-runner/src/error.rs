@@ -32,7 +32,9 @@ impl FieldPath {
             if !head.is_empty() {
                 out.0.push(Segment::Key(head.to_string()));
             }
-            while let Some(close) = rest.find(']') {
+            while rest.starts_with('[')
+                && let Some(close) = rest.find(']')
+            {
                 if let Ok(i) = rest[1..close].parse() {
                     out.0.push(Segment::Index(i));
                 }
@@ -49,67 +51,133 @@ impl FieldPath {
         out
     }
 
-    /// Where this field is written in `text` (1-based line and column), found
-    /// by walking the keys in order: the best match for the deepest key that
-    /// can be found. `None` when even the first key is absent (a defaulted
-    /// field).
+    /// Where this field is written in `text` (1-based line and column).
+    ///
+    /// Walks the path through the RON text: a key is searched for within the
+    /// current span (outside comments and strings), and an index narrows the
+    /// span to that element of the list or tuple that follows. The deepest
+    /// part found is reported; `None` when even the first key is absent (a
+    /// defaulted field).
     pub fn locate(&self, text: &str) -> Option<(usize, usize)> {
-        let mut pos = 0usize;
+        let code = code_mask(text);
+        let (mut from, mut to) = (0usize, text.len());
         let mut found = None;
-        let mut i = 0;
-        while i < self.0.len() {
-            match &self.0[i] {
-                Segment::Key(k) => match find_key(text, pos, k, 1) {
+        for seg in &self.0 {
+            match seg {
+                Segment::Key(k) => match find_key(text, &code, from, to, k) {
                     Some((start, end)) => {
-                        pos = end;
                         found = Some(start);
+                        from = end;
                     }
                     None => break,
                 },
-                Segment::Index(n) => {
-                    // Skip to the n-th item of the list: the (n+1)-th
-                    // occurrence of the next key, if there is one.
-                    if let Some(Segment::Key(k)) = self.0.get(i + 1) {
-                        match find_key(text, pos, k, n + 1) {
-                            Some((start, end)) => {
-                                pos = end;
-                                found = Some(start);
-                                i += 1;
-                            }
-                            None => break,
-                        }
+                Segment::Index(n) => match element(text, &code, from, to, *n) {
+                    Some((start, end)) => {
+                        found = Some(start);
+                        (from, to) = (start, end);
                     }
-                }
+                    None => break,
+                },
             }
-            i += 1;
         }
         found.map(|off| line_col(text, off))
     }
 }
 
-/// The `nth` occurrence (1-based) at or after `from` of `key` written as a
-/// field (`key:`) or a variant (`Key(`), outside comments.
-fn find_key(text: &str, from: usize, key: &str, nth: usize) -> Option<(usize, usize)> {
+/// For each byte of `text`: true where it is code, false inside a comment
+/// or a string literal.
+fn code_mask(text: &str) -> Vec<bool> {
+    let b = text.as_bytes();
+    let mut mask = vec![true; b.len()];
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'/' && b.get(i + 1) == Some(&b'/') {
+            while i < b.len() && b[i] != b'\n' {
+                mask[i] = false;
+                i += 1;
+            }
+        } else if b[i] == b'/' && b.get(i + 1) == Some(&b'*') {
+            let close = text[i + 2..].find("*/").map_or(b.len(), |j| i + 2 + j + 2);
+            mask[i..close].fill(false);
+            i = close;
+        } else if b[i] == b'"' {
+            let mut j = i + 1;
+            while j < b.len() && b[j] != b'"' {
+                j += if b[j] == b'\\' { 2 } else { 1 };
+            }
+            let close = (j + 1).min(b.len());
+            mask[i..close].fill(false);
+            i = close;
+        } else {
+            i += 1;
+        }
+    }
+    mask
+}
+
+/// The first occurrence in `from..to` of `key` written as a field (`key:`)
+/// or a variant (`Key(`), in code.
+fn find_key(
+    text: &str,
+    code: &[bool],
+    from: usize,
+    to: usize,
+    key: &str,
+) -> Option<(usize, usize)> {
     let bytes = text.as_bytes();
-    let mut count = 0;
     let mut search = from;
-    while let Some(rel) = text.get(search..)?.find(key) {
+    while let Some(rel) = text.get(search..to)?.find(key) {
         let start = search + rel;
         let end = start + key.len();
         search = end;
         let before_ok = start == 0 || !is_ident(bytes[start - 1]);
-        let after = text[end..].trim_start();
-        let after_ok = after.starts_with(':') || after.starts_with('(');
-        let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
-        let in_comment = text[line_start..start].contains("//");
-        if before_ok && after_ok && !in_comment && (end >= bytes.len() || !is_ident(bytes[end])) {
-            count += 1;
-            if count == nth {
-                return Some((start, end));
-            }
+        let after_ok = end >= bytes.len() || !is_ident(bytes[end]);
+        let next = text[end..to].trim_start();
+        if before_ok && after_ok && code[start] && (next.starts_with(':') || next.starts_with('('))
+        {
+            return Some((start, end));
         }
     }
     None
+}
+
+/// The span of element `n` of the first list or tuple opening after `from`.
+fn element(text: &str, code: &[bool], from: usize, to: usize, n: usize) -> Option<(usize, usize)> {
+    let b = text.as_bytes();
+    let open = (from..to).find(|&i| code[i] && (b[i] == b'[' || b[i] == b'('))?;
+    let (mut depth, mut index, mut start) = (0usize, 0usize, open + 1);
+    for i in open..to {
+        if !code[i] {
+            continue;
+        }
+        match b[i] {
+            b'[' | b'(' | b'{' => depth += 1,
+            b']' | b')' | b'}' => {
+                depth -= 1;
+                if depth == 0 {
+                    return (index == n).then(|| trim_span(text, code, start, i));
+                }
+            }
+            b',' if depth == 1 => {
+                if index == n {
+                    return Some(trim_span(text, code, start, i));
+                }
+                index += 1;
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
+/// `start..end` without the white space and comments it starts with.
+fn trim_span(text: &str, code: &[bool], mut start: usize, end: usize) -> (usize, usize) {
+    let b = text.as_bytes();
+    while start < end && (b[start].is_ascii_whitespace() || !code[start]) {
+        start += 1;
+    }
+    (start, end)
 }
 
 fn is_ident(b: u8) -> bool {

@@ -373,6 +373,15 @@ impl MetricsAcc {
         self.prev_u = Some(*u);
     }
 
+    /// The metrics of a run that diverged at `t`: nothing converged, since
+    /// the error did not stay within tolerance to the end of the horizon.
+    fn finish_diverged(mut self, t: f64) -> Metrics {
+        self.m.convergence_time_s = None;
+        self.m.attitude_convergence_s = None;
+        self.m.axis_convergence_s = [None; 6];
+        self.finish(t)
+    }
+
     fn finish(mut self, duration_s: f64) -> Metrics {
         self.m.chattering = if duration_s > 0.0 {
             self.tv / duration_s
@@ -549,7 +558,7 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
     let mut held: Option<Stage> = None;
     let diverged = |t: f64, why: String, acc: MetricsAcc, steps: u64, x: State| RunSummary {
         outcome: Outcome::Diverged { t_s: t, why },
-        metrics: acc.finish(t),
+        metrics: acc.finish_diverged(t),
         steps,
         final_state: x,
     };
@@ -608,6 +617,12 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
             Ok(s) => s,
             Err(e) => return diverged(t, e.to_string(), acc, k, x),
         };
+        let x_next = rk4_combine(&x, dt, &s1.xdot, &s2.xdot, &s3.xdot, &s4.xdot);
+        // A non-finite stage makes x_next non-finite: checked before the
+        // stages enter the control integrals.
+        if let Some(why) = check_state(&x_next, &r_next, &sim.bounds) {
+            return diverged(t_next, why, acc, k + 1, x);
+        }
         // The control integrals use the RK4 weights of the stages.
         let w = dt / 6.0;
         for (st, wi) in [(&s1, w), (&s2, 2.0 * w), (&s3, 2.0 * w), (&s4, w)] {
@@ -617,10 +632,6 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
             guard |= s2.out.guard_active | s3.out.guard_active | s4.out.guard_active;
         }
         acc.m.guard_activations += u64::from(guard);
-        let x_next = rk4_combine(&x, dt, &s1.xdot, &s2.xdot, &s3.xdot, &s4.xdot);
-        if let Some(why) = check_state(&x_next, &r_next, &sim.bounds) {
-            return diverged(t_next, why, acc, k + 1, x);
-        }
         x = x_next;
         r = r_next;
         d_now = d_next;
@@ -699,7 +710,7 @@ fn dormand_prince<C: Controller, R: Reference, D: Disturbance, O: Observer>(
     let mut r = lp.reference.sample(0.0);
     let diverged = |t: f64, why: String, acc: MetricsAcc, steps: u64, x: State| RunSummary {
         outcome: Outcome::Diverged { t_s: t, why },
-        metrics: acc.finish(t),
+        metrics: acc.finish_diverged(t),
         steps,
         final_state: x,
     };

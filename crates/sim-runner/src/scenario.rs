@@ -96,7 +96,7 @@ pub enum PlantConfig {
 #[serde(deny_unknown_fields)]
 pub struct ControllerEntry {
     /// Short name, used for output folders and CSV rows: letters, digits,
-    /// `-`, `_`, `.` only.
+    /// `-` and `_` only.
     pub label: String,
     /// Name for legends and tables (default: the label).
     #[serde(default)]
@@ -297,17 +297,18 @@ impl Scenario {
         let mut controllers = Vec::with_capacity(self.controllers.len());
         for (i, c) in self.controllers.iter().enumerate() {
             let path = root.key("controllers").index(i);
+            // No `.`: a label names a folder beside summary.json and the
+            // figures, and must never collide with one of them.
             let label_ok = !c.label.is_empty()
                 && c.label.len() <= 64
                 && c.label
                     .chars()
-                    .all(|ch| ch.is_ascii_alphanumeric() || "-_.".contains(ch))
-                && !c.label.starts_with('.');
+                    .all(|ch| ch.is_ascii_alphanumeric() || "-_".contains(ch));
             if !label_ok {
                 return Err(ScenarioError::invalid(
                     path.key("label"),
                     format!("{:?}", c.label),
-                    "must be 1-64 of A-Z a-z 0-9 - _ . (not starting with .): it names an output folder",
+                    "must be 1-64 of A-Z a-z 0-9 - _: it names an output folder",
                 ));
             }
             if self.controllers[..i].iter().any(|o| o.label == c.label) {

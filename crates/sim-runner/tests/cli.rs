@@ -249,6 +249,12 @@ fn bad_scenarios_are_rejected_with_position_and_field() {
         Some(line_of(&text, "m_v_kg: 7.5")),
     );
     assert_rejected(
+        "file_label",
+        |t| t.replace("label: \"ts-ntsmc-30\"", "label: \"summary.json\""),
+        &["controllers[2].label", "output folder"],
+        Some(line_of(&text, "label: \"ts-ntsmc-30\"")),
+    );
+    assert_rejected(
         "syntax",
         |t| t.replace("kappa: 2.7876)", "kappa: 2.7876"),
         &[],

@@ -156,6 +156,9 @@ fn a_divergence_is_an_outcome_with_a_reason() {
             assert!(*t_s > 0.0 && *t_s < 50.0);
             assert!(!why.is_empty());
             assert_eq!(r.record.outcome, "diverged");
+            // A diverged run never converged, whatever its error did before.
+            assert_eq!(r.summary.metrics.convergence_time_s, None);
+            assert_eq!(r.summary.metrics.axis_convergence_s, [None; 6]);
             assert!(r.summary.final_state.first_non_finite().is_none());
         }
         other => panic!(

@@ -40,3 +40,25 @@ fn field_paths_locate_lines() {
         None
     );
 }
+
+#[test]
+fn field_paths_walk_list_elements_not_key_counts() {
+    // Entry 0 lacks the optional field, entry 2 has it: controllers[1] must
+    // point into entry 1, and strings or comments must not match.
+    let text = "(\n  description: \"controllers: none, see http://x\",\n  controllers: [\n    (label: \"a\"), // paper_convergence_s: 1\n    (label: \"b\",\n     paper_convergence_s: -1.0),\n    (label: \"c\", paper_convergence_s: 2.0),\n  ],\n)";
+    let p = FieldPath::root()
+        .key("controllers")
+        .index(1)
+        .key("paper_convergence_s");
+    assert_eq!(p.locate(text), Some((6, 6)));
+    let p = FieldPath::root().key("controllers").index(2).key("label");
+    assert_eq!(p.locate(text), Some((7, 6)));
+    // An index into a tuple: the element itself.
+    let t = "(lambda2: (0.001, NaN, 0.002))";
+    assert_eq!(FieldPath::root().key("lambda2[1]").locate(t), Some((1, 19)));
+    // An index past the end: the list itself is the best place.
+    assert_eq!(
+        FieldPath::root().key("controllers").index(9).locate(text),
+        Some((3, 3))
+    );
+}
