@@ -8,7 +8,7 @@ use controllers::{AnyController, Controller};
 use disturbances::DisturbanceSet;
 
 use crate::output::{RunRecord, Summary, run_dir, trace_csv, write_atomic};
-use crate::run::{RunSummary, simulate};
+use crate::run::{Observer, RunSummary, simulate};
 use crate::scenario::{ControllerEntry, Prepared, Scenario};
 use crate::trace::{Trace, TraceRecorder};
 use crate::{ScenarioError, figures};
@@ -43,29 +43,13 @@ pub fn run_one(
         // front: a huge horizon grows the trace as it goes.
         let rows = (sim.n_steps / sim.log_every + 2).min(1 << 20) as usize;
         let mut rec = TraceRecorder::with_capacity(rows);
-        let s = simulate(
-            plant,
-            &mut law,
-            &prepared.reference,
-            disturbances,
-            prepared.initial,
-            sim,
-            &prepared.metrics,
-            &mut rec,
-        );
+        let s = simulate_prepared(prepared, &mut law, plant, disturbances, &mut rec);
         (s, Some(rec.trace))
     } else {
-        let s = simulate(
-            plant,
-            &mut law,
-            &prepared.reference,
-            disturbances,
-            prepared.initial,
-            sim,
-            &prepared.metrics,
-            &mut (),
-        );
-        (s, None)
+        (
+            simulate_prepared(prepared, &mut law, plant, disturbances, &mut ()),
+            None,
+        )
     };
     let wall_s = start.elapsed().as_secs_f64();
     let record = RunRecord::new(
@@ -84,6 +68,26 @@ pub fn run_one(
         summary,
         trace,
     }
+}
+
+/// [`simulate`] with a prepared scenario's reference, initial state and settings.
+fn simulate_prepared<O: Observer>(
+    prepared: &Prepared,
+    law: &mut AnyController,
+    plant: &Airship,
+    disturbances: &DisturbanceSet,
+    observer: &mut O,
+) -> RunSummary {
+    simulate(
+        plant,
+        law,
+        &prepared.reference,
+        disturbances,
+        prepared.initial,
+        &prepared.sim,
+        &prepared.metrics,
+        observer,
+    )
 }
 
 /// Every controller of the scenario on its single-run plant, one thread

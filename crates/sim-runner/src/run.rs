@@ -540,6 +540,17 @@ pub fn simulate<C: Controller, R: Reference, D: Disturbance, O: Observer>(
     }
 }
 
+/// The summary of a run that diverged at `t` after `steps` steps, `x` being
+/// its last acceptable state.
+fn diverged(t: f64, why: String, acc: MetricsAcc, steps: u64, x: State) -> RunSummary {
+    RunSummary {
+        outcome: Outcome::Diverged { t_s: t, why },
+        metrics: acc.finish_diverged(t),
+        steps,
+        final_state: x,
+    }
+}
+
 /// RK4 at `dt`; the law is evaluated at every stage when `hold_every == 1`,
 /// otherwise at the first stage of every `hold_every`-th step and held.
 fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
@@ -556,12 +567,6 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
     let mut r = lp.reference.sample(0.0);
     let mut d_now = lp.disturbance.time_parts(0.0);
     let mut held: Option<Stage> = None;
-    let diverged = |t: f64, why: String, acc: MetricsAcc, steps: u64, x: State| RunSummary {
-        outcome: Outcome::Diverged { t_s: t, why },
-        metrics: acc.finish_diverged(t),
-        steps,
-        final_state: x,
-    };
     if let Some(why) = check_state(&x, &r, &sim.bounds) {
         return diverged(0.0, why, acc, 0, x);
     }
@@ -708,12 +713,6 @@ fn dormand_prince<C: Controller, R: Reference, D: Disturbance, O: Observer>(
     // Index of the next log time to emit (log times are `i * log_dt`).
     let mut log_idx = 0u64;
     let mut r = lp.reference.sample(0.0);
-    let diverged = |t: f64, why: String, acc: MetricsAcc, steps: u64, x: State| RunSummary {
-        outcome: Outcome::Diverged { t_s: t, why },
-        metrics: acc.finish_diverged(t),
-        steps,
-        final_state: x,
-    };
     // First-same-as-last: k1 of a step is the last stage of the previous one.
     let mut k1 = match lp.eval(t, &x, &r, None, None) {
         Ok(s) => s,
