@@ -102,6 +102,7 @@ pub fn run_batch(
     let out = &cfg.out;
     let jdir = journal_dir(out);
     std::fs::create_dir_all(&jdir).map_err(|e| MonteCarloError::io(&jdir, e))?;
+    let _lock = crate::journal::lock(out)?;
     match read_manifest(out)? {
         Some(existing) => {
             let d = existing.differences(&manifest);
@@ -406,6 +407,7 @@ pub fn merge(
     };
     let jdir = journal_dir(out);
     std::fs::create_dir_all(&jdir).map_err(|e| MonteCarloError::io(&jdir, e))?;
+    let _lock = crate::journal::lock(out)?;
     if let Some(existing) = read_manifest(out)? {
         let d = existing.differences(&manifest);
         if !d.is_empty() {

@@ -67,6 +67,15 @@ pub enum MonteCarloError {
         /// What differs, e.g. `seed: 1 in the folder, 2 asked`.
         differences: String,
     },
+    /// Another process is writing the same batch folder.
+    #[error(
+        "{} is in use by another process (its journal is locked); wait for it to finish, or use another --out",
+        dir.display()
+    )]
+    Busy {
+        /// The output folder.
+        dir: PathBuf,
+    },
     /// Shards cannot be merged.
     #[error("cannot merge: {message}")]
     Merge {

@@ -130,6 +130,27 @@ impl Manifest {
     }
 }
 
+/// Takes the batch folder's lock (an advisory lock on `journal/lock`, held
+/// until the returned file is dropped or the process ends, even by a kill),
+/// so two processes never append to one journal: a Slurm task rerun while
+/// the original still runs is refused rather than interleaved.
+pub(crate) fn lock(dir: &Path) -> Result<std::fs::File, MonteCarloError> {
+    let path = journal_dir(dir).join("lock");
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| MonteCarloError::io(&path, e))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(MonteCarloError::Busy {
+            dir: dir.to_path_buf(),
+        }),
+        Err(std::fs::TryLockError::Error(e)) => Err(MonteCarloError::io(&path, e)),
+    }
+}
+
 /// `DIR/journal`.
 pub fn journal_dir(dir: &Path) -> PathBuf {
     dir.join("journal")

@@ -42,8 +42,10 @@
 //! journal alone, so they equal those of an uninterrupted run. A rerun into
 //! the same folder with a different scenario, seed, sample count or shard is
 //! refused ([`MonteCarloError::BatchMismatch`]). Memory stays flat while
-//! running: records go to the journal, not to memory. Two processes must
-//! not write one folder at once (there is no lock).
+//! running: records go to the journal, not to memory. A folder is locked
+//! while a batch or a merge writes it (an advisory lock on
+//! `journal/lock`, released even by a kill): a second process is refused
+//! ([`MonteCarloError::Busy`]) rather than interleaving its records.
 //!
 //! ## Shards
 //! `--shard I/K` runs the samples with `k % K == I`. A shard folder is a

@@ -521,3 +521,37 @@ mod journal {
         );
     }
 }
+
+#[test]
+fn a_folder_in_use_is_refused() {
+    // Hold the lock as a running batch would, then start another batch there.
+    let dir = std::env::temp_dir().join(format!("mc-busy-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("journal")).unwrap();
+    let held = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(dir.join("journal/lock"))
+        .unwrap();
+    held.try_lock().unwrap();
+    let mut scenario = sim_runner::Scenario::paper();
+    scenario.sim.t_end_s = 1.0;
+    let cfg = montecarlo::BatchConfig::new(&dir)
+        .samples(2)
+        .progress(montecarlo::Progress::Off);
+    let err = montecarlo::run_batch(&scenario, "paper", &cfg).unwrap_err();
+    assert!(
+        matches!(err, montecarlo::MonteCarloError::Busy { .. }),
+        "{err}"
+    );
+    assert!(
+        err.to_string().contains("in use by another process"),
+        "{err}"
+    );
+    // Released, the same batch runs.
+    drop(held);
+    let r = montecarlo::run_batch(&scenario, "paper", &cfg).unwrap();
+    assert!(r.complete);
+    let _ = std::fs::remove_dir_all(&dir);
+}
