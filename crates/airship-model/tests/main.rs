@@ -189,9 +189,8 @@ proptest! {
     }
 
     #[test]
-    fn jdot_v_matches_finite_difference(p in params_strategy(), s in state_strategy()) {
-        // Along the unforced trajectory, d/dt (J(eta(t)) V) at fixed V is J_dot V.
-        let a = Airship::new(p).unwrap();
+    fn jdot_v_matches_finite_difference(s in state_strategy()) {
+        // Along eta(t) with eta_dot = J V, d/dt (J(eta(t)) V) at fixed V is J_dot V.
         let kin = Kinematics::new(&s.eta).unwrap();
         let eta_dot = kin.eta_dot(&s.nu);
         let h = 1e-5;
@@ -209,7 +208,6 @@ proptest! {
             fd[i] = (plus[i] - minus[i]) / (2.0 * h);
         }
         let jd = kin.jdot_nu(&s.nu);
-        let _ = a;
         prop_assert!(rel_err(&jd, &fd) < 1e-6, "{jd:?} vs {fd:?}");
     }
 

@@ -1032,6 +1032,5 @@ mod time_parts {
         });
         assert!(set.time_parts(1.0).is_none());
         assert!(DisturbanceSet::paper().time_parts(1.0).is_some());
-        let _ = Vec3::ZERO;
     }
 }

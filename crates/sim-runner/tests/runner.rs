@@ -1,7 +1,6 @@
 //! The run loop: determinism, integrators, divergence as an outcome,
 //! references, metrics.
 
-use airship_model::State;
 use controllers::{ControllerConfig, LinearSmcParams, Reference, TsNtsmcParams};
 use proptest::prelude::*;
 use sim_runner::{IntegratorConfig, Outcome, ReferenceConfig, Scenario, Term, run_all};
@@ -240,5 +239,4 @@ fn convergence_time_is_checked_at_every_step_not_only_logged_ones() {
         (t_c - (last_bad + 0.001)).abs() < 1e-9,
         "{t_c} vs {last_bad}"
     );
-    let _ = State::default();
 }
