@@ -1,7 +1,7 @@
 //! # sim-runner
 //!
 //! Composes the workspace's crates into simulations (SPEC 3, 5-8):
-//! reference trajectories with analytic derivatives ([`reference`]), the
+//! reference trajectories with analytic derivatives ([`mod@reference`]), the
 //! run loop with RK4 (control at every stage), a zero-order-hold sampled
 //! controller and adaptive Dormand-Prince 5(4) ([`run`]), the metrics of
 //! SPEC 7, RON scenario files validated down to the field and its line

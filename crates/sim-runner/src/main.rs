@@ -22,7 +22,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run every controller of a scenario and write summary.json, <label>/trace.csv and the figures.
+    /// Run every controller of a scenario and write summary.json, LABEL/trace.csv and the figures.
     Run {
         /// The scenario file (RON).
         scenario: PathBuf,
