@@ -81,6 +81,86 @@ pub enum Heading {
     Fixed(f64),
 }
 
+/// A helix: `x = x_c + r cos(w t)`, `y = y_c + r sin(w t)`,
+/// `z = z0 + z_rate t` (NED: a negative rate climbs).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Helix {
+    /// Centre of the circle `(x, y)`, m.
+    pub centre_m: [f64; 2],
+    /// Radius, m (`> 0`).
+    pub radius_m: f64,
+    /// Angular rate, rad/s (non-zero; its sign sets the direction).
+    pub omega_rad_s: f64,
+    /// Depth at t = 0, m (NED z).
+    pub z0_m: f64,
+    /// `dz/dt`, m/s (NED: negative climbs).
+    #[serde(default)]
+    pub z_rate_m_s: f64,
+    /// Yaw along the path (default) or fixed.
+    #[serde(default)]
+    pub heading: Heading,
+}
+
+impl Helix {
+    fn validate(&self, path: &FieldPath) -> Result<(), ScenarioError> {
+        let finite = |n: &str, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(ScenarioError::invalid(path.key(n), v, "must be finite"))
+            }
+        };
+        finite("centre_m[0]", self.centre_m[0])?;
+        finite("centre_m[1]", self.centre_m[1])?;
+        finite("z0_m", self.z0_m)?;
+        finite("z_rate_m_s", self.z_rate_m_s)?;
+        if !(self.radius_m.is_finite() && self.radius_m > 0.0) {
+            return Err(ScenarioError::invalid(
+                path.key("radius_m"),
+                self.radius_m,
+                "must be finite and > 0",
+            ));
+        }
+        if !(self.omega_rad_s.is_finite() && self.omega_rad_s != 0.0) {
+            return Err(ScenarioError::invalid(
+                path.key("omega_rad_s"),
+                self.omega_rad_s,
+                "must be finite and non-zero",
+            ));
+        }
+        if let Heading::Fixed(y) = self.heading {
+            finite("heading", y)?;
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn sample(&self, t: f64) -> RefSample {
+        let mut r = RefSample::default();
+        let w = self.omega_rad_s;
+        let (s, c) = (w * t).sin_cos();
+        let rr = self.radius_m;
+        r.eta_d[0] = self.centre_m[0] + rr * c;
+        r.eta_d[1] = self.centre_m[1] + rr * s;
+        r.eta_d[2] = self.z0_m + self.z_rate_m_s * t;
+        r.eta_d_dot[0] = -rr * w * s;
+        r.eta_d_dot[1] = rr * w * c;
+        r.eta_d_dot[2] = self.z_rate_m_s;
+        r.eta_d_ddot[0] = -rr * w * w * c;
+        r.eta_d_ddot[1] = -rr * w * w * s;
+        match self.heading {
+            // atan2(y_dot, x_dot) = w t + pi/2 (w > 0) or w t - pi/2, unwrapped.
+            Heading::Tangent => {
+                r.eta_d[5] = w * t + std::f64::consts::FRAC_PI_2.copysign(w);
+                r.eta_d_dot[5] = w;
+            }
+            Heading::Fixed(yaw) => r.eta_d[5] = yaw,
+        }
+        r
+    }
+}
+
 /// A reference trajectory as written in a scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
@@ -108,24 +188,8 @@ pub enum ReferenceConfig {
         yaw: Vec<Term>,
     },
     /// A horizontal circle traversed at a constant rate while climbing or
-    /// descending: `x = x_c + r cos(w t)`, `y = y_c + r sin(w t)`,
-    /// `z = z0 + climb t` (NED: a negative climb rate goes up).
-    Helix {
-        /// Centre of the circle `(x, y)`, m.
-        centre_m: [f64; 2],
-        /// Radius, m (`> 0`).
-        radius_m: f64,
-        /// Angular rate, rad/s (non-zero; its sign sets the direction).
-        omega_rad_s: f64,
-        /// Depth at t = 0, m (NED z).
-        z0_m: f64,
-        /// `dz/dt`, m/s (NED: negative climbs).
-        #[serde(default)]
-        z_rate_m_s: f64,
-        /// Yaw along the path (default) or fixed.
-        #[serde(default)]
-        heading: Heading,
-    },
+    /// descending, e.g. `Helix(centre_m: (0.0, 0.0), radius_m: 60.0, ...)`.
+    Helix(Helix),
 }
 
 impl ReferenceConfig {
@@ -174,44 +238,7 @@ impl ReferenceConfig {
                 }
                 Ok(())
             }
-            ReferenceConfig::Helix {
-                centre_m,
-                radius_m,
-                omega_rad_s,
-                z0_m,
-                z_rate_m_s,
-                heading,
-            } => {
-                let finite = |n: &str, v: f64| {
-                    if v.is_finite() {
-                        Ok(())
-                    } else {
-                        Err(ScenarioError::invalid(path.key(n), v, "must be finite"))
-                    }
-                };
-                finite("centre_m", centre_m[0])?;
-                finite("centre_m", centre_m[1])?;
-                finite("z0_m", *z0_m)?;
-                finite("z_rate_m_s", *z_rate_m_s)?;
-                if !(radius_m.is_finite() && *radius_m > 0.0) {
-                    return Err(ScenarioError::invalid(
-                        path.key("radius_m"),
-                        *radius_m,
-                        "must be finite and > 0",
-                    ));
-                }
-                if !(omega_rad_s.is_finite() && *omega_rad_s != 0.0) {
-                    return Err(ScenarioError::invalid(
-                        path.key("omega_rad_s"),
-                        *omega_rad_s,
-                        "must be finite and non-zero",
-                    ));
-                }
-                if let Heading::Fixed(y) = heading {
-                    finite("heading", *y)?;
-                }
-                Ok(())
-            }
+            ReferenceConfig::Helix(h) => h.validate(&path.key("Helix")),
         }
     }
 
@@ -226,21 +253,7 @@ impl ReferenceConfig {
                 pitch,
                 yaw,
             } => PathReference::PerAxis([x, y, z, roll, pitch, yaw].map(|v| v.clone())),
-            ReferenceConfig::Helix {
-                centre_m,
-                radius_m,
-                omega_rad_s,
-                z0_m,
-                z_rate_m_s,
-                heading,
-            } => PathReference::Helix {
-                centre_m: *centre_m,
-                radius_m: *radius_m,
-                omega_rad_s: *omega_rad_s,
-                z0_m: *z0_m,
-                z_rate_m_s: *z_rate_m_s,
-                heading: *heading,
-            },
+            ReferenceConfig::Helix(h) => PathReference::Helix(*h),
         }
     }
 }
@@ -251,21 +264,8 @@ impl ReferenceConfig {
 pub enum PathReference {
     /// Per-axis sums of terms, `eta` order.
     PerAxis([Vec<Term>; 6]),
-    /// See [`ReferenceConfig::Helix`].
-    Helix {
-        /// Centre, m.
-        centre_m: [f64; 2],
-        /// Radius, m.
-        radius_m: f64,
-        /// Rate, rad/s.
-        omega_rad_s: f64,
-        /// Initial depth, m.
-        z0_m: f64,
-        /// Depth rate, m/s.
-        z_rate_m_s: f64,
-        /// Heading rule.
-        heading: Heading,
-    },
+    /// See [`Helix`].
+    Helix(Helix),
 }
 
 impl Reference for PathReference {
@@ -283,33 +283,7 @@ impl Reference for PathReference {
                     }
                 }
             }
-            PathReference::Helix {
-                centre_m,
-                radius_m,
-                omega_rad_s: w,
-                z0_m,
-                z_rate_m_s,
-                heading,
-            } => {
-                let (s, c) = (w * t).sin_cos();
-                let rr = *radius_m;
-                r.eta_d[0] = centre_m[0] + rr * c;
-                r.eta_d[1] = centre_m[1] + rr * s;
-                r.eta_d[2] = z0_m + z_rate_m_s * t;
-                r.eta_d_dot[0] = -rr * w * s;
-                r.eta_d_dot[1] = rr * w * c;
-                r.eta_d_dot[2] = *z_rate_m_s;
-                r.eta_d_ddot[0] = -rr * w * w * c;
-                r.eta_d_ddot[1] = -rr * w * w * s;
-                match heading {
-                    // atan2(y_dot, x_dot) = w t + pi/2 (w > 0) or w t - pi/2, unwrapped.
-                    Heading::Tangent => {
-                        r.eta_d[5] = w * t + std::f64::consts::FRAC_PI_2.copysign(*w);
-                        r.eta_d_dot[5] = *w;
-                    }
-                    Heading::Fixed(yaw) => r.eta_d[5] = *yaw,
-                }
-            }
+            PathReference::Helix(h) => return h.sample(t),
         }
         r
     }

@@ -186,14 +186,14 @@ proptest! {
                 yaw: vec![Term::Ramp { rate: 0.01 }],
             }
             .build(),
-            ReferenceConfig::Helix {
+            ReferenceConfig::Helix(sim_runner::reference::Helix {
                 centre_m: [c, -c],
                 radius_m: radius,
                 omega_rad_s: hw,
                 z0_m: 10.0,
                 z_rate_m_s: rate,
                 heading: Default::default(),
-            }
+            })
             .build(),
         ];
         let h = 1e-4;
