@@ -40,8 +40,9 @@ fn workspace_deps(manifest: &str) -> BTreeSet<String> {
 fn dependencies_point_one_way() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let allowed: BTreeMap<&str, &[&str]> = [
-        ("airship-model", &[][..]),
-        ("sliding-manifolds", &[][..]),
+        ("lanes", &[][..]),
+        ("airship-model", &["lanes"][..]),
+        ("sliding-manifolds", &["lanes"][..]),
         ("plots", &[][..]),
         ("disturbances", &["airship-model"][..]),
         ("controllers", &["airship-model", "sliding-manifolds"][..]),

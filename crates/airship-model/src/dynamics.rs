@@ -1,17 +1,66 @@
 //! Body-frame dynamics (SPEC 2): `M V_dot + C(V) V + D(V) V + g(eta) = tau`.
 
+use lanes::Real;
+
 use crate::linalg::{Vec3, Vec6, join, split};
 use crate::{AirshipParams, Kinematics, ModelError};
 
 /// Position and body velocity of the airship: `eta = [x, y, z, roll, pitch,
 /// yaw]` (m, rad, NED earth frame) and `nu = V = [u, v, w, p, q, r]` (m/s,
 /// rad/s, body frame). Its time derivative has the same shape.
+/// With `T` a lane vector, one state per lane.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct State {
+pub struct State<T = f64> {
     /// Generalised position `eta`.
-    pub eta: Vec6,
+    pub eta: Vec6<T>,
     /// Body velocity `V` (Fossen's `nu`).
-    pub nu: Vec6,
+    pub nu: Vec6<T>,
+}
+
+impl<T: Real> State<T> {
+    /// `self + h * d`, the RK4 stage update.
+    #[inline(always)]
+    pub fn add_scaled(&self, h: f64, d: &State<T>) -> State<T> {
+        let mut out = *self;
+        for i in 0..6 {
+            out.eta[i] += d.eta[i] * h;
+            out.nu[i] += d.nu[i] * h;
+        }
+        out
+    }
+
+    /// Every lane `s`.
+    #[inline(always)]
+    pub fn splat(s: &State) -> Self {
+        State {
+            eta: s.eta.map(T::splat),
+            nu: s.nu.map(T::splat),
+        }
+    }
+
+    /// Lane `i`.
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> State {
+        State {
+            eta: self.eta.map(|x| x.lane(i)),
+            nu: self.nu.map(|x| x.lane(i)),
+        }
+    }
+
+    /// Lane `i` replaced by `s`.
+    #[inline]
+    pub fn set_lane(&mut self, i: usize, s: &State) {
+        for k in 0..6 {
+            self.eta[k] = T::from_fn(|l| {
+                if l == i {
+                    s.eta[k]
+                } else {
+                    self.eta[k].lane(l)
+                }
+            });
+            self.nu[k] = T::from_fn(|l| if l == i { s.nu[k] } else { self.nu[k].lane(l) });
+        }
+    }
 }
 
 impl State {
@@ -19,17 +68,6 @@ impl State {
     pub const NAMES: [&'static str; 12] = [
         "x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r",
     ];
-
-    /// `self + h * d`, the RK4 stage update.
-    #[inline(always)]
-    pub fn add_scaled(&self, h: f64, d: &State) -> State {
-        let mut out = *self;
-        for i in 0..6 {
-            out.eta[i] += h * d.eta[i];
-            out.nu[i] += h * d.nu[i];
-        }
-        out
-    }
 
     /// The first non-finite component, if any.
     pub fn first_non_finite(&self) -> Option<(&'static str, f64)> {
@@ -42,30 +80,30 @@ impl State {
     }
 }
 
-/// A validated airship with the quantities every evaluation reuses.
-///
-/// Plain data: cheap to copy, no allocation. Build one per parameter set
-/// (the nominal one for controllers, a perturbed one for the plant).
+/// The numbers the equations of motion read: mass blocks and their
+/// inverses, weight, buoyancy, centre of buoyancy, damping. `T = f64` for one
+/// airship; a lane vector holds one (perturbed) airship per lane, so a batch
+/// integrates several samples with the same instructions. Every law of
+/// motion is written once, here, generic over `T`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Airship {
-    params: AirshipParams,
+pub struct Dynamics<T = f64> {
     /// Translational mass diagonal `M1 = diag(m + m_u, m + m_v, m + m_w)`, kg.
-    m1: Vec3,
+    m1: Vec3<T>,
     /// Rotational inertia diagonal `M2 = diag(Ix + Ip, Iy + Iq, Iz + Ir)`, kg·m².
-    m2: Vec3,
-    m1_inv: Vec3,
-    m2_inv: Vec3,
-    weight_n: f64,
-    buoyancy_n: f64,
-    r_b_m: Vec3,
+    m2: Vec3<T>,
+    m1_inv: Vec3<T>,
+    m2_inv: Vec3<T>,
+    weight_n: T,
+    buoyancy_n: T,
+    r_b_m: Vec3<T>,
+    d_lin: Vec6<T>,
+    d_quad: Vec6<T>,
+    /// Any damping coefficient is non-zero (in any lane).
     damped: bool,
 }
 
-impl Airship {
-    /// Validates `params` and precomputes the mass matrix and forces.
-    pub fn new(params: AirshipParams) -> Result<Self, ModelError> {
-        params.validate()?;
-        let p = &params;
+impl Dynamics {
+    fn new(p: &AirshipParams) -> Self {
         let m1 = Vec3::new(p.m_kg + p.m_u_kg, p.m_kg + p.m_v_kg, p.m_kg + p.m_w_kg);
         let m2 = Vec3::new(
             p.i_x_kg_m2 + p.i_p_kg_m2,
@@ -80,8 +118,7 @@ impl Airship {
             .iter()
             .chain(&p.damping.quadratic)
             .any(|&d| d != 0.0);
-        Ok(Airship {
-            params,
+        Dynamics {
             m1,
             m2,
             m1_inv: inv(m1),
@@ -89,44 +126,64 @@ impl Airship {
             weight_n,
             buoyancy_n: p.buoyancy_ratio * weight_n,
             r_b_m: Vec3::new(p.x_c_m, p.y_c_m, p.z_c_m),
+            d_lin: p.damping.linear,
+            d_quad: p.damping.quadratic,
             damped,
-        })
+        }
+    }
+}
+
+impl<T: Real> Dynamics<T> {
+    /// Lane `i` is the dynamics of `airship(i)`, for `i < T::LANES`.
+    pub fn from_lanes(airship: impl Fn(usize) -> Airship) -> Self {
+        let lanes: Vec<Dynamics> = (0..T::LANES).map(|i| airship(i).dynamics).collect();
+        let v3 = |f: &dyn Fn(&Dynamics) -> Vec3| {
+            Vec3(std::array::from_fn(|k| T::from_fn(|i| f(&lanes[i]).0[k])))
+        };
+        let v6 = |f: &dyn Fn(&Dynamics) -> Vec6| {
+            std::array::from_fn(|k| T::from_fn(|i| f(&lanes[i])[k]))
+        };
+        Dynamics {
+            m1: v3(&|d| d.m1),
+            m2: v3(&|d| d.m2),
+            m1_inv: v3(&|d| d.m1_inv),
+            m2_inv: v3(&|d| d.m2_inv),
+            weight_n: T::from_fn(|i| lanes[i].weight_n),
+            buoyancy_n: T::from_fn(|i| lanes[i].buoyancy_n),
+            r_b_m: v3(&|d| d.r_b_m),
+            d_lin: v6(&|d| d.d_lin),
+            d_quad: v6(&|d| d.d_quad),
+            damped: lanes.iter().any(|d| d.damped),
+        }
     }
 
-    /// The paper's nominal airship (Table 1).
-    pub fn paper() -> Self {
-        Self::new(AirshipParams::paper()).expect("Table 1 is valid")
-    }
-
-    /// The parameters this airship was built from.
-    pub fn params(&self) -> &AirshipParams {
-        &self.params
+    /// The same airship in every lane.
+    pub fn splat(airship: &Airship) -> Self {
+        Self::from_lanes(|_| *airship)
     }
 
     /// Diagonal of the mass matrix `M` (rigid body plus added mass).
-    pub fn mass_diag(&self) -> Vec6 {
+    #[inline(always)]
+    pub fn mass_diag(&self) -> Vec6<T> {
         join(self.m1, self.m2)
     }
 
     /// Translational and rotational mass blocks `(M1, M2)` as diagonals.
-    pub fn mass_blocks(&self) -> (Vec3, Vec3) {
+    #[inline(always)]
+    pub fn mass_blocks(&self) -> (Vec3<T>, Vec3<T>) {
         (self.m1, self.m2)
     }
 
     /// Inverses of the mass blocks, as diagonals.
-    pub fn inv_mass_blocks(&self) -> (Vec3, Vec3) {
+    #[inline(always)]
+    pub fn inv_mass_blocks(&self) -> (Vec3<T>, Vec3<T>) {
         (self.m1_inv, self.m2_inv)
-    }
-
-    /// Weight `W = m g0` and buoyancy `B = beta W`, N.
-    pub fn weight_buoyancy_n(&self) -> (f64, f64) {
-        (self.weight_n, self.buoyancy_n)
     }
 
     /// Coriolis and centripetal terms `C(V) V = [w x (M1 v) ; v x (M1 v) + w x (M2 w)]`,
     /// skew-symmetric by construction, so `V^T C(V) V = 0`.
     #[inline(always)]
-    pub fn coriolis(&self, nu: &Vec6) -> Vec6 {
+    pub fn coriolis(&self, nu: &Vec6<T>) -> Vec6<T> {
         let (v, w) = split(nu);
         let m1v = self.m1.hadamard(v);
         let m2w = self.m2.hadamard(w);
@@ -135,26 +192,20 @@ impl Airship {
 
     /// Damping `D(V) V = (d_lin + d_quad |V|) ∘ V`, zero for the paper's airship.
     #[inline(always)]
-    pub fn damping(&self, nu: &Vec6) -> Vec6 {
-        let mut out = [0.0; 6];
+    pub fn damping(&self, nu: &Vec6<T>) -> Vec6<T> {
+        let mut out = [T::zero(); 6];
         if self.damped {
-            let d = &self.params.damping;
             for i in 0..6 {
-                out[i] = (d.linear[i] + d.quadratic[i] * nu[i].abs()) * nu[i];
+                out[i] = (self.d_lin[i] + self.d_quad[i] * nu[i].abs()) * nu[i];
             }
         }
         out
     }
 
-    /// Whether any damping coefficient is non-zero.
-    pub fn is_damped(&self) -> bool {
-        self.damped
-    }
-
     /// Restoring forces and moments `g(eta)` of weight (at the CG) and
     /// buoyancy (at the centre of buoyancy), SPEC 2.
     #[inline(always)]
-    pub fn restoring(&self, kin: &Kinematics) -> Vec6 {
+    pub fn restoring(&self, kin: &Kinematics<T>) -> Vec6<T> {
         let (w, b) = (self.weight_n, self.buoyancy_n);
         let Kinematics { sr, cr, sp, cp, .. } = *kin;
         let [xc, yc, zc] = self.r_b_m.0;
@@ -171,16 +222,103 @@ impl Airship {
 
     /// Body acceleration `V_dot = M^-1 (tau - C(V)V - D(V)V - g(eta))`.
     #[inline(always)]
-    pub fn body_acceleration(&self, state: &State, kin: &Kinematics, tau: &Vec6) -> Vec6 {
+    pub fn body_acceleration(
+        &self,
+        state: &State<T>,
+        kin: &Kinematics<T>,
+        tau: &Vec6<T>,
+    ) -> Vec6<T> {
         let c = self.coriolis(&state.nu);
         let d = self.damping(&state.nu);
         let g = self.restoring(kin);
         let minv = join(self.m1_inv, self.m2_inv);
-        let mut out = [0.0; 6];
-        for i in 0..6 {
-            out[i] = minv[i] * (tau[i] - c[i] - d[i] - g[i]);
-        }
-        out
+        std::array::from_fn(|i| minv[i] * (tau[i] - c[i] - d[i] - g[i]))
+    }
+}
+
+/// A validated airship with the quantities every evaluation reuses.
+///
+/// Plain data: cheap to copy, no allocation. Build one per parameter set
+/// (the nominal one for controllers, a perturbed one for the plant).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Airship {
+    params: AirshipParams,
+    dynamics: Dynamics,
+}
+
+impl Airship {
+    /// Validates `params` and precomputes the mass matrix and forces.
+    pub fn new(params: AirshipParams) -> Result<Self, ModelError> {
+        params.validate()?;
+        Ok(Airship {
+            dynamics: Dynamics::new(&params),
+            params,
+        })
+    }
+
+    /// The paper's nominal airship (Table 1).
+    pub fn paper() -> Self {
+        Self::new(AirshipParams::paper()).expect("Table 1 is valid")
+    }
+
+    /// The parameters this airship was built from.
+    pub fn params(&self) -> &AirshipParams {
+        &self.params
+    }
+
+    /// Its equations of motion (what every method below delegates to).
+    #[inline(always)]
+    pub fn dynamics(&self) -> &Dynamics {
+        &self.dynamics
+    }
+
+    /// Diagonal of the mass matrix `M` (rigid body plus added mass).
+    pub fn mass_diag(&self) -> Vec6 {
+        self.dynamics.mass_diag()
+    }
+
+    /// Translational and rotational mass blocks `(M1, M2)` as diagonals.
+    pub fn mass_blocks(&self) -> (Vec3, Vec3) {
+        self.dynamics.mass_blocks()
+    }
+
+    /// Inverses of the mass blocks, as diagonals.
+    pub fn inv_mass_blocks(&self) -> (Vec3, Vec3) {
+        self.dynamics.inv_mass_blocks()
+    }
+
+    /// Weight `W = m g0` and buoyancy `B = beta W`, N.
+    pub fn weight_buoyancy_n(&self) -> (f64, f64) {
+        (self.dynamics.weight_n, self.dynamics.buoyancy_n)
+    }
+
+    /// Coriolis and centripetal terms: [`Dynamics::coriolis`].
+    #[inline(always)]
+    pub fn coriolis(&self, nu: &Vec6) -> Vec6 {
+        self.dynamics.coriolis(nu)
+    }
+
+    /// Damping `D(V) V`: [`Dynamics::damping`].
+    #[inline(always)]
+    pub fn damping(&self, nu: &Vec6) -> Vec6 {
+        self.dynamics.damping(nu)
+    }
+
+    /// Whether any damping coefficient is non-zero.
+    pub fn is_damped(&self) -> bool {
+        self.dynamics.damped
+    }
+
+    /// Restoring forces and moments `g(eta)`: [`Dynamics::restoring`].
+    #[inline(always)]
+    pub fn restoring(&self, kin: &Kinematics) -> Vec6 {
+        self.dynamics.restoring(kin)
+    }
+
+    /// Body acceleration: [`Dynamics::body_acceleration`].
+    #[inline(always)]
+    pub fn body_acceleration(&self, state: &State, kin: &Kinematics, tau: &Vec6) -> Vec6 {
+        self.dynamics.body_acceleration(state, kin, tau)
     }
 
     /// Kinetic energy `V^T M V / 2`, J.
@@ -193,8 +331,9 @@ impl Airship {
     /// centre of buoyancy level with the CG: `-W z + B (z + (R r_b)_z)`
     /// (NED: z grows downwards).
     pub fn potential_energy(&self, eta: &Vec6, kin: &Kinematics) -> f64 {
-        let z_cb_offset = kin.r.row(2).dot(self.r_b_m);
-        -self.weight_n * eta[2] + self.buoyancy_n * (eta[2] + z_cb_offset)
+        let d = &self.dynamics;
+        let z_cb_offset = kin.r.row(2).dot(d.r_b_m);
+        -d.weight_n * eta[2] + d.buoyancy_n * (eta[2] + z_cb_offset)
     }
 
     /// Total mechanical energy, J: conserved with no input and no damping.

@@ -5,8 +5,10 @@
 //! block-diagonal: `blockdiag(R M1 R^T, T^-T M2 T^-1)`, and its inverse is
 //! `blockdiag(R M1^-1 R^T, T M2^-1 T^T)`. Nothing here inverts a 6x6 matrix.
 
+use lanes::Real;
+
 use crate::linalg::{Mat3, Vec6, block_diag, join, split};
-use crate::{Airship, Kinematics, State};
+use crate::{Airship, Dynamics, Kinematics, State};
 
 /// The earth-frame terms at one state. `N_eta` is only ever needed applied
 /// to `eta_dot`, so only that vector is kept.
@@ -84,11 +86,7 @@ impl Airship {
     /// [`Airship::earth_inverse_dynamics`] but also shapes a term by `M_eta^-1`.
     #[inline]
     pub fn m_eta_inv_blocks(&self, kin: &Kinematics) -> (Mat3, Mat3) {
-        let (m1_inv, m2_inv) = self.inv_mass_blocks();
-        (
-            Mat3::congruence_diag(&kin.r, m1_inv),
-            Mat3::congruence_diag(&kin.t, m2_inv),
-        )
+        self.dynamics().m_eta_inv_blocks(kin)
     }
 
     /// `N_eta eta_dot = J^-T (C(V) V + D(V) V - M J^-1 J_dot V)`.
@@ -111,21 +109,7 @@ impl Airship {
     /// forming any earth-frame matrix.
     #[inline]
     pub fn earth_inverse_dynamics(&self, state: &State, kin: &Kinematics, eta_ddot: &Vec6) -> Vec6 {
-        let jd = kin.jdot_nu(&state.nu);
-        let mut rel = [0.0; 6];
-        for i in 0..6 {
-            rel[i] = eta_ddot[i] - jd[i];
-        }
-        let a = kin.body_velocity(&rel);
-        let c = self.coriolis(&state.nu);
-        let d = self.damping(&state.nu);
-        let g = self.restoring(kin);
-        let m = self.mass_diag();
-        let mut tau = [0.0; 6];
-        for i in 0..6 {
-            tau[i] = m[i] * a[i] + c[i] + d[i] + g[i];
-        }
-        kin.u_from_tau(&tau)
+        self.dynamics().earth_inverse_dynamics(state, kin, eta_ddot)
     }
 
     /// Forward dynamics in the earth frame: `eta_ddot = J V_dot + J_dot V`
@@ -140,5 +124,36 @@ impl Airship {
             out[i] = a[i] + jd[i];
         }
         out
+    }
+}
+
+impl<T: Real> Dynamics<T> {
+    /// The blocks of `M_eta^-1`: [`Airship::m_eta_inv_blocks`].
+    #[inline(always)]
+    pub fn m_eta_inv_blocks(&self, kin: &Kinematics<T>) -> (Mat3<T>, Mat3<T>) {
+        let (m1_inv, m2_inv) = self.inv_mass_blocks();
+        (
+            Mat3::congruence_diag(&kin.r, m1_inv),
+            Mat3::congruence_diag(&kin.t, m2_inv),
+        )
+    }
+
+    /// Inverse dynamics in the earth frame: [`Airship::earth_inverse_dynamics`].
+    #[inline]
+    pub fn earth_inverse_dynamics(
+        &self,
+        state: &State<T>,
+        kin: &Kinematics<T>,
+        eta_ddot: &Vec6<T>,
+    ) -> Vec6<T> {
+        let jd = kin.jdot_nu(&state.nu);
+        let rel: Vec6<T> = std::array::from_fn(|i| eta_ddot[i] - jd[i]);
+        let a = kin.body_velocity(&rel);
+        let c = self.coriolis(&state.nu);
+        let d = self.damping(&state.nu);
+        let g = self.restoring(kin);
+        let m = self.mass_diag();
+        let tau: Vec6<T> = std::array::from_fn(|i| m[i] * a[i] + c[i] + d[i] + g[i]);
+        kin.u_from_tau(&tau)
     }
 }

@@ -5,33 +5,36 @@
 //! plant, the controllers and the earth-frame terms all read it, so one
 //! integration stage computes `sin`/`cos` once.
 
+use lanes::{Mask, Real};
+
 use crate::ModelError;
 use crate::linalg::{Mat3, Vec3, Vec6, join, split};
 
 /// How close (rad) pitch may come to ±90° before `T` counts as singular.
 pub const PITCH_SINGULAR_TOL_RAD: f64 = 1e-6;
 
-/// `R`, `T` and `T^-1` at one attitude, with the trig they came from.
+/// `R`, `T` and `T^-1` at one attitude, with the trig they came from
+/// (`T` a lane vector: one attitude per lane).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Kinematics {
+pub struct Kinematics<T = f64> {
     /// `sin(roll)`, `cos(roll)`.
-    pub sr: f64,
+    pub sr: T,
     /// `cos(roll)`.
-    pub cr: f64,
+    pub cr: T,
     /// `sin(pitch)`.
-    pub sp: f64,
+    pub sp: T,
     /// `cos(pitch)` (never within 1e-6 of zero).
-    pub cp: f64,
+    pub cp: T,
     /// `tan(pitch)`.
-    pub tp: f64,
+    pub tp: T,
     /// `1 / cos(pitch)`.
-    pub inv_cp: f64,
+    pub inv_cp: T,
     /// Body-to-earth rotation `R = Rz(yaw) Ry(pitch) Rx(roll)`.
-    pub r: Mat3,
+    pub r: Mat3<T>,
     /// Euler-rate matrix `T`: `[roll, pitch, yaw]_dot = T [p, q, r]`.
-    pub t: Mat3,
+    pub t: Mat3<T>,
     /// `T^-1`, in closed form.
-    pub t_inv: Mat3,
+    pub t_inv: Mat3<T>,
 }
 
 impl Kinematics {
@@ -51,27 +54,38 @@ impl Kinematics {
                 });
             }
         }
+        let kin = Kinematics::evaluate(eta);
+        if kin.pitch_singular() {
+            return Err(ModelError::PitchSingular { pitch_rad: eta[4] });
+        }
+        Ok(kin)
+    }
+}
+
+impl<T: Real> Kinematics<T> {
+    /// The kinematics at `eta`, unchecked: the lane form of
+    /// [`Kinematics::new`], whose caller tests [`Kinematics::admissible`]
+    /// and handles the failing lanes.
+    #[inline(always)]
+    pub fn evaluate(eta: &Vec6<T>) -> Self {
         let (sr, cr) = eta[3].sin_cos();
         let (sp, cp) = eta[4].sin_cos();
         let (sy, cy) = eta[5].sin_cos();
-        // |cos(pitch)| = |sin(distance to the nearest ±90°)|.
-        if cp.abs() <= PITCH_SINGULAR_TOL_RAD.sin() {
-            return Err(ModelError::PitchSingular { pitch_rad: eta[4] });
-        }
-        let inv_cp = 1.0 / cp;
+        let inv_cp = T::splat(1.0) / cp;
         let tp = sp * inv_cp;
         let r = Mat3([
             [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
             [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
             [-sp, cp * sr, cp * cr],
         ]);
+        let (one, zero) = (T::splat(1.0), T::zero());
         let t = Mat3([
-            [1.0, sr * tp, cr * tp],
-            [0.0, cr, -sr],
-            [0.0, sr * inv_cp, cr * inv_cp],
+            [one, sr * tp, cr * tp],
+            [zero, cr, -sr],
+            [zero, sr * inv_cp, cr * inv_cp],
         ]);
-        let t_inv = Mat3([[1.0, 0.0, -sp], [0.0, cr, sr * cp], [0.0, -sr, cr * cp]]);
-        Ok(Kinematics {
+        let t_inv = Mat3([[one, zero, -sp], [zero, cr, sr * cp], [zero, -sr, cr * cp]]);
+        Kinematics {
             sr,
             cr,
             sp,
@@ -81,19 +95,40 @@ impl Kinematics {
             r,
             t,
             t_inv,
-        })
+        }
+    }
+
+    /// Pitch within [`PITCH_SINGULAR_TOL_RAD`] of an odd multiple of 90°:
+    /// `|cos(pitch)| = |sin(distance to the nearest ±90°)|`.
+    #[inline(always)]
+    fn pitch_singular_mask(&self) -> T::Mask {
+        self.cp.abs().le(T::splat(PITCH_SINGULAR_TOL_RAD.sin()))
+    }
+
+    /// Per lane, whether [`Kinematics::new`] would accept `eta` (the angles
+    /// finite and pitch away from ±90°): a lane that is not is diverged.
+    #[inline(always)]
+    pub fn admissible(&self, eta: &Vec6<T>) -> T::Mask {
+        let finite = eta[3].is_finite() & eta[4].is_finite() & eta[5].is_finite();
+        finite & !self.pitch_singular_mask()
+    }
+
+    /// Whether some lane has its pitch at ±90°.
+    #[inline(always)]
+    pub fn pitch_singular(&self) -> bool {
+        self.pitch_singular_mask().any()
     }
 
     /// `eta_dot = J V`.
     #[inline(always)]
-    pub fn eta_dot(&self, nu: &Vec6) -> Vec6 {
+    pub fn eta_dot(&self, nu: &Vec6<T>) -> Vec6<T> {
         let (v, w) = split(nu);
         join(self.r.mul_vec(v), self.t.mul_vec(w))
     }
 
     /// `V = J^-1 eta_dot`.
     #[inline(always)]
-    pub fn body_velocity(&self, eta_dot: &Vec6) -> Vec6 {
+    pub fn body_velocity(&self, eta_dot: &Vec6<T>) -> Vec6<T> {
         let (pd, ad) = split(eta_dot);
         join(self.r.tr_mul_vec(pd), self.t_inv.mul_vec(ad))
     }
@@ -101,14 +136,14 @@ impl Kinematics {
     /// `J^T u`: the body wrench `tau` that an earth-frame generalised force
     /// `u` stands for (paper (2)).
     #[inline(always)]
-    pub fn tau_from_u(&self, u: &Vec6) -> Vec6 {
+    pub fn tau_from_u(&self, u: &Vec6<T>) -> Vec6<T> {
         let (f, m) = split(u);
         join(self.r.tr_mul_vec(f), self.t.tr_mul_vec(m))
     }
 
     /// `J^-T tau`: the earth-frame generalised force of a body wrench.
     #[inline(always)]
-    pub fn u_from_tau(&self, tau: &Vec6) -> Vec6 {
+    pub fn u_from_tau(&self, tau: &Vec6<T>) -> Vec6<T> {
         let (f, m) = split(tau);
         join(self.r.mul_vec(f), self.t_inv.tr_mul_vec(m))
     }
@@ -118,7 +153,7 @@ impl Kinematics {
     /// `R_dot = R S(w)`, so the first block is `R (w x v)`; `T_dot` is the
     /// analytic time derivative of `T` along the Euler rates `T w`.
     #[inline]
-    pub fn jdot_nu(&self, nu: &Vec6) -> Vec6 {
+    pub fn jdot_nu(&self, nu: &Vec6<T>) -> Vec6<T> {
         let (v, w) = split(nu);
         let top = self.r.mul_vec(w.cross(v));
         let Kinematics {

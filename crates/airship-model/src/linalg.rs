@@ -7,37 +7,48 @@
 
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 
+use lanes::Real;
+
 /// A generalised 6-vector: `[x, y, z, roll, pitch, yaw]`-like quantities,
 /// body velocities `[u, v, w, p, q, r]` or wrenches `[X, Y, Z, K, M, N]`.
-pub type Vec6 = [f64; 6];
+/// `T` is `f64`, or a lane vector when samples run in lock-step.
+pub type Vec6<T = f64> = [T; 6];
 
 /// A 3-vector.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Vec3(pub [f64; 3]);
+pub struct Vec3<T = f64>(pub [T; 3]);
 
 /// A 3x3 matrix, row-major.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Mat3(pub [[f64; 3]; 3]);
+pub struct Mat3<T = f64>(pub [[T; 3]; 3]);
 
 impl Vec3 {
     /// The zero vector.
     pub const ZERO: Vec3 = Vec3([0.0; 3]);
+}
 
+impl<T: Real> Vec3<T> {
     /// Builds a vector from its components.
     #[inline(always)]
-    pub const fn new(x: f64, y: f64, z: f64) -> Self {
+    pub const fn new(x: T, y: T, z: T) -> Self {
         Vec3([x, y, z])
+    }
+
+    /// Every component of every lane `v`.
+    #[inline(always)]
+    pub fn splat(v: Vec3) -> Self {
+        Vec3(v.0.map(T::splat))
     }
 
     /// Dot product.
     #[inline(always)]
-    pub fn dot(self, o: Vec3) -> f64 {
+    pub fn dot(self, o: Vec3<T>) -> T {
         self.0[0] * o.0[0] + self.0[1] * o.0[1] + self.0[2] * o.0[2]
     }
 
     /// Cross product `self x o`.
     #[inline(always)]
-    pub fn cross(self, o: Vec3) -> Vec3 {
+    pub fn cross(self, o: Vec3<T>) -> Vec3<T> {
         let [a0, a1, a2] = self.0;
         let [b0, b1, b2] = o.0;
         Vec3([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
@@ -45,52 +56,52 @@ impl Vec3 {
 
     /// Component-wise product (a diagonal matrix times a vector).
     #[inline(always)]
-    pub fn hadamard(self, o: Vec3) -> Vec3 {
+    pub fn hadamard(self, o: Vec3<T>) -> Vec3<T> {
         Vec3([self.0[0] * o.0[0], self.0[1] * o.0[1], self.0[2] * o.0[2]])
     }
 
     /// Euclidean norm.
     #[inline]
-    pub fn norm(self) -> f64 {
+    pub fn norm(self) -> T {
         self.dot(self).sqrt()
     }
 }
 
-impl Add for Vec3 {
-    type Output = Vec3;
+impl<T: Real> Add for Vec3<T> {
+    type Output = Vec3<T>;
     #[inline(always)]
-    fn add(self, o: Vec3) -> Vec3 {
+    fn add(self, o: Vec3<T>) -> Vec3<T> {
         Vec3([self.0[0] + o.0[0], self.0[1] + o.0[1], self.0[2] + o.0[2]])
     }
 }
 
-impl AddAssign for Vec3 {
+impl<T: Real> AddAssign for Vec3<T> {
     #[inline(always)]
-    fn add_assign(&mut self, o: Vec3) {
+    fn add_assign(&mut self, o: Vec3<T>) {
         *self = *self + o;
     }
 }
 
-impl Sub for Vec3 {
-    type Output = Vec3;
+impl<T: Real> Sub for Vec3<T> {
+    type Output = Vec3<T>;
     #[inline(always)]
-    fn sub(self, o: Vec3) -> Vec3 {
+    fn sub(self, o: Vec3<T>) -> Vec3<T> {
         Vec3([self.0[0] - o.0[0], self.0[1] - o.0[1], self.0[2] - o.0[2]])
     }
 }
 
-impl Neg for Vec3 {
-    type Output = Vec3;
+impl<T: Real> Neg for Vec3<T> {
+    type Output = Vec3<T>;
     #[inline(always)]
-    fn neg(self) -> Vec3 {
+    fn neg(self) -> Vec3<T> {
         Vec3([-self.0[0], -self.0[1], -self.0[2]])
     }
 }
 
-impl Mul<f64> for Vec3 {
-    type Output = Vec3;
+impl<T: Real> Mul<T> for Vec3<T> {
+    type Output = Vec3<T>;
     #[inline(always)]
-    fn mul(self, k: f64) -> Vec3 {
+    fn mul(self, k: T) -> Vec3<T> {
         Vec3([self.0[0] * k, self.0[1] * k, self.0[2] * k])
     }
 }
@@ -98,28 +109,31 @@ impl Mul<f64> for Vec3 {
 impl Mat3 {
     /// The identity.
     pub const IDENTITY: Mat3 = Mat3([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+}
 
+impl<T: Real> Mat3<T> {
     /// A diagonal matrix.
     #[inline(always)]
-    pub fn diag(d: Vec3) -> Mat3 {
-        Mat3([[d.0[0], 0.0, 0.0], [0.0, d.0[1], 0.0], [0.0, 0.0, d.0[2]]])
+    pub fn diag(d: Vec3<T>) -> Mat3<T> {
+        let o = T::zero();
+        Mat3([[d.0[0], o, o], [o, d.0[1], o], [o, o, d.0[2]]])
     }
 
     /// Row `i`.
     #[inline(always)]
-    pub fn row(&self, i: usize) -> Vec3 {
+    pub fn row(&self, i: usize) -> Vec3<T> {
         Vec3(self.0[i])
     }
 
     /// `self * v`.
     #[inline(always)]
-    pub fn mul_vec(&self, v: Vec3) -> Vec3 {
+    pub fn mul_vec(&self, v: Vec3<T>) -> Vec3<T> {
         Vec3([self.row(0).dot(v), self.row(1).dot(v), self.row(2).dot(v)])
     }
 
     /// `self^T * v`, without forming the transpose.
     #[inline(always)]
-    pub fn tr_mul_vec(&self, v: Vec3) -> Vec3 {
+    pub fn tr_mul_vec(&self, v: Vec3<T>) -> Vec3<T> {
         let m = &self.0;
         let [a, b, c] = v.0;
         Vec3([
@@ -131,7 +145,7 @@ impl Mat3 {
 
     /// The transpose.
     #[inline(always)]
-    pub fn transpose(&self) -> Mat3 {
+    pub fn transpose(&self) -> Mat3<T> {
         let m = &self.0;
         Mat3([
             [m[0][0], m[1][0], m[2][0]],
@@ -142,8 +156,8 @@ impl Mat3 {
 
     /// `self * o`.
     #[inline]
-    pub fn mul_mat(&self, o: &Mat3) -> Mat3 {
-        let mut out = [[0.0; 3]; 3];
+    pub fn mul_mat(&self, o: &Mat3<T>) -> Mat3<T> {
+        let mut out = [[T::zero(); 3]; 3];
         for (i, row) in out.iter_mut().enumerate() {
             for (j, x) in row.iter_mut().enumerate() {
                 *x = self.0[i][0] * o.0[0][j] + self.0[i][1] * o.0[1][j] + self.0[i][2] * o.0[2][j];
@@ -155,8 +169,8 @@ impl Mat3 {
     /// `A diag(d) A^T`, symmetric by construction: the congruence that maps
     /// a diagonal body-frame inertia block to the earth frame.
     #[inline]
-    pub fn congruence_diag(a: &Mat3, d: Vec3) -> Mat3 {
-        let mut out = [[0.0; 3]; 3];
+    pub fn congruence_diag(a: &Mat3<T>, d: Vec3<T>) -> Mat3<T> {
+        let mut out = [[T::zero(); 3]; 3];
         for i in 0..3 {
             for j in i..3 {
                 let x = a.0[i][0] * d.0[0] * a.0[j][0]
@@ -171,7 +185,7 @@ impl Mat3 {
 
     /// Determinant.
     #[inline]
-    pub fn det(&self) -> f64 {
+    pub fn det(&self) -> T {
         let m = &self.0;
         m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
             - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
@@ -180,20 +194,24 @@ impl Mat3 {
 
     /// Sum of squared entries (the squared Frobenius norm).
     #[inline]
-    pub fn frobenius_sq(&self) -> f64 {
-        self.0.iter().flatten().map(|x| x * x).sum()
+    pub fn frobenius_sq(&self) -> T {
+        let mut sum = T::zero();
+        for x in self.0.iter().flatten() {
+            sum += *x * *x;
+        }
+        sum
     }
 }
 
 /// Splits a 6-vector into its translational and rotational halves.
 #[inline(always)]
-pub fn split(x: &Vec6) -> (Vec3, Vec3) {
+pub fn split<T: Real>(x: &Vec6<T>) -> (Vec3<T>, Vec3<T>) {
     (Vec3([x[0], x[1], x[2]]), Vec3([x[3], x[4], x[5]]))
 }
 
 /// Joins translational and rotational halves into a 6-vector.
 #[inline(always)]
-pub fn join(a: Vec3, b: Vec3) -> Vec6 {
+pub fn join<T: Real>(a: Vec3<T>, b: Vec3<T>) -> Vec6<T> {
     [a.0[0], a.0[1], a.0[2], b.0[0], b.0[1], b.0[2]]
 }
 

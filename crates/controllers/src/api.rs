@@ -1,7 +1,7 @@
 //! The traits this crate defines: what a controller is, and what a
 //! reference trajectory gives it.
 
-use airship_model::{Kinematics, State, Vec6};
+use airship_model::{Kinematics, Real, State, Vec6};
 
 /// The desired generalised trajectory at one time: `eta_d`, `eta_d_dot`,
 /// `eta_d_ddot` (m, rad and their rates), in `eta` order.
@@ -31,16 +31,17 @@ impl<F: Fn(f64) -> RefSample> Reference for F {
 }
 
 /// What a control law returns: the earth-frame generalised force and the
-/// telemetry a user wants to plot.
+/// telemetry a user wants to plot (per lane, for a law that runs one sample
+/// per lane).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ControlOutput {
+pub struct ControlOutput<T: Real = f64> {
     /// Earth-frame generalised force `u` (N, N·m); the plant receives
     /// `tau = J^T u`.
-    pub u: Vec6,
+    pub u: Vec6<T>,
     /// The sliding variable `s`.
-    pub s: Vec6,
+    pub s: Vec6<T>,
     /// The law's singularity guard dominated this evaluation (NTSMC: `||h||² < eps`).
-    pub guard_active: bool,
+    pub guard_active: T::Mask,
 }
 
 /// A tracking control law.
@@ -49,16 +50,20 @@ pub struct ControlOutput {
 /// kinematics evaluated once per stage (shared with the plant). A law with
 /// memory (the TS-NTSMC freezes `zeta` on its first call) takes `&mut self`;
 /// [`Controller::reset`] forgets it before a new run.
-pub trait Controller {
+///
+/// `T` is `f64` for one run. A law that also implements `Controller<F64x<N>>`
+/// runs `N` samples in lock-step, one per lane, sharing the reference (time
+/// is the same in every lane) and every instruction.
+pub trait Controller<T: Real = f64> {
     /// The control at time `t_s` for `state`, with `kin` evaluated at
     /// `state.eta`, tracking `reference`.
     fn control(
         &mut self,
         t_s: f64,
-        state: &State,
-        kin: &Kinematics,
+        state: &State<T>,
+        kin: &Kinematics<T>,
         reference: &RefSample,
-    ) -> ControlOutput;
+    ) -> ControlOutput<T>;
 
     /// Forgets anything learned during a run. The default does nothing.
     fn reset(&mut self) {}
@@ -69,7 +74,11 @@ pub trait Controller {
 /// Angles are not wrapped: the paper's errors stay far from ±pi, and
 /// wrapping would make `e` discontinuous.
 #[inline(always)]
-pub fn tracking_error(state: &State, kin: &Kinematics, r: &RefSample) -> (Vec6, Vec6) {
+pub fn tracking_error<T: Real>(
+    state: &State<T>,
+    kin: &Kinematics<T>,
+    r: &RefSample,
+) -> (Vec6<T>, Vec6<T>) {
     let eta_dot = kin.eta_dot(&state.nu);
     let e = std::array::from_fn(|i| state.eta[i] - r.eta_d[i]);
     let e_dot = std::array::from_fn(|i| eta_dot[i] - r.eta_d_dot[i]);

@@ -1,6 +1,6 @@
 //! The time-specified NTSMC (paper (14)-(20), SPEC 4.2).
 
-use airship_model::{Airship, Kinematics, State, Vec6};
+use airship_model::{Airship, Dynamics, Kinematics, Mat3, Real, State, Vec6};
 use serde::{Deserialize, Serialize};
 use sliding_manifolds::{QuinticZeta, Switching, TimeSpecifiedManifold, TsParams, ZetaSample};
 
@@ -85,6 +85,7 @@ impl TsNtsmcParams {
             switching,
             ratio: std::array::from_fn(|i| self.lambda1[i] / self.lambda2[i]),
             nominal,
+            nominal_dynamics: *nominal.dynamics(),
             start: None,
         })
     }
@@ -102,44 +103,77 @@ impl TsNtsmcParams {
 /// [`Controller::reset`]) from `e(0)`, `e_dot(0)` and the chosen `e_ddot(0)`,
 /// so `s(0) = 0`; it is zero after `t_s`. On the nominal model
 /// `V_dot = -gamma (lambda2 s)^T M_eta^-1 (lambda2 s) / ||lambda2 s|| < 0`.
+///
+/// `TsNtsmc<F64x<N>>` ([`TsNtsmc::lanes`]) flies `N` samples at once, each
+/// lane with its own frozen `zeta`, and gives each the bits `TsNtsmc` gives.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TsNtsmc {
+pub struct TsNtsmc<T: Real = f64> {
     params: TsNtsmcParams,
     manifold: TimeSpecifiedManifold,
     switching: Switching,
     /// `lambda1 / lambda2`, 1/s.
     ratio: Vec6,
     nominal: Airship,
+    /// The nominal model in every lane.
+    nominal_dynamics: Dynamics<T>,
     /// Time of the first call and the frozen `zeta`.
-    start: Option<(f64, QuinticZeta)>,
+    start: Option<(f64, QuinticZeta<T>)>,
 }
 
-impl TsNtsmc {
+impl<T: Real> TsNtsmc<T> {
+    /// The same law for `T::LANES` samples at once, not yet started.
+    pub fn lanes(law: &TsNtsmc) -> Self {
+        TsNtsmc {
+            params: law.params,
+            manifold: law.manifold,
+            switching: law.switching,
+            ratio: law.ratio,
+            nominal: law.nominal,
+            nominal_dynamics: Dynamics::splat(&law.nominal),
+            start: None,
+        }
+    }
+
     /// The parameters it was built from.
     pub fn params(&self) -> &TsNtsmcParams {
         &self.params
     }
 
     /// The frozen `zeta`, once the law has been called.
-    pub fn zeta(&self) -> Option<&QuinticZeta> {
+    pub fn zeta(&self) -> Option<&QuinticZeta<T>> {
         self.start.as_ref().map(|(_, z)| z)
     }
 
     /// `zeta` and its derivatives at `t_s`, zero before the first call.
-    pub fn zeta_at(&self, t_s: f64) -> ZetaSample {
+    pub fn zeta_at(&self, t_s: f64) -> ZetaSample<T> {
         match &self.start {
             Some((t0, z)) => z.eval(t_s - t0),
-            None => ZetaSample::ZERO,
+            None => ZetaSample::zero(),
         }
     }
 
+    /// Freezes `zeta` lane by lane with the scalar construction, so a lane
+    /// starts from the bits a single run starts from.
     fn initialise(
         &mut self,
         t_s: f64,
-        state: &State,
-        kin: &Kinematics,
+        state: &State<T>,
+        kin: &Kinematics<T>,
         r: &RefSample,
-    ) -> QuinticZeta {
+    ) -> QuinticZeta<T> {
+        let zeta = QuinticZeta::from_lanes(|l| {
+            self.initial_zeta(&state.lane(l), &lane_kinematics(kin, l), r)
+        })
+        .expect("every lane has the law's t_s");
+        self.start = Some((t_s, zeta));
+        zeta
+    }
+
+    fn zero_zeta(&self) -> QuinticZeta {
+        QuinticZeta::new(&[0.0; 6], &[0.0; 6], &[0.0; 6], self.params.t_s).expect("t_s validated")
+    }
+
+    fn initial_zeta(&self, state: &State, kin: &Kinematics, r: &RefSample) -> QuinticZeta {
         let (e, e_dot) = tracking_error(state, kin, r);
         let dde0 = match self.params.initial_acceleration {
             InitialAcceleration::Zero => [0.0; 6],
@@ -153,24 +187,36 @@ impl TsNtsmc {
         // e, e_dot and dde0 are finite for any state Kinematics accepted and
         // t_s was validated at build, so this cannot fail; a NaN state would
         // give a NaN u, which the runner reports as a divergence.
-        let zeta = QuinticZeta::new(&e, &e_dot, &dde0, self.params.t_s).unwrap_or_else(|_| {
-            QuinticZeta::new(&[0.0; 6], &[0.0; 6], &[0.0; 6], self.params.t_s)
-                .expect("t_s validated")
-        });
-        self.start = Some((t_s, zeta));
-        zeta
+        QuinticZeta::new(&e, &e_dot, &dde0, self.params.t_s).unwrap_or_else(|_| self.zero_zeta())
     }
 }
 
-impl Controller for TsNtsmc {
+/// Lane `l` of a kinematics.
+fn lane_kinematics<T: Real>(kin: &Kinematics<T>, l: usize) -> Kinematics {
+    let v = |x: T| x.lane(l);
+    let m = |m: &Mat3<T>| Mat3(m.0.map(|r| r.map(v)));
+    Kinematics {
+        sr: v(kin.sr),
+        cr: v(kin.cr),
+        sp: v(kin.sp),
+        cp: v(kin.cp),
+        tp: v(kin.tp),
+        inv_cp: v(kin.inv_cp),
+        r: m(&kin.r),
+        t: m(&kin.t),
+        t_inv: m(&kin.t_inv),
+    }
+}
+
+impl<T: Real> Controller<T> for TsNtsmc<T> {
     #[inline]
     fn control(
         &mut self,
         t_s: f64,
-        state: &State,
-        kin: &Kinematics,
+        state: &State<T>,
+        kin: &Kinematics<T>,
         r: &RefSample,
-    ) -> ControlOutput {
+    ) -> ControlOutput<T> {
         // By reference: the frozen quintic is 720 bytes, and copying it per
         // call was a measurable memcpy.
         let z = match &self.start {
@@ -180,29 +226,23 @@ impl Controller for TsNtsmc {
         let (e, e_dot) = tracking_error(state, kin, r);
         let s = self.manifold.s(&e, &e_dot, &z);
         let l2 = self.manifold.lambda2();
-        let l2s: Vec6 = std::array::from_fn(|i| l2[i] * s[i]);
-        let sw = self.switching.apply(&l2s);
-        let a_des: Vec6 = std::array::from_fn(|i| {
-            r.eta_d_ddot[i] + z.zeta_ddot[i] - self.ratio[i] * (e_dot[i] - z.zeta_dot[i])
+        let l2s: Vec6<T> = std::array::from_fn(|i| s[i] * l2[i]);
+        let sw = self.switching.apply_lanes(&l2s);
+        let a_des: Vec6<T> = std::array::from_fn(|i| {
+            z.zeta_ddot[i] + r.eta_d_ddot[i] - (e_dot[i] - z.zeta_dot[i]) * self.ratio[i]
         });
-        let m_a = self.nominal_inverse(state, kin, &a_des);
-        let u = std::array::from_fn(|i| m_a[i] - self.params.gamma * sw[i]);
+        let m_a = self
+            .nominal_dynamics
+            .earth_inverse_dynamics(state, kin, &a_des);
+        let u = std::array::from_fn(|i| m_a[i] - sw[i] * self.params.gamma);
         ControlOutput {
             u,
             s,
-            guard_active: false,
+            guard_active: Default::default(),
         }
     }
 
     fn reset(&mut self) {
         self.start = None;
-    }
-}
-
-impl TsNtsmc {
-    /// `M_eta a + N_eta eta_dot + G_eta` of the nominal model.
-    #[inline(always)]
-    fn nominal_inverse(&self, state: &State, kin: &Kinematics, a: &Vec6) -> Vec6 {
-        self.nominal.earth_inverse_dynamics(state, kin, a)
     }
 }

@@ -1,6 +1,7 @@
 //! Switching functions: the paper's unit vector, a vector boundary layer,
 //! and the per-axis saturation of a linear SMC baseline.
 
+use lanes::{Mask, Real};
 use serde::{Deserialize, Serialize};
 
 use crate::{ManifoldError, Vec6};
@@ -8,13 +9,28 @@ use crate::{ManifoldError, Vec6};
 /// Euclidean norm, without spurious overflow or underflow: the plain sum of
 /// squares is used when it is a normal number (the hot path), otherwise the
 /// vector is rescaled by its largest component first. NaN propagates.
+///
+/// Lane by lane for a lane vector: a lane off the hot path takes the scalar
+/// rescaling, so it gets the same bits as `f64`.
 #[inline]
-pub fn norm(x: &Vec6) -> f64 {
-    let n2: f64 = x.iter().map(|v| v * v).sum();
-    if (f64::MIN_POSITIVE..=f64::MAX).contains(&n2) {
+pub fn norm<T: Real>(x: &[T; 6]) -> T {
+    let mut n2 = T::zero();
+    for v in x {
+        n2 += *v * *v;
+    }
+    let normal = !n2.lt(T::splat(f64::MIN_POSITIVE)) & n2.le(T::splat(f64::MAX));
+    if normal.all() {
         n2.sqrt()
     } else {
-        norm_rescaled(x, n2)
+        T::from_fn(|l| {
+            let xl = x.map(|v| v.lane(l));
+            let nl = n2.lane(l);
+            if (f64::MIN_POSITIVE..=f64::MAX).contains(&nl) {
+                nl.sqrt()
+            } else {
+                norm_rescaled(&xl, nl)
+            }
+        })
     }
 }
 
@@ -71,11 +87,38 @@ impl Switching {
     /// `< 1` (boundary layer, `delta > 0`), or 0 at `x = 0`.
     #[inline]
     pub fn apply(&self, x: &Vec6) -> Vec6 {
-        let delta = match *self {
+        self.apply_lanes(x)
+    }
+
+    /// [`Switching::apply`] lane by lane: the common case (`1/d` finite in
+    /// every lane) with shared instructions, any other lane by the scalar code.
+    #[inline]
+    pub fn apply_lanes<T: Real>(&self, x: &[T; 6]) -> [T; 6] {
+        let delta = self.delta();
+        let d = norm(x) + delta;
+        let inv = T::splat(1.0) / d;
+        if (d.gt(T::zero()) & inv.is_finite()).all() {
+            return x.map(|v| v * inv);
+        }
+        // Rare (s = 0 at the start of a run): recomputing a lane per
+        // component keeps this allocation-free.
+        std::array::from_fn(|i| {
+            T::from_fn(|l| self.apply_scalar(&x.map(|v| v.lane(l)), d.lane(l))[i])
+        })
+    }
+
+    /// The boundary-layer width, 0 for the unit vector.
+    #[inline(always)]
+    fn delta(&self) -> f64 {
+        match *self {
             Switching::UnitVector => 0.0,
             Switching::BoundaryLayer { delta } => delta,
-        };
-        let d = norm(x) + delta;
+        }
+    }
+
+    /// The rare branches of [`Switching::apply`], with `d = ||x|| + delta`.
+    #[cold]
+    fn apply_scalar(&self, x: &Vec6, d: f64) -> Vec6 {
         if d > 0.0 {
             let inv = 1.0 / d;
             if inv.is_finite() {

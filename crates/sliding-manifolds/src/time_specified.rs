@@ -1,6 +1,7 @@
 //! The time-specified nonsingular terminal sliding manifold of TS-NTSMC
 //! (paper (15), SPEC 4.2).
 
+use lanes::Real;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_positive, check_positive_vec, indexed_names};
@@ -33,9 +34,9 @@ impl TimeSpecifiedManifold {
     /// The manifold value for errors `e`, `e_dot` and `zeta` sampled at the
     /// same time.
     #[inline]
-    pub fn s(&self, e: &Vec6, e_dot: &Vec6, z: &ZetaSample) -> Vec6 {
+    pub fn s<T: Real>(&self, e: &[T; 6], e_dot: &[T; 6], z: &ZetaSample<T>) -> [T; 6] {
         std::array::from_fn(|i| {
-            self.lambda1[i] * (e[i] - z.zeta[i]) + self.lambda2[i] * (e_dot[i] - z.zeta_dot[i])
+            (e[i] - z.zeta[i]) * self.lambda1[i] + (e_dot[i] - z.zeta_dot[i]) * self.lambda2[i]
         })
     }
 

@@ -1,6 +1,7 @@
 //! The quintic `zeta(t)` of the time-specified manifold (paper (16)-(19),
 //! SPEC 4.2).
 
+use lanes::Real;
 use serde::{Deserialize, Serialize};
 
 use crate::error::indexed_names;
@@ -10,15 +11,16 @@ const E0_NAMES: [&str; 6] = indexed_names!("e0");
 const DE0_NAMES: [&str; 6] = indexed_names!("de0");
 const DDE0_NAMES: [&str; 6] = indexed_names!("dde0");
 
-/// `zeta`, `zeta_dot`, `zeta_ddot` at one time (units of `e`, `e`/s, `e`/s²).
+/// `zeta`, `zeta_dot`, `zeta_ddot` at one time (units of `e`, `e`/s, `e`/s²);
+/// with `T` a lane vector, one quintic per lane.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ZetaSample {
+pub struct ZetaSample<T = f64> {
     /// `zeta(t)`.
-    pub zeta: Vec6,
+    pub zeta: [T; 6],
     /// `d zeta / dt`.
-    pub zeta_dot: Vec6,
+    pub zeta_dot: [T; 6],
     /// `d² zeta / dt²`.
-    pub zeta_ddot: Vec6,
+    pub zeta_ddot: [T; 6],
 }
 
 impl ZetaSample {
@@ -28,6 +30,18 @@ impl ZetaSample {
         zeta_dot: [0.0; 6],
         zeta_ddot: [0.0; 6],
     };
+}
+
+impl<T: Real> ZetaSample<T> {
+    /// All zero, in every lane.
+    #[inline(always)]
+    pub fn zero() -> Self {
+        ZetaSample {
+            zeta: [T::zero(); 6],
+            zeta_dot: [T::zero(); 6],
+            zeta_ddot: [T::zero(); 6],
+        }
+    }
 }
 
 /// Per axis, the quintic that starts at the initial error and its first two
@@ -48,16 +62,19 @@ impl ZetaSample {
 /// with the derivative polynomials precomputed; [`QuinticZeta::eval`] is
 /// three Horner evaluations, no `powf`. `t` is time since the start of the
 /// run, s; for `t < 0` the polynomial is extrapolated.
+///
+/// With `T` a lane vector, lane `i` holds the quintic of sample `i`, all
+/// with the same `t_s` ([`QuinticZeta::from_lanes`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct QuinticZeta {
+pub struct QuinticZeta<T = f64> {
     t_s: f64,
     inv_t_s: f64,
     /// `zeta = sum_k q[k] tau^k`.
-    q: [Vec6; 6],
+    q: [[T; 6]; 6],
     /// `zeta_dot = sum_k dq[k] tau^k` (already divided by `t_s`).
-    dq: [Vec6; 5],
+    dq: [[T; 6]; 5],
     /// `zeta_ddot = sum_k ddq[k] tau^k` (already divided by `t_s²`).
-    ddq: [Vec6; 4],
+    ddq: [[T; 6]; 4],
 }
 
 fn check_finite(names: &[&'static str; 6], v: &Vec6) -> Result<(), ManifoldError> {
@@ -126,12 +143,44 @@ impl QuinticZeta {
         })
     }
 
-    /// `zeta`, `zeta_dot`, `zeta_ddot` at time `t` (s since the start of the
-    /// run); exactly [`ZetaSample::ZERO`] for `t > t_s`.
+    /// The specified convergence time `t_s`, s.
     #[inline]
-    pub fn eval(&self, t: f64) -> ZetaSample {
+    pub fn t_s(&self) -> f64 {
+        self.t_s
+    }
+}
+
+impl<T: Real> QuinticZeta<T> {
+    /// Lane `i` is `zeta(i)`, for `i < T::LANES`; `None` unless every lane
+    /// has the same `t_s`.
+    pub fn from_lanes(zeta: impl Fn(usize) -> QuinticZeta) -> Option<Self> {
+        let lanes: Vec<QuinticZeta> = (0..T::LANES).map(zeta).collect();
+        let t_s = lanes[0].t_s;
+        if lanes.iter().any(|z| z.t_s.to_bits() != t_s.to_bits()) {
+            return None;
+        }
+        let gather = |f: &dyn Fn(&QuinticZeta, usize, usize) -> f64, n: usize, i: usize| {
+            T::from_fn(|l| f(&lanes[l], n, i))
+        };
+        Some(QuinticZeta {
+            t_s,
+            inv_t_s: lanes[0].inv_t_s,
+            q: std::array::from_fn(|n| std::array::from_fn(|i| gather(&|z, n, i| z.q[n][i], n, i))),
+            dq: std::array::from_fn(|n| {
+                std::array::from_fn(|i| gather(&|z, n, i| z.dq[n][i], n, i))
+            }),
+            ddq: std::array::from_fn(|n| {
+                std::array::from_fn(|i| gather(&|z, n, i| z.ddq[n][i], n, i))
+            }),
+        })
+    }
+
+    /// `zeta`, `zeta_dot`, `zeta_ddot` at time `t` (s since the start of the
+    /// run); exactly zero for `t > t_s`.
+    #[inline]
+    pub fn eval(&self, t: f64) -> ZetaSample<T> {
         if t > self.t_s {
-            return ZetaSample::ZERO;
+            return ZetaSample::zero();
         }
         let tau = t * self.inv_t_s;
         let (q, dq, ddq) = (&self.q, &self.dq, &self.ddq);
@@ -148,11 +197,5 @@ impl QuinticZeta {
                 ((ddq[3][i] * tau + ddq[2][i]) * tau + ddq[1][i]) * tau + ddq[0][i]
             }),
         }
-    }
-
-    /// The specified convergence time `t_s`, s.
-    #[inline]
-    pub fn t_s(&self) -> f64 {
-        self.t_s
     }
 }
