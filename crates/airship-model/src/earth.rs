@@ -139,7 +139,7 @@ impl<T: Real> Dynamics<T> {
     }
 
     /// Inverse dynamics in the earth frame: [`Airship::earth_inverse_dynamics`].
-    #[inline]
+    #[inline(always)]
     pub fn earth_inverse_dynamics(
         &self,
         state: &State<T>,

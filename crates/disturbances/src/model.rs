@@ -5,7 +5,7 @@
 use std::fmt;
 use std::sync::Arc;
 
-use airship_model::{Kinematics, State, Vec3, Vec6};
+use airship_model::{Kinematics, Real, State, Vec3, Vec6};
 use serde::{Deserialize, Serialize};
 
 use crate::DisturbanceError;
@@ -54,18 +54,19 @@ pub trait Disturbance {
 
 /// A disturbance that depends on time only: a body wrench plus a force
 /// fixed in the earth frame, applied at the CG.
+/// With `T` a lane vector, one sample's parts per lane.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TimeParts {
+pub struct TimeParts<T = f64> {
     /// Body-frame wrench `[X, Y, Z, K, M, N]`, N and N·m.
-    pub body: Vec6,
+    pub body: Vec6<T>,
     /// Earth-frame (NED) force, N.
-    pub earth_force_n: Vec3,
+    pub earth_force_n: Vec3<T>,
 }
 
-impl TimeParts {
+impl<T: Real> TimeParts<T> {
     /// The body wrench at the attitude of `kin`: `body + [R^T f; 0]`.
     #[inline(always)]
-    pub fn apply(&self, kin: &Kinematics) -> Vec6 {
+    pub fn apply(&self, kin: &Kinematics<T>) -> Vec6<T> {
         let f = kin.r.tr_mul_vec(self.earth_force_n);
         let mut w = self.body;
         for i in 0..3 {
@@ -74,6 +75,29 @@ impl TimeParts {
         w
     }
 
+    /// Lane `l` is `parts[l]` (`parts.len() == T::LANES`).
+    #[inline]
+    pub fn from_lanes(parts: &[TimeParts]) -> Self {
+        assert_eq!(parts.len(), T::LANES, "one TimeParts per lane");
+        TimeParts {
+            body: std::array::from_fn(|i| T::from_fn(|l| parts[l].body[i])),
+            earth_force_n: Vec3(std::array::from_fn(|i| {
+                T::from_fn(|l| parts[l].earth_force_n.0[i])
+            })),
+        }
+    }
+
+    /// The same parts in every lane.
+    #[inline(always)]
+    pub fn splat(p: &TimeParts) -> Self {
+        TimeParts {
+            body: p.body.map(T::splat),
+            earth_force_n: Vec3::splat(p.earth_force_n),
+        }
+    }
+}
+
+impl TimeParts {
     #[inline(always)]
     fn add(&mut self, o: &TimeParts) {
         for i in 0..6 {

@@ -128,5 +128,5 @@ pub use engine::{BatchReport, MergeReport, merge, run_batch, run_batch_file};
 pub use error::MonteCarloError;
 pub use journal::{Manifest, fnv1a64};
 pub use report::{Summary, table};
-pub use sample::{ENVELOPE_INTERVALS, RunRecord, SampleRecord, run_sample};
+pub use sample::{ENVELOPE_INTERVALS, RunRecord, SampleRecord, run_sample, run_samples};
 pub use stats::{Regression, Stats, quantile_sorted, standardized_regression};

@@ -1,10 +1,12 @@
 //! One Monte Carlo sample: a perturbed airship flown by every controller.
 
-use airship_model::{Airship, State, Vec6};
-use controllers::{ControlOutput, RefSample};
-use disturbances::DisturbanceSet;
+use airship_model::{Airship, Dynamics, F64x, State, Vec6};
+use controllers::{AnyController, ControlOutput, RefSample, TsNtsmc};
+use disturbances::{Disturbance, DisturbanceSet, TimeParts};
 use serde::{Deserialize, Serialize};
-use sim_runner::{Observer, Outcome, Prepared, Scenario, simulate};
+use sim_runner::{
+    LANES, Observer, Outcome, Prepared, RunSummary, Scenario, simulate, simulate_lockstep,
+};
 
 use crate::{MonteCarloError, real};
 
@@ -141,18 +143,17 @@ impl Observer for EnvelopeObserver {
     }
 }
 
-/// Runs sample `k` of the batch with master seed `seed`: the plant is
-/// `scenario.dispersion.sample_params(&scenario.airship, seed, k)`, the
-/// disturbances are `scenario.disturbances` with
-/// [`DisturbanceModel::for_sample`](disturbances::DisturbanceModel::for_sample)`(k)`, and every
-/// controller of `prepared` (built on the nominal model) flies it from the
-/// scenario's initial state. A pure function of `(scenario, seed, k)`.
-pub fn run_sample(
-    scenario: &Scenario,
-    prepared: &Prepared,
-    seed: u64,
+/// One sample's plant and disturbances.
+struct SampleSetup {
     k: u64,
-) -> Result<SampleRecord, MonteCarloError> {
+    params: airship_model::AirshipParams,
+    perturbation: airship_model::Perturbation,
+    plant: Airship,
+    models: Vec<disturbances::DisturbanceModel>,
+    dist: DisturbanceSet,
+}
+
+fn setup(scenario: &Scenario, seed: u64, k: u64) -> Result<SampleSetup, MonteCarloError> {
     let fail = |message: String| MonteCarloError::Sample { sample: k, message };
     let dispersion = &scenario.dispersion;
     let params = dispersion
@@ -167,67 +168,191 @@ pub fn run_sample(
         .collect();
     let dist =
         DisturbanceSet::from_models(&models).map_err(|e| fail(format!("disturbances: {e}")))?;
-    let t_end_s = prepared.sim.t_end_s();
-    let runs = scenario
-        .controllers
-        .iter()
-        .zip(&prepared.controllers)
-        .map(|(entry, law)| {
-            let mut law = *law;
-            let mut obs = EnvelopeObserver::new(t_end_s);
-            let s = simulate(
-                &plant,
-                &mut law,
-                &prepared.reference,
-                &dist,
-                prepared.initial,
-                &prepared.sim,
-                &prepared.metrics,
-                &mut obs,
-            );
-            let m = &s.metrics;
-            let (diverged_at_s, why) = match &s.outcome {
-                Outcome::Diverged { t_s, why } => (Some(*t_s), Some(why.clone())),
-                _ => (None, None),
-            };
-            if diverged_at_s.is_none() {
-                // The final state at the horizon is not an observer sample.
-                obs.push_until(t_end_s, m.final_position_error_m);
-            }
-            let completed = diverged_at_s.is_none();
-            let convergence_time_s = m.convergence_time_s.filter(|_| completed);
-            RunRecord {
-                label: entry.label.clone(),
-                controller: entry.law.kind().to_string(),
-                outcome: s.outcome.name().to_string(),
-                diverged_at_s,
-                why,
-                convergence_time_s,
-                attitude_convergence_s: m.attitude_convergence_s.filter(|_| completed),
-                converged_by_t_s: entry
-                    .law
-                    .specified_time_s()
-                    .map(|t_s| convergence_time_s.is_some_and(|t| t <= t_s)),
-                iae: m.iae,
-                ise: m.ise,
-                peak_tau: m.peak_tau,
-                control_energy: m.control_energy,
-                chattering: m.chattering,
-                guard_activations: m.guard_activations,
-                final_position_error_m: m.final_position_error_m,
-                steps: s.steps,
-                envelope: obs.values,
-            }
-        })
-        .collect();
-    Ok(SampleRecord {
-        sample: k,
-        factors: dispersion
-            .params
-            .iter()
-            .map(|&id| perturbation.get(id))
-            .collect(),
-        values: dispersion.params.iter().map(|&id| params.get(id)).collect(),
-        runs,
+    Ok(SampleSetup {
+        k,
+        params,
+        perturbation,
+        plant,
+        models,
+        dist,
     })
+}
+
+/// Runs sample `k` of the batch with master seed `seed`: the plant is
+/// `scenario.dispersion.sample_params(&scenario.airship, seed, k)`, the
+/// disturbances are `scenario.disturbances` with
+/// [`DisturbanceModel::for_sample`](disturbances::DisturbanceModel::for_sample)`(k)`, and every
+/// controller of `prepared` (built on the nominal model) flies it from the
+/// scenario's initial state. A pure function of `(scenario, seed, k)`.
+pub fn run_sample(
+    scenario: &Scenario,
+    prepared: &Prepared,
+    seed: u64,
+    k: u64,
+) -> Result<SampleRecord, MonteCarloError> {
+    let mut records = run_samples(scenario, prepared, seed, &[k])?;
+    Ok(records.remove(0))
+}
+
+/// [`run_sample`] for each of `ks`, in order, with the same results bit for
+/// bit: a TS-NTSMC flies the samples [`LANES`] at a time in lock-step
+/// ([`simulate_lockstep`]); any other law, or an integrator other than RK4,
+/// flies them one by one.
+pub fn run_samples(
+    scenario: &Scenario,
+    prepared: &Prepared,
+    seed: u64,
+    ks: &[u64],
+) -> Result<Vec<SampleRecord>, MonteCarloError> {
+    let setups = ks
+        .iter()
+        .map(|&k| setup(scenario, seed, k))
+        .collect::<Result<Vec<_>, _>>()?;
+    let t_end_s = prepared.sim.t_end_s();
+    // runs[c][j]: controller c on sample ks[j].
+    let mut runs: Vec<Vec<RunRecord>> = Vec::with_capacity(prepared.controllers.len());
+    for (entry, law) in scenario.controllers.iter().zip(&prepared.controllers) {
+        let mut per_sample: Vec<(RunSummary, EnvelopeObserver)> = Vec::with_capacity(ks.len());
+        for group in setups.chunks(LANES) {
+            match lockstep(prepared, law, group, t_end_s) {
+                Some(done) => per_sample.extend(done),
+                None => per_sample.extend(group.iter().map(|su| {
+                    let mut law = *law;
+                    let mut obs = EnvelopeObserver::new(t_end_s);
+                    let s = simulate(
+                        &su.plant,
+                        &mut law,
+                        &prepared.reference,
+                        &su.dist,
+                        prepared.initial,
+                        &prepared.sim,
+                        &prepared.metrics,
+                        &mut obs,
+                    );
+                    (s, obs)
+                })),
+            }
+        }
+        runs.push(
+            per_sample
+                .into_iter()
+                .map(|(s, obs)| record(entry, s, obs, t_end_s))
+                .collect(),
+        );
+    }
+    let dispersion = &scenario.dispersion;
+    Ok(setups
+        .iter()
+        .enumerate()
+        .map(|(j, su)| SampleRecord {
+            sample: su.k,
+            factors: dispersion
+                .params
+                .iter()
+                .map(|&id| su.perturbation.get(id))
+                .collect(),
+            values: dispersion
+                .params
+                .iter()
+                .map(|&id| su.params.get(id))
+                .collect(),
+            runs: runs.iter().map(|r| r[j].clone()).collect(),
+        })
+        .collect())
+}
+
+/// A group of up to [`LANES`] samples flown in lock-step, when the law and
+/// the integrator allow it. A short group is padded with copies of its
+/// first sample, whose results are dropped.
+fn lockstep(
+    prepared: &Prepared,
+    law: &AnyController,
+    group: &[SampleSetup],
+    t_end_s: f64,
+) -> Option<Vec<(RunSummary, EnvelopeObserver)>> {
+    let AnyController::TsNtsmc(law) = law else {
+        return None;
+    };
+    if group.len() < 2 {
+        return None;
+    }
+    let lane = |l: usize| &group[l.min(group.len() - 1)];
+    // The disturbances' time parts, once for the group when every sample
+    // has the same ones (no per-sample gust seed), else per lane.
+    let shared = group.iter().all(|su| su.models == group[0].models);
+    group[0].dist.time_parts(0.0)?;
+    if !shared && group.iter().any(|su| su.dist.time_parts(0.0).is_none()) {
+        return None;
+    }
+    let parts = |t: f64| -> TimeParts<F64x<LANES>> {
+        if shared {
+            TimeParts::splat(&group[0].dist.time_parts(t).unwrap_or_default())
+        } else {
+            let p: Vec<TimeParts> = (0..LANES)
+                .map(|l| lane(l).dist.time_parts(t).unwrap_or_default())
+                .collect();
+            TimeParts::from_lanes(&p)
+        }
+    };
+    let mut observers: Vec<EnvelopeObserver> =
+        (0..LANES).map(|_| EnvelopeObserver::new(t_end_s)).collect();
+    let summaries = simulate_lockstep(
+        &Dynamics::<F64x<LANES>>::from_lanes(|l| lane(l).plant),
+        &mut TsNtsmc::<F64x<LANES>>::lanes(law),
+        &prepared.reference,
+        parts,
+        prepared.initial,
+        &prepared.sim,
+        &prepared.metrics,
+        &mut observers,
+    )?;
+    Some(
+        summaries
+            .into_iter()
+            .zip(observers)
+            .take(group.len())
+            .collect(),
+    )
+}
+
+/// The journal record of one run.
+fn record(
+    entry: &sim_runner::ControllerEntry,
+    s: RunSummary,
+    mut obs: EnvelopeObserver,
+    t_end_s: f64,
+) -> RunRecord {
+    let m = &s.metrics;
+    let (diverged_at_s, why) = match &s.outcome {
+        Outcome::Diverged { t_s, why } => (Some(*t_s), Some(why.clone())),
+        _ => (None, None),
+    };
+    if diverged_at_s.is_none() {
+        // The final state at the horizon is not an observer sample.
+        obs.push_until(t_end_s, m.final_position_error_m);
+    }
+    let completed = diverged_at_s.is_none();
+    let convergence_time_s = m.convergence_time_s.filter(|_| completed);
+    RunRecord {
+        label: entry.label.clone(),
+        controller: entry.law.kind().to_string(),
+        outcome: s.outcome.name().to_string(),
+        diverged_at_s,
+        why,
+        convergence_time_s,
+        attitude_convergence_s: m.attitude_convergence_s.filter(|_| completed),
+        converged_by_t_s: entry
+            .law
+            .specified_time_s()
+            .map(|t_s| convergence_time_s.is_some_and(|t| t <= t_s)),
+        iae: m.iae,
+        ise: m.ise,
+        peak_tau: m.peak_tau,
+        control_energy: m.control_energy,
+        chattering: m.chattering,
+        guard_activations: m.guard_activations,
+        final_position_error_m: m.final_position_error_m,
+        steps: s.steps,
+        envelope: obs.values,
+    }
 }

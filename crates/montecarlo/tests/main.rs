@@ -261,6 +261,28 @@ mod batch {
         assert_ne!(params, airship_model::AirshipParams::paper());
         assert_eq!(rec, montecarlo::run_sample(&short, &p, 5, 3).unwrap());
     }
+
+    #[test]
+    fn lockstep_groups_give_the_records_of_single_samples() {
+        // Six samples: one lock-step group of four, then a group of two
+        // (padded); every record must equal the sample flown alone,
+        // TS-NTSMC (lock-step) and NTSMC (one by one) alike.
+        let mut s = Scenario::paper();
+        s.sim.t_end_s = 22.0;
+        let p = s.prepare().unwrap();
+        let ks = [3, 4, 5, 6, 7, 9];
+        let together = montecarlo::run_samples(&s, &p, 11, &ks).unwrap();
+        assert_eq!(together.len(), ks.len());
+        for (k, rec) in ks.iter().zip(&together) {
+            let alone = montecarlo::run_sample(&s, &p, 11, *k).unwrap();
+            assert_eq!(format!("{alone:?}"), format!("{rec:?}"), "sample {k}");
+        }
+        assert!(
+            together
+                .iter()
+                .all(|r| r.runs[1].converged_by_t_s == Some(true))
+        );
+    }
 }
 
 mod args {

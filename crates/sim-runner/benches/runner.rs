@@ -3,8 +3,11 @@
 
 use std::hint::black_box;
 
+use airship_model::{Dynamics, F64x};
+use controllers::{AnyController, TsNtsmc};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use sim_runner::{Scenario, simulate};
+use disturbances::{Disturbance, TimeParts};
+use sim_runner::{LANES, Scenario, simulate, simulate_lockstep};
 
 fn bench_runs(c: &mut Criterion) {
     let mut scenario = Scenario::paper();
@@ -33,5 +36,37 @@ fn bench_runs(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_runs);
+/// The TS-NTSMC on `LANES` copies of the plant in lock-step: throughput in
+/// sample-steps, to set beside `paper_run_10s/ts-ntsmc-20`.
+fn bench_lockstep(c: &mut Criterion) {
+    let mut scenario = Scenario::paper();
+    scenario.sim.t_end_s = 10.0;
+    let p = scenario.prepare().unwrap();
+    let Some(AnyController::TsNtsmc(law)) = p.controllers.get(1).copied() else {
+        panic!("the paper's second controller is the TS-NTSMC");
+    };
+    let plant = Dynamics::<F64x<LANES>>::splat(&p.plant);
+    let mut g = c.benchmark_group("paper_run_10s_lockstep");
+    g.throughput(Throughput::Elements(p.sim.n_steps * LANES as u64));
+    g.sample_size(20);
+    g.bench_function("ts-ntsmc-20", |b| {
+        b.iter(|| {
+            let mut lanes = TsNtsmc::<F64x<LANES>>::lanes(&law);
+            let mut obs = [(); LANES];
+            simulate_lockstep(
+                black_box(&plant),
+                &mut lanes,
+                &p.reference,
+                |t| TimeParts::splat(&p.disturbances.time_parts(t).unwrap_or_default()),
+                black_box(p.initial),
+                &p.sim,
+                &p.metrics,
+                &mut obs,
+            )
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_runs, bench_lockstep);
 criterion_main!(benches);

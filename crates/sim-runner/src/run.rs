@@ -5,7 +5,7 @@
 //! or held over a sample period (zero-order hold), or at every stage of an
 //! adaptive Dormand-Prince 5(4) step.
 
-use airship_model::{Airship, Kinematics, ModelError, Plant, State, Vec6};
+use airship_model::{Airship, Kinematics, ModelError, Plant, Real, State, Vec6};
 use controllers::{ControlOutput, Controller, RefSample, Reference};
 use disturbances::{Disturbance, TimeParts};
 use serde::{Deserialize, Serialize};
@@ -282,18 +282,70 @@ fn within(abs_e: f64, tol: f64) -> bool {
     abs_e <= tol
 }
 
+/// The control metrics, accumulated over every evaluation of the law; lane
+/// by lane when `T` is a lane vector.
+#[derive(Clone, Copy)]
+pub(crate) struct ControlAcc<T: Real> {
+    peak_tau: Vec6<T>,
+    energy: T,
+    tv: T,
+    prev_u: Option<Vec6<T>>,
+}
+
+impl<T: Real> ControlAcc<T> {
+    pub(crate) fn new() -> Self {
+        ControlAcc {
+            peak_tau: [T::zero(); 6],
+            energy: T::zero(),
+            tv: T::zero(),
+            prev_u: None,
+        }
+    }
+
+    /// One evaluation of the law, in time order: its share `weight_s` of
+    /// the control-energy integral, its peak, and its change from the
+    /// previous evaluation. Fed every RK4 stage, this sees the stage-rate
+    /// chattering of a unit-vector law that step-start samples alias away.
+    #[inline(always)]
+    pub(crate) fn control(&mut self, u: &Vec6<T>, tau: &Vec6<T>, weight_s: f64) {
+        let mut tau2 = T::zero();
+        for i in 0..6 {
+            self.peak_tau[i] = self.peak_tau[i].max(tau[i].abs());
+            tau2 += tau[i] * tau[i];
+        }
+        self.energy += tau2 * weight_s;
+        if let Some(p) = self.prev_u {
+            let mut change = T::zero();
+            for i in 0..6 {
+                change += (u[i] - p[i]).abs();
+            }
+            self.tv += change;
+        }
+        self.prev_u = Some(*u);
+    }
+
+    /// Lane `l`.
+    pub(crate) fn lane(&self, l: usize) -> ControlAcc<f64> {
+        ControlAcc {
+            peak_tau: self.peak_tau.map(|x| x.lane(l)),
+            energy: self.energy.lane(l),
+            tv: self.tv.lane(l),
+            prev_u: self.prev_u.map(|u| u.map(|x| x.lane(l))),
+        }
+    }
+}
+
 /// Running SPEC 7 metrics.
-struct MetricsAcc {
+pub(crate) struct MetricsAcc {
     tol: Vec6,
     tol_pos: f64,
     tol_att: f64,
-    m: Metrics,
-    prev_u: Option<Vec6>,
-    tv: f64,
+    pub(crate) m: Metrics,
+    pub(crate) ctl: ControlAcc<f64>,
 }
 
 impl MetricsAcc {
-    fn new(cfg: &MetricsConfig, t0: f64) -> Self {
+    pub(crate) fn new(cfg: &MetricsConfig, t0: f64) -> Self {
         let (p, a) = (cfg.position_tol_m, cfg.attitude_tol_rad);
         MetricsAcc {
             tol: [p, p, p, a, a, a],
@@ -305,8 +357,7 @@ impl MetricsAcc {
                 axis_convergence_s: [Some(t0); 6],
                 ..Metrics::default()
             },
-            prev_u: None,
-            tv: 0.0,
+            ctl: ControlAcc::new(),
         }
     }
 
@@ -323,7 +374,7 @@ impl MetricsAcc {
     /// convergence at every step; `weight_s` is its share of the IAE and
     /// ISE integrals (0 for the final state).
     #[inline(always)]
-    fn error(&mut self, t: f64, e: &Vec6, weight_s: f64) {
+    pub(crate) fn error(&mut self, t: f64, e: &Vec6, weight_s: f64) {
         let mut max_pos: f64 = 0.0;
         let mut max_att: f64 = 0.0;
         for i in 0..6 {
@@ -355,36 +406,26 @@ impl MetricsAcc {
         self.m.ise += e2 * weight_s;
     }
 
-    /// One evaluation of the law, in time order: its share `weight_s` of
-    /// the control-energy integral, its peak, and its change from the
-    /// previous evaluation. Fed every RK4 stage, this sees the stage-rate
-    /// chattering of a unit-vector law that step-start samples alias away.
+    /// One evaluation of the law: [`ControlAcc::control`].
     #[inline(always)]
     fn control(&mut self, u: &Vec6, tau: &Vec6, weight_s: f64) {
-        let mut tau2 = 0.0;
-        for i in 0..6 {
-            self.m.peak_tau[i] = self.m.peak_tau[i].max(tau[i].abs());
-            tau2 += tau[i] * tau[i];
-        }
-        self.m.control_energy += tau2 * weight_s;
-        if let Some(p) = self.prev_u {
-            self.tv += (0..6).map(|i| (u[i] - p[i]).abs()).sum::<f64>();
-        }
-        self.prev_u = Some(*u);
+        self.ctl.control(u, tau, weight_s);
     }
 
     /// The metrics of a run that diverged at `t`: nothing converged, since
     /// the error did not stay within tolerance to the end of the horizon.
-    fn finish_diverged(mut self, t: f64) -> Metrics {
+    pub(crate) fn finish_diverged(mut self, t: f64) -> Metrics {
         self.m.convergence_time_s = None;
         self.m.attitude_convergence_s = None;
         self.m.axis_convergence_s = [None; 6];
         self.finish(t)
     }
 
-    fn finish(mut self, duration_s: f64) -> Metrics {
+    pub(crate) fn finish(mut self, duration_s: f64) -> Metrics {
+        self.m.peak_tau = self.ctl.peak_tau;
+        self.m.control_energy = self.ctl.energy;
         self.m.chattering = if duration_s > 0.0 {
-            self.tv / duration_s
+            self.ctl.tv / duration_s
         } else {
             0.0
         };
@@ -445,7 +486,7 @@ impl<C: Controller, R: Reference, D: Disturbance> Loop<'_, C, R, D> {
 
 /// Why `x` is not an acceptable state, if it is not.
 #[inline(always)]
-fn check_state(x: &State, r: &RefSample, b: &Bounds) -> Option<String> {
+pub(crate) fn check_state(x: &State, r: &RefSample, b: &Bounds) -> Option<String> {
     let sum: f64 = x.eta.iter().chain(&x.nu).sum();
     if !sum.is_finite() {
         let (name, v) = x.first_non_finite().unwrap_or(("state", sum));
@@ -480,18 +521,25 @@ fn check_state(x: &State, r: &RefSample, b: &Bounds) -> Option<String> {
 }
 
 #[inline(always)]
-fn rk4_combine(x: &State, h: f64, k1: &State, k2: &State, k3: &State, k4: &State) -> State {
+pub(crate) fn rk4_combine<T: Real>(
+    x: &State<T>,
+    h: f64,
+    k1: &State<T>,
+    k2: &State<T>,
+    k3: &State<T>,
+    k4: &State<T>,
+) -> State<T> {
     let mut out = *x;
     let w = h / 6.0;
     for i in 0..6 {
-        out.eta[i] += w * (k1.eta[i] + 2.0 * (k2.eta[i] + k3.eta[i]) + k4.eta[i]);
-        out.nu[i] += w * (k1.nu[i] + 2.0 * (k2.nu[i] + k3.nu[i]) + k4.nu[i]);
+        out.eta[i] += (k1.eta[i] + (k2.eta[i] + k3.eta[i]) * 2.0 + k4.eta[i]) * w;
+        out.nu[i] += (k1.nu[i] + (k2.nu[i] + k3.nu[i]) * 2.0 + k4.nu[i]) * w;
     }
     out
 }
 
 #[inline(always)]
-fn error(x: &State, r: &RefSample) -> Vec6 {
+pub(crate) fn error(x: &State, r: &RefSample) -> Vec6 {
     std::array::from_fn(|i| x.eta[i] - r.eta_d[i])
 }
 
@@ -542,7 +590,7 @@ pub fn simulate<C: Controller, R: Reference, D: Disturbance, O: Observer>(
 
 /// The summary of a run that diverged at `t` after `steps` steps, `x` being
 /// its last acceptable state.
-fn diverged(t: f64, why: String, acc: MetricsAcc, steps: u64, x: State) -> RunSummary {
+pub(crate) fn diverged(t: f64, why: String, acc: MetricsAcc, steps: u64, x: State) -> RunSummary {
     RunSummary {
         outcome: Outcome::Diverged { t_s: t, why },
         metrics: acc.finish_diverged(t),

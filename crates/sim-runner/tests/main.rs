@@ -2,6 +2,7 @@
 
 mod cli;
 mod golden;
+mod lockstep;
 mod runner;
 mod scenario_files;
 

@@ -1,0 +1,145 @@
+//! Lock-step runs give each sample the bits a single run gives it.
+
+use airship_model::{Airship, Dynamics, F64x, State, Vec6};
+use controllers::{AnyController, ControlOutput, RefSample, TsNtsmc};
+use disturbances::TimeParts;
+use sim_runner::{Observer, RunSummary, Scenario, simulate, simulate_lockstep};
+
+use crate::root;
+
+/// Keeps every logged sample: time, state, u and the body wrench.
+#[derive(Default, PartialEq, Debug)]
+struct Recorder(Vec<(f64, State, Vec6, Vec6)>);
+
+impl Observer for Recorder {
+    fn sample(
+        &mut self,
+        t: f64,
+        x: &State,
+        _: &RefSample,
+        out: &ControlOutput,
+        tau: &Vec6,
+        log: bool,
+    ) {
+        if log {
+            self.0.push((t, *x, out.u, *tau));
+        }
+    }
+}
+
+/// Bit-level equality of two summaries (`PartialEq` would equate 0 and -0).
+fn same_bits(a: &RunSummary, b: &RunSummary) -> bool {
+    format!("{a:?}") == format!("{b:?}")
+        && a.final_state
+            .eta
+            .iter()
+            .chain(&a.final_state.nu)
+            .map(|v| v.to_bits())
+            .eq(b
+                .final_state
+                .eta
+                .iter()
+                .chain(&b.final_state.nu)
+                .map(|v| v.to_bits()))
+}
+
+/// Flies samples `first..first + 4` of the paper's batch, alone and in
+/// lock-step, `t_end_s` long, with `tweak` applied to the scenario.
+fn compare(first: u64, t_end_s: f64, tweak: impl Fn(&mut Scenario)) -> Vec<RunSummary> {
+    let mut scenario = Scenario::load(&root().join("scenarios/paper.ron")).unwrap();
+    scenario.sim.t_end_s = t_end_s;
+    tweak(&mut scenario);
+    let prepared = scenario.prepare().unwrap();
+    let law = prepared
+        .controllers
+        .iter()
+        .find_map(|c| match c {
+            AnyController::TsNtsmc(l) => Some(*l),
+            _ => None,
+        })
+        .unwrap();
+    let plants: Vec<Airship> = (first..first + 4)
+        .map(|k| {
+            Airship::new(
+                scenario
+                    .dispersion
+                    .sample_params(&scenario.airship, 7, k)
+                    .unwrap(),
+            )
+            .unwrap()
+        })
+        .collect();
+    let alone: Vec<(RunSummary, Recorder)> = plants
+        .iter()
+        .map(|p| {
+            let mut law = law;
+            let mut rec = Recorder::default();
+            let s = simulate(
+                p,
+                &mut law,
+                &prepared.reference,
+                &prepared.disturbances,
+                prepared.initial,
+                &prepared.sim,
+                &prepared.metrics,
+                &mut rec,
+            );
+            (s, rec)
+        })
+        .collect();
+    let mut lanes_law = TsNtsmc::<F64x<4>>::lanes(&law);
+    let mut recs: Vec<Recorder> = (0..4).map(|_| Recorder::default()).collect();
+    let dist = &prepared.disturbances;
+    let together = simulate_lockstep(
+        &Dynamics::from_lanes(|l| plants[l]),
+        &mut lanes_law,
+        &prepared.reference,
+        |t| TimeParts::splat(&disturbances::Disturbance::time_parts(dist, t).unwrap()),
+        prepared.initial,
+        &prepared.sim,
+        &prepared.metrics,
+        &mut recs,
+    )
+    .expect("RK4 runs in lock-step");
+    for l in 0..4 {
+        assert!(
+            same_bits(&alone[l].0, &together[l]),
+            "sample {}: alone {:?}\nlock-step {:?}",
+            first + l as u64,
+            alone[l].0,
+            together[l]
+        );
+        assert_eq!(
+            alone[l].1,
+            recs[l],
+            "sample {}: the observed samples",
+            first + l as u64
+        );
+    }
+    together
+}
+
+#[test]
+fn lockstep_runs_give_the_bits_of_single_runs() {
+    let runs = compare(0, 25.0, |_| {});
+    assert!(runs.iter().all(|r| r.outcome.name() == "completed"));
+    assert!(runs.iter().all(|r| r.metrics.convergence_time_s.is_some()));
+}
+
+#[test]
+fn lanes_that_diverge_retire_with_their_own_outcome() {
+    // Tight rate bounds: each perturbed airship overshoots them at its own
+    // time (or not at all), and the others go on flying.
+    let runs = compare(8, 12.0, |s| s.sim.bounds.max_rate_rad_s = 0.002);
+    let times: Vec<_> = runs
+        .iter()
+        .filter_map(|r| match &r.outcome {
+            sim_runner::Outcome::Diverged { t_s, .. } => Some(*t_s),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        !times.is_empty() && times.len() < 4,
+        "some lanes diverged and some flew on: {runs:?}"
+    );
+}
