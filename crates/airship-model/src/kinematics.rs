@@ -113,6 +113,23 @@ impl<T: Real> Kinematics<T> {
         finite & !self.pitch_singular_mask()
     }
 
+    /// Lane `l`.
+    pub fn lane(&self, l: usize) -> Kinematics {
+        let v = |x: T| x.lane(l);
+        let m = |m: &Mat3<T>| Mat3(m.0.map(|r| r.map(v)));
+        Kinematics {
+            sr: v(self.sr),
+            cr: v(self.cr),
+            sp: v(self.sp),
+            cp: v(self.cp),
+            tp: v(self.tp),
+            inv_cp: v(self.inv_cp),
+            r: m(&self.r),
+            t: m(&self.t),
+            t_inv: m(&self.t_inv),
+        }
+    }
+
     /// Whether some lane has its pitch at ±90°.
     #[inline(always)]
     pub fn pitch_singular(&self) -> bool {

@@ -1,6 +1,6 @@
 //! The time-specified NTSMC (paper (14)-(20), SPEC 4.2).
 
-use airship_model::{Airship, Dynamics, Kinematics, Mat3, Real, State, Vec6};
+use airship_model::{Airship, Dynamics, Kinematics, Real, State, Vec6};
 use serde::{Deserialize, Serialize};
 use sliding_manifolds::{QuinticZeta, Switching, TimeSpecifiedManifold, TsParams, ZetaSample};
 
@@ -161,10 +161,8 @@ impl<T: Real> TsNtsmc<T> {
         kin: &Kinematics<T>,
         r: &RefSample,
     ) -> QuinticZeta<T> {
-        let zeta = QuinticZeta::from_lanes(|l| {
-            self.initial_zeta(&state.lane(l), &lane_kinematics(kin, l), r)
-        })
-        .expect("every lane has the law's t_s");
+        let zeta = QuinticZeta::from_lanes(|l| self.initial_zeta(&state.lane(l), &kin.lane(l), r))
+            .expect("every lane has the law's t_s");
         self.start = Some((t_s, zeta));
         zeta
     }
@@ -188,23 +186,6 @@ impl<T: Real> TsNtsmc<T> {
         // t_s was validated at build, so this cannot fail; a NaN state would
         // give a NaN u, which the runner reports as a divergence.
         QuinticZeta::new(&e, &e_dot, &dde0, self.params.t_s).unwrap_or_else(|_| self.zero_zeta())
-    }
-}
-
-/// Lane `l` of a kinematics.
-fn lane_kinematics<T: Real>(kin: &Kinematics<T>, l: usize) -> Kinematics {
-    let v = |x: T| x.lane(l);
-    let m = |m: &Mat3<T>| Mat3(m.0.map(|r| r.map(v)));
-    Kinematics {
-        sr: v(kin.sr),
-        cr: v(kin.cr),
-        sp: v(kin.sp),
-        cp: v(kin.cp),
-        tp: v(kin.tp),
-        inv_cp: v(kin.inv_cp),
-        r: m(&kin.r),
-        t: m(&kin.t),
-        t_inv: m(&kin.t_inv),
     }
 }
 
