@@ -288,9 +288,8 @@ fn lockstep(
         if shared {
             TimeParts::splat(&group[0].dist.time_parts(t).unwrap_or_default())
         } else {
-            let p: Vec<TimeParts> = (0..LANES)
-                .map(|l| lane(l).dist.time_parts(t).unwrap_or_default())
-                .collect();
+            let p: [TimeParts; LANES] =
+                std::array::from_fn(|l| lane(l).dist.time_parts(t).unwrap_or_default());
             TimeParts::from_lanes(&p)
         }
     };

@@ -283,6 +283,23 @@ mod batch {
                 .all(|r| r.runs[1].converged_by_t_s == Some(true))
         );
     }
+
+    #[test]
+    fn lockstep_groups_with_per_sample_gusts() {
+        // Each sample has its own gust seed: the lanes' disturbances differ.
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios/helix_gusts.ron");
+        let mut s = Scenario::load(&path).unwrap();
+        s.sim.t_end_s = 5.0;
+        let p = s.prepare().unwrap();
+        let ks = [0, 1, 2, 3];
+        let together = montecarlo::run_samples(&s, &p, 2, &ks).unwrap();
+        for (k, rec) in ks.iter().zip(&together) {
+            let alone = montecarlo::run_sample(&s, &p, 2, *k).unwrap();
+            assert_eq!(format!("{alone:?}"), format!("{rec:?}"), "sample {k}");
+        }
+        assert_ne!(together[0].runs[0].iae, together[1].runs[0].iae);
+    }
 }
 
 mod args {
