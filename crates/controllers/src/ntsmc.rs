@@ -1,7 +1,7 @@
 //! The nonsingular terminal sliding mode controller (paper (4)-(5), SPEC 4.1).
 
 use airship_model::linalg::join;
-use airship_model::{Airship, Kinematics, State, Vec3, Vec6};
+use airship_model::{Airship, Dynamics, Kinematics, Real, State, Vec3, Vec6};
 use serde::{Deserialize, Serialize};
 use sliding_manifolds::{NtsmManifold, norm};
 
@@ -60,6 +60,7 @@ impl NtsmcParams {
             eps: self.eps,
             b_over_a: f64::from(self.b) / f64::from(self.a),
             nominal,
+            nominal_dynamics: *nominal.dynamics(),
         })
     }
 }
@@ -85,16 +86,33 @@ impl NtsmcParams {
 /// more common is the slow version of the same thing: with a small `kappa`
 /// the error parks where `e_dot = 0` and the reaching term is too weak to
 /// leave (SPEC 4.1).
+///
+/// `Ntsmc<F64x<N>>` ([`Ntsmc::lanes`]) flies `N` samples at once and gives
+/// each the bits `Ntsmc` gives.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Ntsmc {
+pub struct Ntsmc<T: Real = f64> {
     manifold: NtsmManifold,
     kappa: f64,
     eps: f64,
     b_over_a: f64,
     nominal: Airship,
+    /// The nominal model in every lane.
+    nominal_dynamics: Dynamics<T>,
 }
 
-impl Ntsmc {
+impl<T: Real> Ntsmc<T> {
+    /// The same law for `T::LANES` samples at once.
+    pub fn lanes(law: &Ntsmc) -> Self {
+        Ntsmc {
+            manifold: law.manifold,
+            kappa: law.kappa,
+            eps: law.eps,
+            b_over_a: law.b_over_a,
+            nominal: law.nominal,
+            nominal_dynamics: Dynamics::splat(&law.nominal),
+        }
+    }
+
     /// The manifold.
     pub fn manifold(&self) -> &NtsmManifold {
         &self.manifold
@@ -111,41 +129,47 @@ impl Ntsmc {
     }
 }
 
-impl Controller for Ntsmc {
+impl<T: Real> Controller<T> for Ntsmc<T> {
     #[inline]
     fn control(
         &mut self,
         _t_s: f64,
-        state: &State,
-        kin: &Kinematics,
+        state: &State<T>,
+        kin: &Kinematics<T>,
         r: &RefSample,
-    ) -> ControlOutput {
+    ) -> ControlOutput<T> {
         let (e, e_dot) = tracking_error(state, kin, r);
         let ns = self.manifold.evaluate(&e, &e_dot);
-        let (mi_pos, mi_att) = self.nominal.m_eta_inv_blocks(kin);
+        let (mi_pos, mi_att) = self.nominal_dynamics.m_eta_inv_blocks(kin);
         let c = self.manifold.c();
         // k_i = c_i |e_dot_i|^(a/b - 1): Phi = diag(k) M_eta^-1.
-        let k: Vec6 = std::array::from_fn(|i| ns.ds_de_dot[i] * self.b_over_a);
+        let k: Vec6<T> = std::array::from_fn(|i| ns.ds_de_dot[i] * self.b_over_a);
         let ks = Vec3::new(k[0] * ns.s[0], k[1] * ns.s[1], k[2] * ns.s[2]);
         let ks_att = Vec3::new(k[3] * ns.s[3], k[4] * ns.s[4], k[5] * ns.s[5]);
         // M_eta^-1 is symmetric, so h = Phi^T s = M_eta^-1 (k ∘ s).
         let h = join(mi_pos.mul_vec(ks), mi_att.mul_vec(ks_att));
-        let mut phi_f2 = 0.0;
+        let mut phi_f2 = T::zero();
         for i in 0..3 {
             phi_f2 += k[i] * k[i] * mi_pos.row(i).dot(mi_pos.row(i));
             phi_f2 += k[i + 3] * k[i + 3] * mi_att.row(i).dot(mi_att.row(i));
         }
-        let hh: f64 = h.iter().map(|x| x * x).sum();
-        let gain = self.kappa * norm(&ns.s) * phi_f2.sqrt() / (hh + self.eps);
+        let mut hh = T::zero();
+        for x in &h {
+            hh += *x * *x;
+        }
+        let gain = norm(&ns.s) * self.kappa * phi_f2.sqrt() / (hh + self.eps);
         // M_eta a_des + N_eta eta_dot + G_eta, without forming M_eta.
-        let a_des: Vec6 =
-            std::array::from_fn(|i| r.eta_d_ddot[i] - self.b_over_a / c[i] * ns.e_dot_two_minus[i]);
-        let m_a = self.nominal.earth_inverse_dynamics(state, kin, &a_des);
-        let u = std::array::from_fn(|i| m_a[i] - gain * h[i]);
+        let a_des: Vec6<T> = std::array::from_fn(|i| {
+            T::splat(r.eta_d_ddot[i]) - ns.e_dot_two_minus[i] * (self.b_over_a / c[i])
+        });
+        let m_a = self
+            .nominal_dynamics
+            .earth_inverse_dynamics(state, kin, &a_des);
+        let u = std::array::from_fn(|i| m_a[i] - h[i] * gain);
         ControlOutput {
             u,
             s: ns.s,
-            guard_active: hh < self.eps,
+            guard_active: hh.lt(T::splat(self.eps)),
         }
     }
 }

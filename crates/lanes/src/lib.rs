@@ -107,6 +107,8 @@ pub trait Real:
     fn max(self, o: Self) -> Self;
     /// `f64::min` lane-wise.
     fn min(self, o: Self) -> Self;
+    /// `f64::copysign` lane-wise: the magnitude of `self`, the sign of `sign`.
+    fn copysign(self, sign: Self) -> Self;
     /// `(sin x, cos x)`, the library's, lane-wise.
     fn sin_cos(self) -> (Self, Self);
 
@@ -174,6 +176,10 @@ impl Real for f64 {
     #[inline(always)]
     fn min(self, o: Self) -> Self {
         f64::min(self, o)
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        f64::copysign(self, sign)
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {

@@ -8,10 +8,11 @@ use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub
 
 use crate::{Mask, Real};
 
-/// `N` numbers operated on together. Aligned to 64 bytes so a lane vector
-/// is one AVX-512 register or two AVX2 ones.
+/// `N` numbers operated on together. No alignment beyond `f64`'s: a
+/// 64-byte alignment would pad `F64x<4>` to twice its size (measured: the
+/// batch spent a tenth of its time in `memmove`), and unaligned vector
+/// loads cost nothing extra on current x86-64.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(64))]
 pub struct F64x<const N: usize>(pub [f64; N]);
 
 /// `N` lane-wise booleans.
@@ -154,6 +155,10 @@ impl<const N: usize> Real for F64x<N> {
     #[inline(always)]
     fn min(self, o: Self) -> Self {
         F64x(std::array::from_fn(|i| self.0[i].min(o.0[i])))
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        F64x(std::array::from_fn(|i| self.0[i].copysign(sign.0[i])))
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {

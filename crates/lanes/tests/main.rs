@@ -3,7 +3,7 @@
 use lanes::{F64x, Mask, Real};
 use proptest::prelude::*;
 
-fn lane_ops<T: Real>(a: T, b: T) -> [T; 8] {
+fn lane_ops<T: Real>(a: T, b: T) -> [T; 9] {
     let (s, c) = (a * 0.37 - b).sin_cos();
     let m = a.gt(b);
     [
@@ -15,6 +15,7 @@ fn lane_ops<T: Real>(a: T, b: T) -> [T; 8] {
         T::select(m, a, b),
         T::select(a.is_finite() & b.le(a), a, -b),
         (-a).map(f64::exp),
+        a.copysign(b - a),
     ]
 }
 
@@ -27,7 +28,7 @@ proptest! {
         let v = lane_ops(F64x(a), F64x(b));
         for l in 0..4 {
             let s = lane_ops(a[l], b[l]);
-            for k in 0..8 {
+            for k in 0..9 {
                 prop_assert_eq!(v[k].lane(l).to_bits(), s[k].to_bits(), "op {} lane {}", k, l);
             }
         }

@@ -1,11 +1,11 @@
 //! One Monte Carlo sample: a perturbed airship flown by every controller.
 
 use airship_model::{Airship, Dynamics, F64x, State, Vec6};
-use controllers::{AnyController, ControlOutput, RefSample, TsNtsmc};
+use controllers::{AnyController, ControlOutput, Controller, Ntsmc, RefSample, TsNtsmc};
 use disturbances::{Disturbance, DisturbanceSet, TimeParts};
 use serde::{Deserialize, Serialize};
 use sim_runner::{
-    LANES, Observer, Outcome, Prepared, RunSummary, Scenario, simulate, simulate_lockstep,
+    LANES, Observer, Outcome, Prepared, RunSummary, Scenario, simulate_any, simulate_lockstep,
 };
 
 use crate::{MonteCarloError, real};
@@ -195,9 +195,9 @@ pub fn run_sample(
 }
 
 /// [`run_sample`] for each of `ks`, in order, with the same results bit for
-/// bit: a TS-NTSMC flies the samples [`LANES`] at a time in lock-step
-/// ([`simulate_lockstep`]); any other law, or an integrator other than RK4,
-/// flies them one by one.
+/// bit: the TS-NTSMC and the NTSMC fly the samples [`LANES`] at a time in
+/// lock-step ([`simulate_lockstep`]); the linear SMC, or an integrator other
+/// than RK4, flies them one by one.
 pub fn run_samples(
     scenario: &Scenario,
     prepared: &Prepared,
@@ -219,7 +219,7 @@ pub fn run_samples(
                 None => per_sample.extend(group.iter().map(|su| {
                     let mut law = *law;
                     let mut obs = EnvelopeObserver::new(t_end_s);
-                    let s = simulate(
+                    let s = simulate_any(
                         &su.plant,
                         &mut law,
                         &prepared.reference,
@@ -270,12 +270,22 @@ fn lockstep(
     group: &[SampleSetup],
     t_end_s: f64,
 ) -> Option<Vec<(RunSummary, EnvelopeObserver)>> {
-    let AnyController::TsNtsmc(law) = law else {
-        return None;
-    };
     if group.len() < 2 {
         return None;
     }
+    match law {
+        AnyController::TsNtsmc(l) => fly(prepared, &mut TsNtsmc::lanes(l), group, t_end_s),
+        AnyController::Ntsmc(l) => fly(prepared, &mut Ntsmc::lanes(l), group, t_end_s),
+        _ => None,
+    }
+}
+
+fn fly<C: Controller<F64x<LANES>>>(
+    prepared: &Prepared,
+    law: &mut C,
+    group: &[SampleSetup],
+    t_end_s: f64,
+) -> Option<Vec<(RunSummary, EnvelopeObserver)>> {
     let lane = |l: usize| &group[l.min(group.len() - 1)];
     // The disturbances' time parts, once for the group when every sample
     // has the same ones (no per-sample gust seed), else per lane.
@@ -297,7 +307,7 @@ fn lockstep(
         (0..LANES).map(|_| EnvelopeObserver::new(t_end_s)).collect();
     let summaries = simulate_lockstep(
         &Dynamics::<F64x<LANES>>::from_lanes(|l| lane(l).plant),
-        &mut TsNtsmc::<F64x<LANES>>::lanes(law),
+        law,
         &prepared.reference,
         parts,
         prepared.initial,

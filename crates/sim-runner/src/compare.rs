@@ -8,7 +8,7 @@ use controllers::{AnyController, Controller};
 use disturbances::DisturbanceSet;
 
 use crate::output::{RunRecord, Summary, run_dir, trace_csv, write_atomic};
-use crate::run::{Observer, RunSummary, simulate};
+use crate::run::{Observer, RunSummary, simulate_any};
 use crate::scenario::{ControllerEntry, Prepared, Scenario};
 use crate::trace::{Trace, TraceRecorder};
 use crate::{ScenarioError, figures};
@@ -70,7 +70,7 @@ pub fn run_one(
     }
 }
 
-/// [`simulate`] with a prepared scenario's reference, initial state and settings.
+/// [`simulate_any`] with a prepared scenario's reference, initial state and settings.
 fn simulate_prepared<O: Observer>(
     prepared: &Prepared,
     law: &mut AnyController,
@@ -78,7 +78,7 @@ fn simulate_prepared<O: Observer>(
     disturbances: &DisturbanceSet,
     observer: &mut O,
 ) -> RunSummary {
-    simulate(
+    simulate_any(
         plant,
         law,
         &prepared.reference,

@@ -41,6 +41,7 @@ pub use lockstep::{LANES, simulate_lockstep};
 pub use reference::{PathReference, ReferenceConfig, Term};
 pub use run::{
     IntegratorConfig, Metrics, MetricsConfig, Observer, Outcome, RunSummary, SimSettings, simulate,
+    simulate_any,
 };
 pub use scenario::{ControllerEntry, PlantConfig, Prepared, Scenario};
 pub use trace::{Trace, TraceRecorder, TraceRow};

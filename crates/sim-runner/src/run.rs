@@ -6,7 +6,7 @@
 //! adaptive Dormand-Prince 5(4) step.
 
 use airship_model::{Airship, Kinematics, ModelError, Plant, Real, State, Vec6};
-use controllers::{ControlOutput, Controller, RefSample, Reference};
+use controllers::{AnyController, ControlOutput, Controller, RefSample, Reference};
 use disturbances::{Disturbance, TimeParts};
 use serde::{Deserialize, Serialize};
 
@@ -584,6 +584,43 @@ pub fn simulate<C: Controller, R: Reference, D: Disturbance, O: Observer>(
             metrics,
             observer,
             [rtol, atol, max_dt_s, min_dt_s],
+        ),
+    }
+}
+
+/// [`simulate`] with a law a scenario built, dispatched once here rather
+/// than at every stage: each arm instantiates the loop with the concrete
+/// law, which the compiler then inlines into it.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_any<R: Reference, D: Disturbance, O: Observer>(
+    plant: &Airship,
+    law: &mut AnyController,
+    reference: &R,
+    disturbance: &D,
+    x0: State,
+    sim: &SimSettings,
+    metrics: &MetricsConfig,
+    observer: &mut O,
+) -> RunSummary {
+    match law {
+        AnyController::Ntsmc(l) => {
+            simulate(plant, l, reference, disturbance, x0, sim, metrics, observer)
+        }
+        AnyController::TsNtsmc(l) => {
+            simulate(plant, l, reference, disturbance, x0, sim, metrics, observer)
+        }
+        AnyController::LinearSmc(l) => {
+            simulate(plant, l, reference, disturbance, x0, sim, metrics, observer)
+        }
+        other => simulate(
+            plant,
+            other,
+            reference,
+            disturbance,
+            x0,
+            sim,
+            metrics,
+            observer,
         ),
     }
 }

@@ -1,7 +1,7 @@
 //! Lock-step runs give each sample the bits a single run gives it.
 
 use airship_model::{Airship, Dynamics, F64x, State, Vec6};
-use controllers::{AnyController, ControlOutput, RefSample, TsNtsmc};
+use controllers::{AnyController, ControlOutput, Controller, Ntsmc, RefSample, TsNtsmc};
 use disturbances::TimeParts;
 use sim_runner::{Observer, RunSummary, Scenario, simulate, simulate_lockstep};
 
@@ -43,21 +43,33 @@ fn same_bits(a: &RunSummary, b: &RunSummary) -> bool {
                 .map(|v| v.to_bits()))
 }
 
-/// Flies samples `first..first + 4` of the paper's batch, alone and in
-/// lock-step, `t_end_s` long, with `tweak` applied to the scenario.
+/// Flies samples `first..first + 4` of the paper's batch with the TS-NTSMC,
+/// alone and in lock-step, `t_end_s` long, with `tweak` applied to the
+/// scenario.
 fn compare(first: u64, t_end_s: f64, tweak: impl Fn(&mut Scenario)) -> Vec<RunSummary> {
+    compare_law(first, t_end_s, tweak, |c| match c {
+        AnyController::TsNtsmc(l) => Some((*l, TsNtsmc::<F64x<4>>::lanes(l))),
+        _ => None,
+    })
+}
+
+/// [`compare`] with the law `pick` finds among the scenario's, alone and
+/// in its lane form.
+fn compare_law<C, L>(
+    first: u64,
+    t_end_s: f64,
+    tweak: impl Fn(&mut Scenario),
+    pick: impl Fn(&AnyController) -> Option<(C, L)>,
+) -> Vec<RunSummary>
+where
+    C: Controller + Copy,
+    L: Controller<F64x<4>>,
+{
     let mut scenario = Scenario::load(&root().join("scenarios/paper.ron")).unwrap();
     scenario.sim.t_end_s = t_end_s;
     tweak(&mut scenario);
     let prepared = scenario.prepare().unwrap();
-    let law = prepared
-        .controllers
-        .iter()
-        .find_map(|c| match c {
-            AnyController::TsNtsmc(l) => Some(*l),
-            _ => None,
-        })
-        .unwrap();
+    let (law, mut lanes_law) = prepared.controllers.iter().find_map(pick).unwrap();
     let plants: Vec<Airship> = (first..first + 4)
         .map(|k| {
             Airship::new(
@@ -87,7 +99,6 @@ fn compare(first: u64, t_end_s: f64, tweak: impl Fn(&mut Scenario)) -> Vec<RunSu
             (s, rec)
         })
         .collect();
-    let mut lanes_law = TsNtsmc::<F64x<4>>::lanes(&law);
     let mut recs: Vec<Recorder> = (0..4).map(|_| Recorder::default()).collect();
     let dist = &prepared.disturbances;
     let together = simulate_lockstep(
@@ -141,5 +152,28 @@ fn lanes_that_diverge_retire_with_their_own_outcome() {
     assert!(
         !times.is_empty() && times.len() < 4,
         "some lanes diverged and some flew on: {runs:?}"
+    );
+}
+
+#[test]
+fn the_ntsmc_in_lock_step_gives_the_bits_of_single_runs() {
+    // Samples 0..8 over 8 s: the paper's NTSMC diverges on some perturbed
+    // airships at 4-7 s (body rates run away) and flies on with others.
+    let mut outcomes = Vec::new();
+    for first in [0, 4] {
+        let runs = compare_law(
+            first,
+            8.0,
+            |_| {},
+            |c| match c {
+                AnyController::Ntsmc(l) => Some((*l, Ntsmc::<F64x<4>>::lanes(l))),
+                _ => None,
+            },
+        );
+        outcomes.extend(runs.iter().map(|r| r.outcome.name()));
+    }
+    assert!(
+        outcomes.contains(&"completed") && outcomes.contains(&"diverged"),
+        "both kinds of lane: {outcomes:?}"
     );
 }

@@ -1,6 +1,7 @@
 //! The nonsingular terminal sliding manifold of the NTSMC baseline
 //! (paper (4), SPEC 4.1).
 
+use lanes::Real;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_positive_vec, indexed_names};
@@ -20,14 +21,15 @@ pub struct NtsmManifold {
 
 /// One evaluation of the NTSM manifold with everything the NTSMC law needs,
 /// sharing one root per axis (see [`NtsmManifold::evaluate`]).
+/// Per lane, for a lane vector `T`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NtsmSample {
+pub struct NtsmSample<T = f64> {
     /// The manifold `s = e + c e_dot^(a/b)`.
-    pub s: Vec6,
+    pub s: [T; 6],
     /// The diagonal of `∂s/∂e_dot = (a/b) c |e_dot|^(a/b-1)`.
-    pub ds_de_dot: Vec6,
+    pub ds_de_dot: [T; 6],
     /// `e_dot^(2 - a/b)` (signed), for the term `-(b/a) M_eta c^-1 e_dot^(2-a/b)`.
-    pub e_dot_two_minus: Vec6,
+    pub e_dot_two_minus: [T; 6],
 }
 
 impl NtsmManifold {
@@ -66,12 +68,12 @@ impl NtsmManifold {
     /// `s`, `∂s/∂e_dot` and `e_dot^(2-a/b)` together, one root per axis:
     /// about a third of the cost of three separate calls.
     #[inline]
-    pub fn evaluate(&self, e: &Vec6, e_dot: &Vec6) -> NtsmSample {
+    pub fn evaluate<T: Real>(&self, e: &[T; 6], e_dot: &[T; 6]) -> NtsmSample<T> {
         let p = self.power.ratio();
         let [pow, m, two_minus] = self.power.powers6(e_dot);
         NtsmSample {
-            s: std::array::from_fn(|i| e[i] + self.c[i] * pow[i]),
-            ds_de_dot: std::array::from_fn(|i| p * self.c[i] * m[i]),
+            s: std::array::from_fn(|i| e[i] + pow[i] * self.c[i]),
+            ds_de_dot: std::array::from_fn(|i| m[i] * (p * self.c[i])),
             e_dot_two_minus: two_minus,
         }
     }

@@ -1,6 +1,8 @@
 //! Signed fractional powers with the odd-root reading of SPEC 1.
 
-use crate::{ManifoldError, Vec6};
+use lanes::{Mask, Real};
+
+use crate::ManifoldError;
 
 /// `sign(x) |x|^p`, with `sign(0) = 0` so the result is 0 at 0 for every `p`.
 ///
@@ -93,6 +95,29 @@ fn fast_parts(a: f64) -> (f64, f64) {
 
 /// `(|x|^(2/3), |x|^(1/3))`: [`fast_parts`], or libm for subnormals,
 /// infinities and NaN.
+/// [`fast_ok`] lane by lane, by comparisons: `a` (`= |x|`) is zero or a
+/// finite normal number.
+#[inline(always)]
+fn fast_ok_lanes<T: Real>(a: T) -> T::Mask {
+    a.le(T::zero()) | (!a.lt(T::splat(f64::MIN_POSITIVE)) & a.le(T::splat(f64::MAX)))
+}
+
+/// [`fast_parts`] lane by lane: the bit-level first guess per lane, then the
+/// same two Newton steps on every lane at once.
+#[inline(always)]
+fn fast_parts_lanes<T: Real>(a: T) -> (T, T) {
+    let seed = T::select(a.le(T::zero()), T::splat(1.0), a);
+    let mut w = seed.map(|s| f64::from_bits(INV_CBRT_MAGIC - s.to_bits() / 3));
+    for _ in 0..2 {
+        let r = T::splat(1.0) - seed * (w * w * w);
+        let p = r * (14.0 / 81.0) + 2.0 / 9.0;
+        let p = r * p + 1.0 / 3.0;
+        w += w * (r * p);
+    }
+    let a23 = a * w;
+    (a23, a23 * w)
+}
+
 #[inline(always)]
 fn cube_root_parts(x: f64) -> (f64, f64) {
     let a = x.abs();
@@ -112,7 +137,7 @@ fn cube_root_parts_libm(a: f64) -> (f64, f64) {
 
 /// Six signed powers at once, as three vectors `[pow, pow_minus_one,
 /// pow_two_minus]`: see [`FractionalPower::powers`].
-pub(crate) type Powers6 = [Vec6; 3];
+pub(crate) type Powers6<T = f64> = [[T; 6]; 3];
 
 fn gcd(mut x: u32, mut y: u32) -> u32 {
     while y != 0 {
@@ -249,21 +274,25 @@ impl FractionalPower {
     /// (about twice as fast as six scalar calls); unused outputs are
     /// optimised away after inlining.
     #[inline(always)]
-    pub(crate) fn powers6(&self, x: &Vec6) -> Powers6 {
-        let mut out = [[0.0; 6]; 3];
-        if self.cbrt_path && x.iter().fold(true, |ok, v| ok & fast_ok(v.abs().to_bits())) {
+    pub(crate) fn powers6<T: Real>(&self, x: &[T; 6]) -> Powers6<T> {
+        let mut out = [[T::zero(); 6]; 3];
+        if self.cbrt_path
+            && x.iter()
+                .fold(true, |ok, v| ok & fast_ok_lanes(v.abs()).all())
+        {
             for (i, &xi) in x.iter().enumerate() {
-                let (a23, a13) = fast_parts(xi.abs());
+                let (a23, a13) = fast_parts_lanes(xi.abs());
                 out[0][i] = xi * a23;
                 out[1][i] = a23;
                 out[2][i] = a13.copysign(xi);
             }
         } else {
+            // Lane by lane through the scalar code (which takes the fast
+            // path per value where it can, exactly as above).
             for (i, &xi) in x.iter().enumerate() {
-                let p = self.powers(xi);
-                out[0][i] = p.pow;
-                out[1][i] = p.pow_minus_one;
-                out[2][i] = p.pow_two_minus;
+                out[0][i] = xi.map(|v| self.powers(v).pow);
+                out[1][i] = xi.map(|v| self.powers(v).pow_minus_one);
+                out[2][i] = xi.map(|v| self.powers(v).pow_two_minus);
             }
         }
         out
