@@ -116,3 +116,50 @@ fn faer_serves_only_the_batch_statistics() {
         );
     }
 }
+
+/// Every `.rs` file under `dir`, recursively.
+fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            if path.file_name().is_some_and(|n| n != "target") {
+                rust_files(&path, out);
+            }
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+#[test]
+fn the_only_unsafe_is_the_avx2_dispatch() {
+    // The workspace denies `unsafe_code`; one site allows it, to call the
+    // AVX2 copy of the lock-step loop after checking the CPU. Any other
+    // `unsafe` (or a second one there) must be argued for here first.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut files = Vec::new();
+    for dir in ["crates", "xtask"] {
+        rust_files(&root.join(dir), &mut files);
+    }
+    let mut sites = Vec::new();
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        for (i, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            // Spelled at run time, so this file does not match itself.
+            let kw = "unsafe";
+            let hit = [format!("{kw} {{"), format!("{kw} fn"), format!("{kw} impl")]
+                .iter()
+                .any(|n| code.contains(n.as_str()));
+            if hit {
+                let rel = f.strip_prefix(&root).unwrap_or(f).display().to_string();
+                sites.push(format!("{rel}:{}", i + 1));
+            }
+        }
+    }
+    assert_eq!(sites.len(), 1, "unsafe sites: {sites:?}");
+    assert!(
+        sites[0].starts_with("crates/sim-runner/src/lockstep.rs:"),
+        "{sites:?}"
+    );
+}

@@ -169,7 +169,7 @@ impl<T: Real> Kinematics<T> {
     ///
     /// `R_dot = R S(w)`, so the first block is `R (w x v)`; `T_dot` is the
     /// analytic time derivative of `T` along the Euler rates `T w`.
-    #[inline]
+    #[inline(always)]
     pub fn jdot_nu(&self, nu: &Vec6<T>) -> Vec6<T> {
         let (v, w) = split(nu);
         let top = self.r.mul_vec(w.cross(v));

@@ -130,7 +130,7 @@ impl<T: Real> Ntsmc<T> {
 }
 
 impl<T: Real> Controller<T> for Ntsmc<T> {
-    #[inline]
+    #[inline(always)]
     fn control(
         &mut self,
         _t_s: f64,

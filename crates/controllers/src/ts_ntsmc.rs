@@ -190,7 +190,7 @@ impl<T: Real> TsNtsmc<T> {
 }
 
 impl<T: Real> Controller<T> for TsNtsmc<T> {
-    #[inline]
+    #[inline(always)]
     fn control(
         &mut self,
         t_s: f64,

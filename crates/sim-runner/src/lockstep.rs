@@ -132,8 +132,74 @@ impl Lanes {
 /// returns for that sample, bit for bit; `None` for an integrator other than
 /// RK4 with the law at every stage (the caller then runs the samples one by
 /// one).
+///
+/// On an x86-64 CPU with AVX2 the loop runs in a copy compiled for AVX2
+/// (chosen at run time), where a lane vector of 4 is one register rather
+/// than two. The bits are the same: the compiler may not fuse a multiply
+/// and an add, so AVX2 and SSE2 compute the same IEEE operations.
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_lockstep<const N: usize, C, R, P, O>(
+    plant: &Dynamics<F64x<N>>,
+    law: &mut C,
+    reference: &R,
+    time_parts: P,
+    x0: State,
+    sim: &SimSettings,
+    metrics: &MetricsConfig,
+    observers: &mut [O],
+) -> Option<Vec<RunSummary>>
+where
+    C: Controller<F64x<N>>,
+    R: Reference,
+    P: Fn(f64) -> TimeParts<F64x<N>>,
+    O: Observer,
+{
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // The one `unsafe` of the workspace (xtask's tidy test keeps it so).
+        // SAFETY: `lockstep_avx2` only enables AVX2, which the CPU has just
+        // been checked for.
+        #[allow(unsafe_code)]
+        return unsafe {
+            lockstep_avx2(
+                plant, law, reference, time_parts, x0, sim, metrics, observers,
+            )
+        };
+    }
+    lockstep(
+        plant, law, reference, time_parts, x0, sim, metrics, observers,
+    )
+}
+
+/// [`lockstep`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn lockstep_avx2<const N: usize, C, R, P, O>(
+    plant: &Dynamics<F64x<N>>,
+    law: &mut C,
+    reference: &R,
+    time_parts: P,
+    x0: State,
+    sim: &SimSettings,
+    metrics: &MetricsConfig,
+    observers: &mut [O],
+) -> Option<Vec<RunSummary>>
+where
+    C: Controller<F64x<N>>,
+    R: Reference,
+    P: Fn(f64) -> TimeParts<F64x<N>>,
+    O: Observer,
+{
+    lockstep(
+        plant, law, reference, time_parts, x0, sim, metrics, observers,
+    )
+}
+
+/// The loop of [`simulate_lockstep`], inlined into each of its copies.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn lockstep<const N: usize, C, R, P, O>(
     plant: &Dynamics<F64x<N>>,
     law: &mut C,
     reference: &R,

@@ -12,7 +12,7 @@ use crate::{ManifoldError, Vec6};
 ///
 /// Lane by lane for a lane vector: a lane off the hot path takes the scalar
 /// rescaling, so it gets the same bits as `f64`.
-#[inline]
+#[inline(always)]
 pub fn norm<T: Real>(x: &[T; 6]) -> T {
     let mut n2 = T::zero();
     for v in x {
@@ -92,7 +92,7 @@ impl Switching {
 
     /// [`Switching::apply`] lane by lane: the common case (`1/d` finite in
     /// every lane) with shared instructions, any other lane by the scalar code.
-    #[inline]
+    #[inline(always)]
     pub fn apply_lanes<T: Real>(&self, x: &[T; 6]) -> [T; 6] {
         let delta = self.delta();
         let d = norm(x) + delta;
