@@ -27,6 +27,16 @@ use crate::{IntegratorConfig, MetricsConfig, Observer, Outcome, RunSummary, SimS
 /// baseline x86-64 target, one AVX2 register with `-C target-cpu=native`.
 pub const LANES: usize = 4;
 
+/// The instruction set [`simulate_lockstep`] runs with on this CPU:
+/// `"avx2"` or `"baseline"` (SSE2 on x86-64, the target's default elsewhere).
+pub fn lockstep_isa() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        return "avx2";
+    }
+    "baseline"
+}
+
 /// One evaluation of the closed loop at a stage, for every lane.
 struct Stage<const N: usize> {
     xdot: State<F64x<N>>,
@@ -155,7 +165,7 @@ where
     O: Observer,
 {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    if lockstep_isa() == "avx2" {
         // The one `unsafe` of the workspace (xtask's tidy test keeps it so).
         // SAFETY: `lockstep_avx2` only enables AVX2, which the CPU has just
         // been checked for.
