@@ -43,7 +43,7 @@ impl Kinematics {
     /// Fails with [`ModelError::PitchSingular`] within
     /// [`PITCH_SINGULAR_TOL_RAD`] of ±90° (any odd multiple of 90°), and with
     /// [`ModelError::NonFiniteState`] on a NaN or infinite angle.
-    #[inline]
+    #[inline(always)]
     pub fn new(eta: &Vec6) -> Result<Self, ModelError> {
         const NAMES: [&str; 3] = ["roll", "pitch", "yaw"];
         for (i, name) in NAMES.iter().enumerate() {
@@ -68,9 +68,7 @@ impl<T: Real> Kinematics<T> {
     /// and handles the failing lanes.
     #[inline(always)]
     pub fn evaluate(eta: &Vec6<T>) -> Self {
-        let (sr, cr) = eta[3].sin_cos();
-        let (sp, cp) = eta[4].sin_cos();
-        let (sy, cy) = eta[5].sin_cos();
+        let ([sr, sp, sy], [cr, cp, cy]) = T::sin_cos3([eta[3], eta[4], eta[5]]);
         let inv_cp = T::splat(1.0) / cp;
         let tp = sp * inv_cp;
         let r = Mat3([

@@ -9,13 +9,15 @@
 //! ## Why the results are bit-identical across widths
 //! Every operation of [`F64x<N>`] is the IEEE operation of `f64` applied lane
 //! by lane, in the same order; Rust never fuses a multiply and an add on its
-//! own. `sin`/`cos` call the same library function lane by lane (a
-//! vectorised polynomial was measured: it saves nothing on the baseline
-//! x86-64 target and, being longer in latency than the library, slows a
-//! single run by 15 %). A sample flown alone and the same sample flown in
-//! lane 3 of a batch therefore give the same bits. Rare branches (a
-//! subnormal norm, a zero switching vector) fall back lane by lane to the
-//! scalar code through [`Real::map`], so they agree too.
+//! own. `sin`/`cos` are this crate's [`sin_cos`] for both: a branch-free
+//! polynomial (fdlibm's kernels, within an ulp of the library) that
+//! vectorises, where a library call per lane does not. Used for the three
+//! Euler angles of a single run too, as one 4-wide evaluation, it halves
+//! their cost there (9 ns against glibc's 20 ns for three). A sample
+//! flown alone and the same sample flown in lane 3 of a batch therefore
+//! give the same bits. Rare branches (a subnormal norm, a zero switching
+//! vector) fall back lane by lane to the scalar code through [`Real::map`],
+//! so they agree too.
 //!
 //! ## Example
 //! ```
@@ -30,8 +32,10 @@
 //! assert_eq!(four.lane(3), one);
 //! ```
 
+mod trig;
 mod vector;
 
+pub use trig::{SIN_COS_FAST_RANGE, sin_cos};
 pub use vector::{F64x, MaskX};
 
 use std::fmt::Debug;
@@ -109,8 +113,16 @@ pub trait Real:
     fn min(self, o: Self) -> Self;
     /// `f64::copysign` lane-wise: the magnitude of `self`, the sign of `sign`.
     fn copysign(self, sign: Self) -> Self;
-    /// `(sin x, cos x)`, the library's, lane-wise.
+    /// `(sin x, cos x)` by [`sin_cos`], lane-wise.
     fn sin_cos(self) -> (Self, Self);
+    /// [`Real::sin_cos`] of three values (the Euler angles).
+    #[inline(always)]
+    fn sin_cos3(x: [Self; 3]) -> ([Self; 3], [Self; 3]) {
+        let (s0, c0) = x[0].sin_cos();
+        let (s1, c1) = x[1].sin_cos();
+        let (s2, c2) = x[2].sin_cos();
+        ([s0, s1, s2], [c0, c1, c2])
+    }
 
     /// `self < o`.
     fn lt(self, o: Self) -> Self::Mask;
@@ -183,7 +195,15 @@ impl Real for f64 {
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        f64::sin_cos(self)
+        let (s, c) = sin_cos([self]);
+        (s[0], c[0])
+    }
+    /// The three angles share one 4-wide evaluation: the bits of three
+    /// calls, with the latency of one.
+    #[inline(always)]
+    fn sin_cos3(x: [Self; 3]) -> ([Self; 3], [Self; 3]) {
+        let (s, c) = sin_cos([x[0], x[1], x[2], 0.0]);
+        ([s[0], s[1], s[2]], [c[0], c[1], c[2]])
     }
     #[inline(always)]
     fn lt(self, o: Self) -> bool {

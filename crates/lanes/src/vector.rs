@@ -6,7 +6,7 @@
 
 use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};
 
-use crate::{Mask, Real};
+use crate::{Mask, Real, sin_cos};
 
 /// `N` numbers operated on together. No alignment beyond `f64`'s: a
 /// 64-byte alignment would pad `F64x<4>` to twice its size (measured: the
@@ -162,11 +162,7 @@ impl<const N: usize> Real for F64x<N> {
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        let mut s = [0.0; N];
-        let mut c = [0.0; N];
-        for i in 0..N {
-            (s[i], c[i]) = self.0[i].sin_cos();
-        }
+        let (s, c) = sin_cos(self.0);
         (F64x(s), F64x(c))
     }
     #[inline(always)]

@@ -67,7 +67,7 @@ impl NtsmManifold {
 
     /// `s`, `∂s/∂e_dot` and `e_dot^(2-a/b)` together, one root per axis:
     /// about a third of the cost of three separate calls.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate<T: Real>(&self, e: &[T; 6], e_dot: &[T; 6]) -> NtsmSample<T> {
         let p = self.power.ratio();
         let [pow, m, two_minus] = self.power.powers6(e_dot);
