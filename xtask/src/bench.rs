@@ -93,7 +93,7 @@ pub fn run(scenario_file: &Path, samples: u64, repeats: usize, out: &Path) -> Re
         "Monte Carlo, {} samples of {} on {threads} threads ({} lanes, {isa}): {mc_wall:.2} s wall, {:.2} M sample-steps/s ({} computed)",
         samples,
         mc.controllers[0].label,
-        sim_runner::LANES,
+        sim_runner::lockstep_lanes(),
         sample_steps / mc_wall / 1e6,
         report.computed
     );
@@ -106,7 +106,7 @@ pub fn run(scenario_file: &Path, samples: u64, repeats: usize, out: &Path) -> Re
         "montecarlo": {
             "controller": mc.controllers[0].label, "samples": samples,
             "wall_s": mc_wall, "sample_steps_per_s": sample_steps / mc_wall,
-            "lanes": sim_runner::LANES, "isa": isa,
+            "lanes": sim_runner::lockstep_lanes(), "isa": isa,
         },
     });
     if let Some(parent) = out.parent() {

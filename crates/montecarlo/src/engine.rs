@@ -19,7 +19,7 @@ use crate::progress::Reporter;
 use crate::report::{Summary, samples_csv, summary};
 use crate::sample::{SampleRecord, run_samples};
 use crate::{BatchConfig, MonteCarloError, Progress, Shard};
-use sim_runner::LANES;
+use sim_runner::lockstep_lanes;
 
 /// What [`run_batch`] did.
 #[derive(Clone, Debug)]
@@ -169,33 +169,37 @@ pub fn run_batch(
             )
         })?;
     pool.install(|| {
-        // Groups of LANES samples fly in lock-step; each sample's record is
+        // Groups of lock-step lanes' samples; each sample's record is
         // the same whatever group it lands in (see `run_samples`).
-        missing.par_chunks(LANES).with_max_len(1).for_each(|group| {
-            if stop.load(Ordering::SeqCst) {
-                return;
-            }
-            let first = started.fetch_add(group.len(), Ordering::SeqCst);
-            if first >= limit {
-                return;
-            }
-            let group = &group[..group.len().min(limit - first)];
-            match run_samples(scenario, &prepared, cfg.seed, group) {
-                Ok(recs) => {
-                    for rec in &recs {
-                        let appended = writer.lock().unwrap_or_else(|p| p.into_inner()).append(rec);
-                        match appended {
-                            Ok(()) => {
-                                computed.fetch_add(1, Ordering::SeqCst);
-                                reporter.inc(&what);
+        missing
+            .par_chunks(lockstep_lanes())
+            .with_max_len(1)
+            .for_each(|group| {
+                if stop.load(Ordering::SeqCst) {
+                    return;
+                }
+                let first = started.fetch_add(group.len(), Ordering::SeqCst);
+                if first >= limit {
+                    return;
+                }
+                let group = &group[..group.len().min(limit - first)];
+                match run_samples(scenario, &prepared, cfg.seed, group) {
+                    Ok(recs) => {
+                        for rec in &recs {
+                            let appended =
+                                writer.lock().unwrap_or_else(|p| p.into_inner()).append(rec);
+                            match appended {
+                                Ok(()) => {
+                                    computed.fetch_add(1, Ordering::SeqCst);
+                                    reporter.inc(&what);
+                                }
+                                Err(e) => return fail(e),
                             }
-                            Err(e) => return fail(e),
                         }
                     }
+                    Err(e) => fail(e),
                 }
-                Err(e) => fail(e),
-            }
-        });
+            });
     });
     reporter.finish();
     drop(writer);

@@ -5,7 +5,8 @@ use controllers::{AnyController, ControlOutput, Controller, Ntsmc, RefSample, Ts
 use disturbances::{Disturbance, DisturbanceSet, TimeParts};
 use serde::{Deserialize, Serialize};
 use sim_runner::{
-    LANES, Observer, Outcome, Prepared, RunSummary, Scenario, simulate_any, simulate_lockstep,
+    Observer, Outcome, Prepared, RunSummary, Scenario, lockstep_lanes, simulate_any,
+    simulate_lockstep,
 };
 
 use crate::{MonteCarloError, real};
@@ -195,7 +196,7 @@ pub fn run_sample(
 }
 
 /// [`run_sample`] for each of `ks`, in order, with the same results bit for
-/// bit: the TS-NTSMC and the NTSMC fly the samples [`LANES`] at a time in
+/// bit: the TS-NTSMC and the NTSMC fly the samples [`lockstep_lanes`] at a time in
 /// lock-step ([`simulate_lockstep`]); the linear SMC, or an integrator other
 /// than RK4, flies them one by one.
 pub fn run_samples(
@@ -213,7 +214,7 @@ pub fn run_samples(
     let mut runs: Vec<Vec<RunRecord>> = Vec::with_capacity(prepared.controllers.len());
     for (entry, law) in scenario.controllers.iter().zip(&prepared.controllers) {
         let mut per_sample: Vec<(RunSummary, EnvelopeObserver)> = Vec::with_capacity(ks.len());
-        for group in setups.chunks(LANES) {
+        for group in setups.chunks(lockstep_lanes()) {
             match lockstep(prepared, law, group, t_end_s) {
                 Some(done) => per_sample.extend(done),
                 None => per_sample.extend(group.iter().map(|su| {
@@ -261,7 +262,7 @@ pub fn run_samples(
         .collect())
 }
 
-/// A group of up to [`LANES`] samples flown in lock-step, when the law and
+/// A group of up to [`lockstep_lanes`] samples flown in lock-step, when the law and
 /// the integrator allow it. A short group is padded with copies of its
 /// first sample, whose results are dropped.
 fn lockstep(
@@ -273,14 +274,20 @@ fn lockstep(
     if group.len() < 2 {
         return None;
     }
-    match law {
-        AnyController::TsNtsmc(l) => fly(prepared, &mut TsNtsmc::lanes(l), group, t_end_s),
-        AnyController::Ntsmc(l) => fly(prepared, &mut Ntsmc::lanes(l), group, t_end_s),
+    match (law, lockstep_lanes()) {
+        (AnyController::TsNtsmc(l), 4) => {
+            fly::<4, _>(prepared, &mut TsNtsmc::lanes(l), group, t_end_s)
+        }
+        (AnyController::TsNtsmc(l), _) => {
+            fly::<2, _>(prepared, &mut TsNtsmc::lanes(l), group, t_end_s)
+        }
+        (AnyController::Ntsmc(l), 4) => fly::<4, _>(prepared, &mut Ntsmc::lanes(l), group, t_end_s),
+        (AnyController::Ntsmc(l), _) => fly::<2, _>(prepared, &mut Ntsmc::lanes(l), group, t_end_s),
         _ => None,
     }
 }
 
-fn fly<C: Controller<F64x<LANES>>>(
+fn fly<const N: usize, C: Controller<F64x<N>>>(
     prepared: &Prepared,
     law: &mut C,
     group: &[SampleSetup],
@@ -294,19 +301,19 @@ fn fly<C: Controller<F64x<LANES>>>(
     if !shared && group.iter().any(|su| su.dist.time_parts(0.0).is_none()) {
         return None;
     }
-    let parts = |t: f64| -> TimeParts<F64x<LANES>> {
+    let parts = |t: f64| -> TimeParts<F64x<N>> {
         if shared {
             TimeParts::splat(&group[0].dist.time_parts(t).unwrap_or_default())
         } else {
-            let p: [TimeParts; LANES] =
+            let p: [TimeParts; N] =
                 std::array::from_fn(|l| lane(l).dist.time_parts(t).unwrap_or_default());
             TimeParts::from_lanes(&p)
         }
     };
     let mut observers: Vec<EnvelopeObserver> =
-        (0..LANES).map(|_| EnvelopeObserver::new(t_end_s)).collect();
+        (0..N).map(|_| EnvelopeObserver::new(t_end_s)).collect();
     let summaries = simulate_lockstep(
-        &Dynamics::<F64x<LANES>>::from_lanes(|l| lane(l).plant),
+        &Dynamics::<F64x<N>>::from_lanes(|l| lane(l).plant),
         law,
         &prepared.reference,
         parts,

@@ -7,7 +7,10 @@ use airship_model::{Dynamics, F64x};
 use controllers::{AnyController, TsNtsmc};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use disturbances::{Disturbance, TimeParts};
-use sim_runner::{LANES, Scenario, simulate, simulate_lockstep};
+use sim_runner::{Scenario, simulate, simulate_lockstep};
+
+/// Lanes of the lock-step bench (what the batch engine uses with AVX2).
+const LANES: usize = 4;
 
 fn bench_runs(c: &mut Criterion) {
     let mut scenario = Scenario::paper();

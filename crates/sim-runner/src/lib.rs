@@ -37,7 +37,7 @@ pub mod trace;
 
 pub use compare::{Comparison, RunResult, run_all, run_and_write, run_one};
 pub use error::{FieldPath, ScenarioError};
-pub use lockstep::{LANES, lockstep_isa, simulate_lockstep};
+pub use lockstep::{ISA_ENV, lockstep_isa, lockstep_lanes, simulate_lockstep};
 pub use reference::{PathReference, ReferenceConfig, Term};
 pub use run::{
     IntegratorConfig, Metrics, MetricsConfig, Observer, Outcome, RunSummary, SimSettings, simulate,

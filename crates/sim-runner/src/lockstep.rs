@@ -23,18 +23,32 @@ use disturbances::TimeParts;
 use crate::run::{ControlAcc, MetricsAcc, check_state, diverged, error, rk4_combine};
 use crate::{IntegratorConfig, MetricsConfig, Observer, Outcome, RunSummary, SimSettings};
 
-/// The lane count the batch engine uses: two SSE2 registers on the
-/// baseline x86-64 target, one AVX2 register with `-C target-cpu=native`.
-pub const LANES: usize = 4;
+/// How many samples a lock-step group holds on this CPU: 4 with AVX2 (one
+/// register per lane vector), 2 otherwise (one SSE2 register; measured, 4
+/// lanes in two SSE2 registers spill and run a third slower than 2).
+pub fn lockstep_lanes() -> usize {
+    if lockstep_isa() == "avx2" { 4 } else { 2 }
+}
+
+/// Set to `baseline` to keep [`simulate_lockstep`] off AVX2 (to compare the
+/// two copies, which must agree bit for bit).
+pub const ISA_ENV: &str = "AIRSHIP_SMC_ISA";
 
 /// The instruction set [`simulate_lockstep`] runs with on this CPU:
-/// `"avx2"` or `"baseline"` (SSE2 on x86-64, the target's default elsewhere).
+/// `"avx2"` or `"baseline"` (SSE2 on x86-64, the target's default
+/// elsewhere, or whatever the CPU has when [`ISA_ENV`] is `baseline`).
 pub fn lockstep_isa() -> &'static str {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        return "avx2";
-    }
-    "baseline"
+    static ISA: std::sync::OnceLock<&'static str> = std::sync::OnceLock::new();
+    ISA.get_or_init(|| {
+        if std::env::var(ISA_ENV).is_ok_and(|v| v == "baseline") {
+            return "baseline";
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return "avx2";
+        }
+        "baseline"
+    })
 }
 
 /// One evaluation of the closed loop at a stage, for every lane.
