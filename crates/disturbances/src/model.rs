@@ -493,7 +493,7 @@ impl Disturbance for BuiltDisturbance {
                 phase_rad,
             } => {
                 let mut w = [0.0; 6];
-                w[axis.index()] = amplitude * (omega_rad_s * t_s + phase_rad).cos();
+                w[axis.index()] = amplitude * sinusoid_cos(omega_rad_s * t_s + phase_rad);
                 w
             }
             BuiltDisturbance::ConstantBody { wrench } => *wrench,
@@ -513,13 +513,21 @@ impl Disturbance for BuiltDisturbance {
                 amplitude,
                 omega_rad_s,
                 phase_rad,
-            } => p.body[axis.index()] = amplitude * (omega_rad_s * t_s + phase_rad).cos(),
+            } => p.body[axis.index()] = amplitude * sinusoid_cos(omega_rad_s * t_s + phase_rad),
             BuiltDisturbance::ConstantBody { wrench } => p.body = *wrench,
             BuiltDisturbance::ConstantEarthForce { force_n } => p.earth_force_n = *force_n,
             BuiltDisturbance::DrydenGust(g) => p.earth_force_n = g.force_earth_n(t_s),
         }
         Some(p)
     }
+}
+
+/// `cos` of a sinusoid's phase, by `lanes::sin_cos` (within an ulp of the
+/// library, and cheaper): one function for `wrench` and `time_parts`, so
+/// both give the same bits.
+#[inline(always)]
+fn sinusoid_cos(phase_rad: f64) -> f64 {
+    Real::sin_cos(phase_rad).1
 }
 
 /// A user-supplied disturbance in a [`DisturbanceSet`].

@@ -45,7 +45,8 @@ mod sinusoid {
             let (s, k) = paper_state();
             let built = DisturbanceModel::paper_lateral().build().unwrap();
             for w in [built.wrench(t, &s, &k), DisturbanceSet::paper().wrench(t, &s, &k)] {
-                prop_assert_eq!(w[1], 0.2 * (PI / 100.0 * t).cos());
+                // `cos` is `lanes::sin_cos`'s, within 2 ulps of the library's.
+                prop_assert!((w[1] - 0.2 * (PI / 100.0 * t).cos()).abs() <= 0.2 * 2.0 * f64::EPSILON);
                 // The other rounding of the argument differs by a few ulp of it.
                 let tol = 0.2 * 4.0 * f64::EPSILON * (1.0 + (PI * t / 100.0).abs());
                 prop_assert!((w[1] - 0.2 * (PI * t / 100.0).cos()).abs() <= tol);
@@ -66,7 +67,7 @@ mod sinusoid {
             let w = m.build().unwrap().wrench(t, &s, &k);
             for (i, wi) in w.iter().enumerate() {
                 let want = if i == axis_i { amp * (om * t + ph).cos() } else { 0.0 };
-                prop_assert_eq!(*wi, want);
+                prop_assert!((*wi - want).abs() <= amp.abs() * 2.0 * f64::EPSILON, "{} vs {}", wi, want);
             }
         }
     }

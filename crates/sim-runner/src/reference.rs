@@ -40,7 +40,7 @@ impl Term {
                 omega_rad_s: w,
                 phase_rad,
             } => {
-                let (s, c) = (w * t + phase_rad).sin_cos();
+                let (s, c) = airship_model::Real::sin_cos(w * t + phase_rad);
                 (amplitude * s, amplitude * w * c, -amplitude * w * w * s)
             }
         }
@@ -139,7 +139,7 @@ impl Helix {
     fn sample(&self, t: f64) -> RefSample {
         let mut r = RefSample::default();
         let w = self.omega_rad_s;
-        let (s, c) = (w * t).sin_cos();
+        let (s, c) = airship_model::Real::sin_cos(w * t);
         let rr = self.radius_m;
         r.eta_d[0] = self.centre_m[0] + rr * c;
         r.eta_d[1] = self.centre_m[1] + rr * s;
