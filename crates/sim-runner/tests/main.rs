@@ -5,6 +5,7 @@ mod golden;
 mod lockstep;
 mod runner;
 mod scenario_files;
+mod validation;
 
 use std::path::PathBuf;
 
