@@ -5,7 +5,7 @@
 #[non_exhaustive]
 pub enum ModelError {
     /// A parameter is outside its physical range (or not finite).
-    #[error("parameter `{field}` = {value}: {reason}")]
+    #[error("parameter `{field}` = {value:?}: {reason}")]
     InvalidParam {
         /// The parameter's field name, as written in a scenario file.
         field: &'static str,
@@ -24,7 +24,7 @@ pub enum ModelError {
         pitch_rad: f64,
     },
     /// A state component is NaN or infinite.
-    #[error("state component `{name}` is not finite ({value})")]
+    #[error("state component `{name}` is not finite ({value:?})")]
     NonFiniteState {
         /// Which component (`x`, `roll`, `u`, `p`, ...).
         name: &'static str,

@@ -8,7 +8,7 @@ use sliding_manifolds::ManifoldError;
 #[non_exhaustive]
 pub enum ControlError {
     /// A gain outside its range.
-    #[error("{controller}: parameter `{field}` = {value}: {reason}")]
+    #[error("{controller}: parameter `{field}` = {value:?}: {reason}")]
     InvalidParam {
         /// Which law (`Ntsmc`, `TsNtsmc`, `LinearSmc`).
         controller: &'static str,

@@ -143,10 +143,21 @@ impl Dispersion {
         }
     }
 
-    /// Checks the law and that no parameter is listed twice
-    /// (`Dispersion.params[3]`).
+    /// Checks the law (`Dispersion.distribution.Uniform.half_width`) and
+    /// that no parameter is listed twice (`Dispersion.params[3]`).
     pub fn validate(&self) -> Result<(), DisturbanceError> {
-        self.distribution.validate()?;
+        self.distribution.validate().map_err(|e| match e {
+            DisturbanceError::InvalidParam {
+                field,
+                value,
+                reason,
+            } => DisturbanceError::InvalidParam {
+                field: format!("Dispersion.distribution.{field}"),
+                value,
+                reason,
+            },
+            other => other,
+        })?;
         let mut seen = [false; ParamId::ALL.len()];
         for (i, p) in self.params.iter().enumerate() {
             if std::mem::replace(&mut seen[p.index()], true) {

@@ -8,7 +8,7 @@ use airship_model::ModelError;
 #[non_exhaustive]
 pub enum DisturbanceError {
     /// A numeric field is outside its range (or not finite).
-    #[error("`{field}` = {value}: {reason}")]
+    #[error("`{field}` = {value:?}: {reason}")]
     InvalidParam {
         /// The field, as written in a scenario file, with its variant and
         /// index (e.g. `DrydenGust.length_scale_m[1]`).

@@ -791,7 +791,12 @@ mod validation {
     fn distribution_bounds() {
         assert!(uniform(0.0).is_ok() && uniform(0.15).is_ok() && uniform(0.999).is_ok());
         for h in [f64::NAN, 1.0, 1.5, -0.1, f64::INFINITY] {
-            assert_eq!(field_of(uniform(h)), "Uniform.half_width", "{h}");
+            // Through the dispersion, the path names its `distribution` field.
+            assert_eq!(
+                field_of(uniform(h)),
+                "Dispersion.distribution.Uniform.half_width",
+                "{h}"
+            );
         }
         assert!(tn(0.05, 0.15).is_ok());
         for s in [f64::NAN, -1.0, 0.0, f64::INFINITY] {

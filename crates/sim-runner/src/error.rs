@@ -51,6 +51,92 @@ impl FieldPath {
         out
     }
 
+    /// Whether this is the root (no field).
+    pub fn is_root(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// The field being written at byte `offset` of the RON `text`: the
+    /// keys and list positions open there, e.g. `controllers[0].law.a` for
+    /// an offset inside `a: 5.0` of the first controller's law. Enum
+    /// variant names (`Ntsmc(...)`) are not fields and do not appear.
+    pub fn at_offset(text: &str, offset: usize) -> FieldPath {
+        struct Frame {
+            key: Option<String>,
+            index: usize,
+            keyed: bool,
+            /// The parenthesis of a named variant or struct (`Factors(`,
+            /// `Ntsmc(`): its content is the value itself, not a tuple.
+            named: bool,
+        }
+        let code = code_mask(text);
+        let b = text.as_bytes();
+        let end = offset.min(b.len());
+        let mut stack: Vec<Frame> = Vec::new();
+        let mut i = 0;
+        while i < end {
+            if !code[i] {
+                i += 1;
+                continue;
+            }
+            match b[i] {
+                c @ (b'(' | b'[' | b'{') => {
+                    let before = text[..i].trim_end().as_bytes();
+                    let named = c == b'(' && before.last().is_some_and(|&p| is_ident(p));
+                    stack.push(Frame {
+                        key: None,
+                        index: 0,
+                        keyed: false,
+                        named,
+                    });
+                }
+                b')' | b']' | b'}' => {
+                    stack.pop();
+                }
+                b',' => {
+                    if let Some(f) = stack.last_mut() {
+                        f.index += 1;
+                        f.key = None;
+                    }
+                }
+                c if is_ident(c) && (i == 0 || !is_ident(b[i - 1])) => {
+                    let mut j = i;
+                    while j < b.len() && is_ident(b[j]) {
+                        j += 1;
+                    }
+                    let mut k = j;
+                    while k < b.len() && b[k].is_ascii_whitespace() {
+                        k += 1;
+                    }
+                    if k < b.len() && b[k] == b':' && code[k] {
+                        if let Some(f) = stack.last_mut() {
+                            f.key = Some(text[i..j].to_string());
+                            f.keyed = true;
+                        }
+                    }
+                    i = j;
+                    continue;
+                }
+                _ => {}
+            }
+            i += 1;
+        }
+        let mut path = FieldPath::root();
+        for f in &stack {
+            match &f.key {
+                Some(k) => path.0.push(Segment::Key(k.clone())),
+                None if !f.keyed && !f.named => path.0.push(Segment::Index(f.index)),
+                None => {}
+            }
+        }
+        // The outermost frame is the scenario itself, a struct: an index
+        // there (before its first key) is no field.
+        if let Some(Segment::Index(_)) = path.0.first() {
+            path.0.remove(0);
+        }
+        path
+    }
+
     /// Where this field is written in `text` (1-based line and column).
     ///
     /// Walks the path through the RON text: a key is searched for within the
@@ -85,7 +171,8 @@ impl FieldPath {
 }
 
 /// For each byte of `text`: true where it is code, false inside a comment
-/// or a string literal.
+/// (line, or block with RON's nesting), a string (plain or raw, `r#"..."#`)
+/// or a character literal.
 fn code_mask(text: &str) -> Vec<bool> {
     let b = text.as_bytes();
     let mut mask = vec![true; b.len()];
@@ -97,7 +184,35 @@ fn code_mask(text: &str) -> Vec<bool> {
                 i += 1;
             }
         } else if b[i] == b'/' && b.get(i + 1) == Some(&b'*') {
-            let close = text[i + 2..].find("*/").map_or(b.len(), |j| i + 2 + j + 2);
+            let (mut depth, mut j) = (0usize, i);
+            while j < b.len() {
+                if b[j] == b'/' && b.get(j + 1) == Some(&b'*') {
+                    depth += 1;
+                    j += 2;
+                } else if b[j] == b'*' && b.get(j + 1) == Some(&b'/') {
+                    depth -= 1;
+                    j += 2;
+                    if depth == 0 {
+                        break;
+                    }
+                } else {
+                    j += 1;
+                }
+            }
+            let close = j.min(b.len());
+            mask[i..close].fill(false);
+            i = close;
+        } else if b[i] == b'r'
+            && (i == 0 || !is_ident(b[i - 1]))
+            && let Some(hashes) = raw_string_hashes(&b[i + 1..])
+        {
+            let open = i + 1 + hashes + 1;
+            let mut closing = vec![b'"'];
+            closing.extend(std::iter::repeat_n(b'#', hashes));
+            let close = b[open..]
+                .windows(closing.len())
+                .position(|w| w == closing.as_slice())
+                .map_or(b.len(), |p| open + p + closing.len());
             mask[i..close].fill(false);
             i = close;
         } else if b[i] == b'"' {
@@ -108,11 +223,24 @@ fn code_mask(text: &str) -> Vec<bool> {
             let close = (j + 1).min(b.len());
             mask[i..close].fill(false);
             i = close;
+        } else if b[i] == b'\'' {
+            // A character literal: 'x' or '\'' (RON has no lifetimes).
+            let len = if b.get(i + 1) == Some(&b'\\') { 4 } else { 3 };
+            let close = (i + len).min(b.len());
+            mask[i..close].fill(false);
+            i = close;
         } else {
             i += 1;
         }
     }
     mask
+}
+
+/// The number of `#` of a raw string that starts after an `r` (`"` for 0,
+/// `#"` for 1, ...), or `None` if none starts there.
+fn raw_string_hashes(after_r: &[u8]) -> Option<usize> {
+    let hashes = after_r.iter().take_while(|&&c| c == b'#').count();
+    (after_r.get(hashes) == Some(&b'"')).then_some(hashes)
 }
 
 /// The first occurrence in `from..to` of `key` written as a field (`key:`)
@@ -184,9 +312,27 @@ fn is_ident(b: u8) -> bool {
     b.is_ascii_alphanumeric() || b == b'_'
 }
 
+/// The byte offset of 1-based `line`, `col` (in chars) in `text`, clamped
+/// to its length.
+pub(crate) fn offset_of(text: &str, line: usize, col: usize) -> usize {
+    let mut start = 0;
+    for _ in 1..line.max(1) {
+        match text[start..].find('\n') {
+            Some(i) => start += i + 1,
+            None => return text.len(),
+        }
+    }
+    text[start..]
+        .char_indices()
+        .nth(col.saturating_sub(1))
+        .map_or(text.len(), |(i, _)| start + i)
+}
+
+/// 1-based line and column (in characters, as RON counts them) of `offset`.
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let line = text[..offset].matches('\n').count() + 1;
-    let col = offset - text[..offset].rfind('\n').map_or(0, |i| i + 1) + 1;
+    let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let col = text[line_start..offset].chars().count() + 1;
     (line, col)
 }
 
@@ -218,7 +364,7 @@ pub enum ScenarioError {
     },
     /// The file is not valid RON for a scenario (syntax, unknown or missing
     /// field, wrong type).
-    #[error("{path}:{line}:{col}: {message}")]
+    #[error("{path}:{line}:{col}: {}{message}", field.as_ref().map_or(String::new(), |f| format!("`{f}`: ")))]
     Parse {
         /// The file.
         path: PathBuf,
@@ -226,8 +372,29 @@ pub enum ScenarioError {
         line: usize,
         /// 1-based column.
         col: usize,
-        /// RON's message.
+        /// The field being read where the error is, e.g.
+        /// `controllers[0].law.a` (`None` outside any field).
+        field: Option<String>,
+        /// RON's message, long tokens shortened, with a hint where one helps.
         message: String,
+    },
+    /// The file is larger than [`MAX_SCENARIO_BYTES`](crate::scenario::MAX_SCENARIO_BYTES)
+    /// or is not UTF-8 text.
+    #[error("{path}: {reason}")]
+    Unreadable {
+        /// The file.
+        path: PathBuf,
+        /// Why it is not read.
+        reason: String,
+    },
+    /// The output folder cannot take this run's results (not a folder, or
+    /// it holds another scenario's outputs or files that are not outputs).
+    #[error("--out {path}: {reason}")]
+    OutDir {
+        /// The output folder.
+        path: PathBuf,
+        /// Why, and what to do about it.
+        reason: String,
     },
     /// A value parsed but is out of range.
     #[error("{}`{field}` = {value}: {reason}", location_prefix(path, *location))]
@@ -265,12 +432,75 @@ fn location_prefix(path: &Option<PathBuf>, location: Option<(usize, usize)>) -> 
     }
 }
 
+/// How a value is quoted in an error message: a float in Rust's shortest
+/// round-trip form with an exponent where it is shorter (`5e-324`, never
+/// the 330 digits of its `Display`), text shortened to [`shorten`]'s length.
+pub trait ValueText {
+    /// The value as it appears in a message.
+    fn value_text(&self) -> String;
+}
+
+impl ValueText for f64 {
+    fn value_text(&self) -> String {
+        format!("{self:?}")
+    }
+}
+
+impl ValueText for f32 {
+    fn value_text(&self) -> String {
+        format!("{self:?}")
+    }
+}
+
+macro_rules! value_text_display {
+    ($($t:ty),*) => {$(
+        impl ValueText for $t {
+            fn value_text(&self) -> String {
+                shorten(&self.to_string())
+            }
+        }
+    )*};
+}
+value_text_display!(u8, u16, u32, u64, usize, i32, i64, str, String);
+
+impl<T: ValueText + ?Sized> ValueText for &T {
+    fn value_text(&self) -> String {
+        (**self).value_text()
+    }
+}
+
+/// Longest text quoted whole in a message, chars.
+const QUOTE_MAX_CHARS: usize = 80;
+
+/// `text` itself if it is at most 80 characters, else its first 60 and
+/// how long it was: a 100 MB token is never echoed whole.
+pub fn shorten(text: &str) -> String {
+    if text.chars().count() <= QUOTE_MAX_CHARS {
+        return text.to_string();
+    }
+    let head: String = text.chars().take(60).collect();
+    format!("{head}… ({} bytes in all)", text.len())
+}
+
+/// A message with every long word shortened ([`shorten`]) and at most 400
+/// characters in all.
+pub(crate) fn shorten_words(message: &str) -> String {
+    let words: Vec<String> = message.split(' ').map(shorten).collect();
+    let joined = words.join(" ");
+    if joined.chars().count() <= 400 {
+        joined
+    } else {
+        let head: String = joined.chars().take(380).collect();
+        format!("{head}…")
+    }
+}
+
 impl ScenarioError {
     /// An out-of-range value at `field`.
-    pub fn invalid(field: FieldPath, value: impl fmt::Display, reason: impl Into<String>) -> Self {
+    pub fn invalid(field: FieldPath, value: impl ValueText, reason: impl Into<String>) -> Self {
         ScenarioError::Invalid {
             field: field.to_string(),
-            value: value.to_string(),
+            value: value.value_text(),
             reason: reason.into(),
             path: None,
             location: None,

@@ -80,7 +80,7 @@ pub enum PlantConfig {
     #[default]
     Nominal,
     /// Nominal parameters times the given factors, e.g. `Factors({m_kg: 1.15})`.
-    Factors(BTreeMap<ParamId, f64>),
+    Factors(#[serde(deserialize_with = "unique_factors")] BTreeMap<ParamId, f64>),
     /// Sample `index` of the scenario's dispersion under master seed `seed`:
     /// the same airship Monte Carlo sample `index` flies.
     Sample {
@@ -89,6 +89,38 @@ pub enum PlantConfig {
         /// Sample index.
         index: u64,
     },
+}
+
+/// A `Factors` map, refusing a parameter given twice (a plain map would
+/// keep the last silently).
+fn unique_factors<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<BTreeMap<ParamId, f64>, D::Error> {
+    struct Unique;
+    impl<'de> serde::de::Visitor<'de> for Unique {
+        type Value = BTreeMap<ParamId, f64>;
+
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("a map of parameter names to factors")
+        }
+
+        fn visit_map<A: serde::de::MapAccess<'de>>(
+            self,
+            mut m: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut out = BTreeMap::new();
+            while let Some((k, v)) = m.next_entry::<ParamId, f64>()? {
+                if out.insert(k, v).is_some() {
+                    return Err(serde::de::Error::custom(format!(
+                        "parameter `{}` is given twice",
+                        k.name()
+                    )));
+                }
+            }
+            Ok(out)
+        }
+    }
+    d.deserialize_map(Unique)
 }
 
 /// One controller of the comparison.
@@ -172,23 +204,134 @@ pub struct SimConfig {
     pub bounds: Bounds,
 }
 
+/// The smallest accepted step, s. Below a nanosecond a step is a typo (a
+/// run of the paper's 400 s would be 4e11 steps), not a choice.
+pub const MIN_DT_S: f64 = 1e-9;
+
+/// The largest step count that is counted exactly (`k * dt` with an exact
+/// `k as f64`).
+const MAX_EXACT_STEPS: f64 = 9_007_199_254_740_992.0; // 2^53
+
 /// Whole multiple of `dt` within rounding, or an error naming `field`.
 fn whole_steps(path: FieldPath, value: f64, dt: f64) -> Result<u64, ScenarioError> {
+    if !(value.is_finite() && value > 0.0) {
+        return Err(ScenarioError::invalid(
+            path,
+            value,
+            "must be finite and > 0",
+        ));
+    }
     let n = (value / dt).round();
-    if value.is_finite()
-        && value > 0.0
-        && n >= 1.0
-        && ((n * dt - value).abs() <= 1e-9 * value)
-        && n < 1e15
-    {
+    if n > MAX_EXACT_STEPS {
+        return Err(ScenarioError::invalid(
+            path,
+            value,
+            format!(
+                "is {:.3e} steps of dt_s = {dt:?} s, more than the 2^53 a run can count",
+                value / dt
+            ),
+        ));
+    }
+    if n >= 1.0 && (n * dt - value).abs() <= 1e-9 * value {
         Ok(n as u64)
     } else {
         Err(ScenarioError::invalid(
             path,
             value,
-            format!("must be > 0 and a whole multiple of dt_s = {dt}"),
+            format!("must be a whole multiple of dt_s = {dt:?} s"),
         ))
     }
+}
+
+/// What a run may cost, checked before it starts: a horizon of `1e11` s
+/// at `dt_s = 1e-3` would otherwise start 1e14 steps and a trace that grows
+/// until memory runs out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// Largest number of integration steps of one run (default
+    /// [`Limits::DEFAULT_MAX_STEPS`]).
+    pub max_steps: u64,
+    /// Largest number of trace rows one run logs (default
+    /// [`Limits::DEFAULT_MAX_TRACE_ROWS`]); `None` when no trace is kept (a
+    /// Monte Carlo batch).
+    pub max_trace_rows: Option<u64>,
+}
+
+impl Limits {
+    /// 1e9 steps: about 7 minutes of one TS-NTSMC run here, 11.6 days of
+    /// flight at the paper's `dt_s = 1e-3`.
+    pub const DEFAULT_MAX_STEPS: u64 = 1_000_000_000;
+    /// 1e6 rows: about 250 MB in memory and 700 MB of `trace.csv` per
+    /// controller (the paper's runs log 8,001).
+    pub const DEFAULT_MAX_TRACE_ROWS: u64 = 1_000_000;
+
+    /// No limit (to rebuild a scenario that was already accepted).
+    pub const NONE: Limits = Limits {
+        max_steps: u64::MAX,
+        max_trace_rows: None,
+    };
+
+    /// The limits of a run without a trace (Monte Carlo samples).
+    pub fn without_trace(self) -> Limits {
+        Limits {
+            max_trace_rows: None,
+            ..self
+        }
+    }
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_steps: Self::DEFAULT_MAX_STEPS,
+            max_trace_rows: Some(Self::DEFAULT_MAX_TRACE_ROWS),
+        }
+    }
+}
+
+/// Largest scenario file read, bytes (4 MiB; the shipped ones are about
+/// 3 KB). A larger file, or a device such as `/dev/zero`, is refused
+/// after reading at most this much.
+pub const MAX_SCENARIO_BYTES: u64 = 4 << 20;
+
+/// Reads at most [`MAX_SCENARIO_BYTES`] of `path` as UTF-8 text.
+pub(crate) fn read_capped(path: &Path, limit: u64) -> Result<String, ScenarioError> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| ScenarioError::io(path, e))?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| ScenarioError::io(path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(ScenarioError::Unreadable {
+            path: path.to_path_buf(),
+            reason: format!(
+                "larger than {} MiB: not a scenario file (the limit is sim_runner::MAX_SCENARIO_BYTES)",
+                limit >> 20
+            ),
+        });
+    }
+    String::from_utf8(bytes).map_err(|e| ScenarioError::Unreadable {
+        path: path.to_path_buf(),
+        reason: format!(
+            "not UTF-8 text (invalid byte at offset {}): not a scenario file",
+            e.utf8_error().valid_up_to()
+        ),
+    })
+}
+
+/// A hint for RON's terse messages where the text at the error shows the
+/// usual cause.
+fn parse_hint(text: &str, offset: usize, message: &str) -> Option<&'static str> {
+    let rest = text.get(offset..)?;
+    let before = text.get(..offset)?;
+    if message.contains("Expected comma")
+        && (rest.starts_with('.') || rest.starts_with('e') || rest.starts_with('E'))
+        && before.ends_with(|c: char| c.is_ascii_digit())
+    {
+        return Some("this field takes a whole number: write `5`, not `5.0`");
+    }
+    None
 }
 
 const RON_EXTENSIONS: ron::extensions::Extensions =
@@ -196,24 +339,60 @@ const RON_EXTENSIONS: ron::extensions::Extensions =
         .union(ron::extensions::Extensions::IMPLICIT_SOME);
 
 impl Scenario {
-    /// Reads, parses and validates a scenario file. Every error names the
-    /// file, the line and column, and the field.
+    /// Reads, parses and validates a scenario file with the default
+    /// [`Limits`]. Every error names the file, the line and column, and the
+    /// field.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::io(path, e))?;
-        Self::from_ron(&text, path)
+        Self::load_with(path, &Limits::default())
+    }
+
+    /// [`Scenario::load`] with explicit limits. At most
+    /// [`MAX_SCENARIO_BYTES`] are read.
+    pub fn load_with(path: &Path, limits: &Limits) -> Result<Scenario, ScenarioError> {
+        let text = read_capped(path, MAX_SCENARIO_BYTES)?;
+        Self::from_ron_with(&text, path, limits)
     }
 
     /// Parses and validates scenario text; `path` is used in messages.
     pub fn from_ron(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+        Self::from_ron_with(text, path, &Limits::default())
+    }
+
+    /// [`Scenario::from_ron`] with explicit limits.
+    pub fn from_ron_with(
+        text: &str,
+        path: &Path,
+        limits: &Limits,
+    ) -> Result<Scenario, ScenarioError> {
         let opts = ron::Options::default().with_default_extension(RON_EXTENSIONS);
-        let scenario: Scenario = opts.from_str(text).map_err(|e| ScenarioError::Parse {
-            path: path.to_path_buf(),
-            line: e.span.start.line,
-            col: e.span.start.col,
-            message: e.code.to_string(),
+        let scenario: Scenario = opts.from_str(text).map_err(|e| {
+            let (line, col) = (e.span.start.line, e.span.start.col);
+            let offset = crate::error::offset_of(text, line, col);
+            let raw = e.code.to_string();
+            let mut message = crate::error::shorten_words(&raw);
+            if let Some(hint) = parse_hint(text, offset, &raw) {
+                message = format!("{message} ({hint})");
+            }
+            let field = FieldPath::at_offset(text, offset);
+            ScenarioError::Parse {
+                path: path.to_path_buf(),
+                line,
+                col,
+                field: (!field.is_root()).then(|| field.to_string()),
+                message,
+            }
         })?;
-        scenario.validate().map_err(|e| e.with_source(path, text))?;
+        scenario
+            .prepare_with(limits)
+            .map_err(|e| e.with_source(path, text))?;
         Ok(scenario)
+    }
+
+    /// The identity of the scenario: `fnv1a64:` and the FNV-1a hash of its
+    /// canonical RON ([`Scenario::to_ron`]), so comments, layout and the
+    /// file's path do not matter but every value does.
+    pub fn hash(&self) -> String {
+        format!("fnv1a64:{:016x}", crate::fnv1a64(self.to_ron().as_bytes()))
     }
 
     /// The scenario as RON text (for records).
@@ -229,14 +408,20 @@ impl Scenario {
         self.prepare().map(|_| ())
     }
 
-    /// Validates and builds everything a run needs.
+    /// Validates and builds everything a run needs, with the default
+    /// [`Limits`].
     pub fn prepare(&self) -> Result<Prepared, ScenarioError> {
+        self.prepare_with(&Limits::default())
+    }
+
+    /// [`Scenario::prepare`] with explicit limits.
+    pub fn prepare_with(&self, limits: &Limits) -> Result<Prepared, ScenarioError> {
         let root = FieldPath::root();
         if self.name.trim().is_empty() {
             return Err(ScenarioError::invalid(
                 root.key("name"),
-                "\"\"",
-                "must not be empty",
+                format!("{:?}", self.name),
+                "must not be empty or blank",
             ));
         }
         let nominal =
@@ -285,7 +470,7 @@ impl Scenario {
                 .map_err(|e| from_disturbance(&root.key("disturbances").index(i), e))?;
             set.push_built(built);
         }
-        let sim = self.sim_settings()?;
+        let sim = self.sim_settings_with(limits)?;
         self.metrics.validate(&root.key("metrics"))?;
         if self.controllers.is_empty() {
             return Err(ScenarioError::invalid(
@@ -367,12 +552,21 @@ impl Scenario {
             PlantConfig::Sample { seed, index } => self
                 .dispersion
                 .sample_params(&self.airship, *seed, *index)
-                .map_err(|e| from_disturbance(&root, e)),
+                .map_err(|e| match e {
+                    // The sample's airship is the plant, not the nominal one.
+                    disturbances::DisturbanceError::Model(m) => from_model(&root, m),
+                    other => from_disturbance(&root, other),
+                }),
         }
     }
 
-    /// The validated integration settings.
+    /// The validated integration settings, with the default [`Limits`].
     pub fn sim_settings(&self) -> Result<SimSettings, ScenarioError> {
+        self.sim_settings_with(&Limits::default())
+    }
+
+    /// The validated integration settings within `limits`.
+    pub fn sim_settings_with(&self, limits: &Limits) -> Result<SimSettings, ScenarioError> {
         let path = FieldPath::root().key("sim");
         let s = &self.sim;
         if !(s.dt_s.is_finite() && s.dt_s > 0.0) {
@@ -382,12 +576,64 @@ impl Scenario {
                 "must be finite and > 0",
             ));
         }
+        if s.dt_s < MIN_DT_S {
+            return Err(ScenarioError::invalid(
+                path.key("dt_s"),
+                s.dt_s,
+                format!("must be at least {MIN_DT_S:?} s"),
+            ));
+        }
         let n_steps = whole_steps(path.key("t_end_s"), s.t_end_s, s.dt_s)?;
+        if n_steps > limits.max_steps {
+            return Err(ScenarioError::invalid(
+                path.key("t_end_s"),
+                s.t_end_s,
+                format!(
+                    "is {n_steps} steps of dt_s = {:?} s; a run is limited to {} steps (raise the limit with --max-steps)",
+                    s.dt_s, limits.max_steps
+                ),
+            ));
+        }
         let log_every = if s.log_interval_s == 0.0 {
             0
         } else {
-            whole_steps(path.key("log_interval_s"), s.log_interval_s, s.dt_s)?
+            whole_steps(path.key("log_interval_s"), s.log_interval_s, s.dt_s).map_err(
+                |e| match e {
+                    ScenarioError::Invalid {
+                        field,
+                        value,
+                        reason,
+                        path,
+                        location,
+                    } if s.log_interval_s == default_log_interval() => ScenarioError::Invalid {
+                        field,
+                        value,
+                        reason: format!(
+                            "{reason} (0.05 s is the default when log_interval_s is not given)"
+                        ),
+                        path,
+                        location,
+                    },
+                    other => other,
+                },
+            )?
         };
+        if let Some(max_rows) = limits.max_trace_rows
+            && log_every > 0
+        {
+            // Every `log_every`-th step start, and the final state.
+            let rows = n_steps.div_ceil(log_every) + 1;
+            if rows > max_rows {
+                return Err(ScenarioError::invalid(
+                    path.key("log_interval_s"),
+                    s.log_interval_s,
+                    format!(
+                        "logs {rows} trace rows per controller over t_end_s = {:?} s; a trace is limited to {max_rows} rows (a longer interval, 0.0 for no trace, or --max-trace-rows)",
+                        s.t_end_s
+                    ),
+                ));
+            }
+        }
         s.integrator.validate(&path.key("integrator"), s.dt_s)?;
         s.bounds.validate(&path.key("bounds"))?;
         Ok(SimSettings {

@@ -46,8 +46,12 @@ enum Expect {
     /// contains `line_has`; when `line_has` contains the field's last key,
     /// the column (in characters) is at that key.
     Invalid { field: String, line_has: String },
-    /// `ScenarioError::Parse` on a line that contains `line_has`.
-    Parse { line_has: String },
+    /// `ScenarioError::Parse` on a line that contains `line_has`, naming
+    /// `field` when one is given.
+    Parse {
+        line_has: String,
+        field: Option<String>,
+    },
 }
 
 struct Row {
@@ -61,70 +65,7 @@ struct Row {
 /// substring of what [`check`] reports). The commit that added this file
 /// describes each with its input and output.
 const KNOWN_BAD: &[(&str, &str)] = &[
-    // Sample -> DisturbanceError::Model is mapped to `airship.<field>` (the
-    // valid nominal airship) instead of the plant.
-    (
-        "plant_sample_overflow",
-        "field: expected `plant.m_kg`, got `airship.m_kg`",
-    ),
-    // A repeated key in `Factors({..})` is silently overwritten.
-    ("plant_factor_duplicate", "accepted"),
-    // `Dispersion::validate` does not put `distribution.` before the
-    // distribution's own field.
-    (
-        "dispersion_half_width_0",
-        "got `dispersion.Uniform.half_width`",
-    ),
-    (
-        "dispersion_half_width_1",
-        "got `dispersion.Uniform.half_width`",
-    ),
-    (
-        "dispersion_half_width_2",
-        "got `dispersion.Uniform.half_width`",
-    ),
-    (
-        "dispersion_half_width_3",
-        "got `dispersion.Uniform.half_width`",
-    ),
-    (
-        "dispersion_sigma_0",
-        "got `dispersion.TruncatedNormal.sigma`",
-    ),
-    (
-        "dispersion_sigma_1",
-        "got `dispersion.TruncatedNormal.sigma`",
-    ),
-    (
-        "dispersion_sigma_2",
-        "got `dispersion.TruncatedNormal.sigma`",
-    ),
-    (
-        "dispersion_bound_0",
-        "got `dispersion.TruncatedNormal.bound`",
-    ),
-    (
-        "dispersion_bound_1",
-        "got `dispersion.TruncatedNormal.bound`",
-    ),
-    (
-        "dispersion_bound_2",
-        "got `dispersion.TruncatedNormal.bound`",
-    ),
-    (
-        "dispersion_bound_3",
-        "got `dispersion.TruncatedNormal.bound`",
-    ),
-    // The location's column counts bytes (RON's Parse columns count
-    // characters): one too many after an `é`.
-    ("column_after_non_ascii", "column: 34 of line 56"),
-    // t_s = 1e-300 passes validation; `airship-sim run` then panics in
-    // TsNtsmc::zero_zeta ("t_s validated").
-    ("ts_t_s_underflow", "accepted"),
-    // FieldPath::locate's code mask knows neither raw strings nor nested
-    // block comments: `sim: (dt_s:` inside them is taken for the field.
-    ("locate_skips_raw_string", "location: line 8"),
-    ("locate_skips_nested_comment", "location: line 45"),
+    // Empty: every branch gives the right field, line and column.
 ];
 
 fn rep(from: impl Into<String>, to: impl Into<String>) -> Edit {
@@ -170,7 +111,19 @@ fn parse(name: &str, base: Base, edit: Edit, line_has: &str) -> Row {
         edit,
         expect: Expect::Parse {
             line_has: line_has.into(),
+            field: None,
         },
+    }
+}
+
+/// [`parse`], the error also naming the field being read.
+fn parse_in(name: &str, base: Base, edit: Edit, line_has: &str, field: &str) -> Row {
+    Row {
+        expect: Expect::Parse {
+            line_has: line_has.into(),
+            field: Some(field.into()),
+        },
+        ..parse(name, base, edit, line_has)
     }
 }
 
@@ -338,12 +291,12 @@ fn table() -> Vec<Row> {
     ));
     // A plant factor listed twice: the dispersion rejects a repeated
     // parameter; the plant's factor map should too.
-    add(inv(
+    add(parse_in(
         "plant_factor_duplicate",
         Helix,
         rep("m_w_kg: 1.15}", "m_w_kg: 1.15, m_kg: 1.2}"),
-        "plant.m_kg",
         "plant: Factors",
+        "plant.m_kg",
     ));
 
     // ---- scenario.rs `prepare`: initial state ----------------------------
@@ -1090,25 +1043,28 @@ fn table() -> Vec<Row> {
         }),
         ") // end of the scenario",
     ));
-    add(parse(
+    add(parse_in(
         "ron_wrong_type_a_float",
         Paper,
         rep("a: 5, b: 3", "a: 5.0, b: 3"),
         "a: 5.0, b: 3",
+        "controllers[0].law.a",
     ));
-    add(parse(
+    add(parse_in(
         "ron_wrong_type_negative_usize",
         Helix,
         rep("n_components: 64", "n_components: -1"),
         "n_components: -1",
+        "disturbances[0].n_components",
     ));
-    add(parse(
+    add(parse_in(
         "ron_wrong_type_string_for_float",
         Paper,
         rep("dt_s: 0.001", "dt_s: \"0.001\""),
         "dt_s: \"0.001\"",
+        "sim.dt_s",
     ));
-    add(parse(
+    add(parse_in(
         "ron_wrong_tuple_length",
         Paper,
         rep(
@@ -1116,12 +1072,14 @@ fn table() -> Vec<Row> {
             "c: (2.0, 2.0, 2.0, 2.0, 2.0)",
         ),
         "c: (2.0, 2.0, 2.0, 2.0, 2.0)",
+        "controllers[0].law.c[4]",
     ));
-    add(parse(
+    add(parse_in(
         "ron_unknown_variant_integrator",
         Paper,
         rep("integrator: Rk4", "integrator: Euler"),
         "integrator: Euler",
+        "sim.integrator",
     ));
     add(parse(
         "ron_unknown_axis",
@@ -1150,11 +1108,12 @@ fn table() -> Vec<Row> {
         rep("kappa: 2.7876)", "kappa: 2.7876"),
         "paper_convergence_s: 338.12",
     ));
-    add(parse(
+    add(parse_in(
         "ron_syntax_bad_number",
         Paper,
         rep("dt_s: 0.001", "dt_s: 0..001"),
         "dt_s: 0..001",
+        "sim.dt_s",
     ));
     rows
 }
@@ -1268,7 +1227,20 @@ fn check(row: &Row) -> Result<(), String> {
                 },
             }
         }
-        (Expect::Parse { line_has }, ScenarioError::Parse { line, col, .. }) => {
+        (
+            Expect::Parse { line_has, field },
+            ScenarioError::Parse {
+                line,
+                col,
+                field: got,
+                ..
+            },
+        ) => {
+            if let Some(f) = field
+                && got.as_deref() != Some(f.as_str())
+            {
+                problems.push(format!("parse field: expected `{f}`, got {got:?}"));
+            }
             match line_text(*line) {
                 None => problems.push(format!("parse location: line {line} is past the end")),
                 Some(l) if !l.contains(line_has.as_str()) => problems.push(format!(

@@ -6,7 +6,7 @@
 #[non_exhaustive]
 pub enum ManifoldError {
     /// A design parameter is outside its admissible range (or not finite).
-    #[error("parameter `{field}` = {value}: {reason}")]
+    #[error("parameter `{field}` = {value:?}: {reason}")]
     InvalidParam {
         /// The parameter's field name as written in a scenario file; vector
         /// components are 0-based, e.g. `c[2]`, `lambda1[5]`.
@@ -18,7 +18,7 @@ pub enum ManifoldError {
     },
     /// An initial condition handed to [`crate::QuinticZeta::new`] is NaN or
     /// infinite (the run has already diverged).
-    #[error("initial condition `{name}` is not finite ({value})")]
+    #[error("initial condition `{name}` is not finite ({value:?})")]
     NonFiniteInput {
         /// Which component (`e0[i]`, `de0[i]`, `dde0[i]`).
         name: &'static str,

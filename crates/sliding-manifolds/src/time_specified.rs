@@ -58,7 +58,8 @@ impl TimeSpecifiedManifold {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TsParams {
-    /// Specified convergence time, s (the paper's `t_s`; finite, `> 0`).
+    /// Specified convergence time, s (the paper's `t_s`; within
+    /// [`TsParams::T_S_RANGE_S`]).
     pub t_s: f64,
     /// Diagonal of `lambda1`, axes in `eta` order (`> 0`).
     pub lambda1: Vec6,
@@ -67,6 +68,12 @@ pub struct TsParams {
 }
 
 impl TsParams {
+    /// The accepted `t_s`, s: a microsecond to about 32 years. The
+    /// quintic's coefficients scale as `t_s^-2`; outside this range they
+    /// underflow or overflow for any initial error (`1e-300` would pass a
+    /// plain `> 0` check and break the law at its first call).
+    pub const T_S_RANGE_S: (f64, f64) = (1e-6, 1e9);
+
     /// The paper's gains (SPEC 4.2): `lambda1 = diag(2,2,2,5,5,5)`,
     /// `lambda2 = diag(0.001,0.002,0.002,0.01,0.01,0.01)`, with the given
     /// `t_s` (the paper runs 20 s and 30 s).
@@ -86,6 +93,14 @@ impl TsParams {
     /// Validates everything (including `t_s`) and builds the manifold.
     pub fn build(&self) -> Result<TimeSpecifiedManifold, ManifoldError> {
         check_positive("t_s", self.t_s)?;
+        let (lo, hi) = Self::T_S_RANGE_S;
+        if !(lo..=hi).contains(&self.t_s) {
+            return Err(ManifoldError::InvalidParam {
+                field: "t_s",
+                value: self.t_s,
+                reason: "must be within [1e-6, 1e9] s (TsParams::T_S_RANGE_S)",
+            });
+        }
         TimeSpecifiedManifold::new(self.lambda1, self.lambda2)
     }
 
