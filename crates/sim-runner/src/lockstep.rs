@@ -359,6 +359,16 @@ where
         }
     }
     let t_end = sim.t_end_s();
+    // The final sample of each completed lane, as `simulate` makes it: the
+    // law at the final state, observed where the kinematics admit it.
+    if lanes.live > 0 {
+        let last = eval(plant, law, t_end, &x, &r, &d_now);
+        for l in (0..N).filter(|&l| lanes.is_live(l) && last.ok.lane(l)) {
+            let tau: Vec6 = last.tau.map(|v| v.lane(l));
+            let out = lane_output(&last.out, l);
+            observers[l].sample(t_end, &x.lane(l), &r, &out, &tau, sim.log_every > 0);
+        }
+    }
     for l in 0..N {
         if lanes.is_live(l) {
             let xl = x.lane(l);

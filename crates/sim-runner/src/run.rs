@@ -257,7 +257,10 @@ pub struct RunSummary {
 
 /// Sees the run at every step start (fixed step) or accepted step
 /// (adaptive): the state, the reference, the law's output and the body
-/// wrench it produced. `log` marks the samples that belong in a trace.
+/// wrench it produced; and, when a run completes, once more at `t_end` with
+/// the final state and the law evaluated there (an evaluation that enters
+/// no metric), so a trace ends at the horizon. `log` marks the samples that
+/// belong in a trace (the final one does whenever the run logs at all).
 pub trait Observer {
     /// One sample.
     fn sample(
@@ -729,6 +732,13 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
     // The final state counts for convergence (no integral weight).
     let t_end = sim.t_end_s();
     acc.error(t_end, &error(&x, &r), 0.0);
+    // The final row of a trace: the law at the final state, as the next
+    // step would have evaluated it (a new sample, or the held wrench).
+    let fresh = hold_every == 1 || sim.n_steps % hold_every == 0;
+    let hold = if fresh { None } else { held.as_ref() };
+    if let Ok(s) = lp.eval(t_end, &x, &r, hold, d_now.as_ref()) {
+        observer.sample(t_end, &x, &r, &s.out, &s.tau, sim.log_every > 0);
+    }
     RunSummary {
         outcome: Outcome::Completed,
         metrics: acc.finish(t_end),
@@ -882,6 +892,8 @@ fn dormand_prince<C: Controller, R: Reference, D: Disturbance, O: Observer>(
         }
     }
     acc.error(t_end, &error(&x, &r), 0.0);
+    // First-same-as-last: `k1` is the law at the final state already.
+    observer.sample(t_end, &x, &r, &k1.out, &k1.tau, log_dt > 0.0);
     RunSummary {
         outcome: Outcome::Completed,
         metrics: acc.finish(t_end),

@@ -29,10 +29,13 @@ fn time_is_k_times_dt() {
     let p = s.prepare().unwrap();
     let r = &run_all(&s, &p, true)[1];
     let rows = &r.trace.as_ref().unwrap().rows;
-    assert_eq!(rows.len(), 200);
+    // Every 50th step start, then the final state at t_end.
+    assert_eq!(rows.len(), 201);
     for (i, row) in rows.iter().enumerate() {
         assert_eq!(row.t_s, (i as u64 * 50) as f64 * 1e-3);
     }
+    assert_eq!(rows[200].t_s, 10.0);
+    assert_eq!(rows[200].eta, r.summary.final_state.eta);
 }
 
 #[test]
@@ -70,8 +73,11 @@ fn zero_order_hold_and_dormand_prince_also_converge_by_t_s() {
         let t = r.summary.metrics.convergence_time_s.expect("converges");
         assert!(t <= 20.05, "{integrator:?}: {t}");
         let rows = &r.trace.as_ref().unwrap().rows;
-        // Log rows land on the log grid whatever the integrator.
-        assert_eq!(rows.len(), 44, "{integrator:?}");
+        // Log rows land on the log grid whatever the integrator, and the
+        // last is the final state at t_end.
+        assert_eq!(rows.len(), 45, "{integrator:?}");
+        assert_eq!(rows[44].t_s, 22.0, "{integrator:?}");
+        assert_eq!(rows[44].eta, r.summary.final_state.eta, "{integrator:?}");
         assert!(
             (rows[10].t_s - 5.0).abs() < 1e-9,
             "{integrator:?}: {}",
