@@ -17,13 +17,17 @@ fn git(dir: &Path, args: &[&str]) -> Option<String> {
 
 fn main() {
     let dir = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_default());
-    let commit = git(&dir, &["rev-parse", "--short=12", "HEAD"]).unwrap_or_else(|| "unknown".into());
+    let commit =
+        git(&dir, &["rev-parse", "--short=12", "HEAD"]).unwrap_or_else(|| "unknown".into());
     println!("cargo:rustc-env=AIRSHIP_SMC_COMMIT={commit}");
     // Rebuild when HEAD moves: the files git keeps it in (only those that
     // exist, or cargo would rerun this script on every build).
     let git_dir = git(&dir, &["rev-parse", "--absolute-git-dir"]).map(PathBuf::from);
-    let common = git(&dir, &["rev-parse", "--path-format=absolute", "--git-common-dir"])
-        .map(PathBuf::from);
+    let common = git(
+        &dir,
+        &["rev-parse", "--path-format=absolute", "--git-common-dir"],
+    )
+    .map(PathBuf::from);
     let head_ref = git(&dir, &["symbolic-ref", "-q", "HEAD"]);
     let mut watch = Vec::new();
     if let Some(g) = &git_dir {

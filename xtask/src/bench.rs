@@ -11,7 +11,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{Result, anyhow};
+use anyhow::Result;
 use montecarlo::{BatchConfig, Progress};
 use sim_runner::{Scenario, run_all, simulate_any};
 
@@ -84,7 +84,7 @@ pub fn run(scenario_file: &Path, samples: u64, repeats: usize, out: &Path) -> Re
             .samples(samples)
             .progress(Progress::Off);
         montecarlo::run_batch(&mc, &scenario_file.display().to_string(), &cfg)
-            .map_err(|e| anyhow!("{e}"))
+            .map_err(anyhow::Error::from)
     })?;
     let sample_steps = samples as f64 * steps as f64;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());

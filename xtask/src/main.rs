@@ -6,11 +6,64 @@ mod slurm;
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, anyhow, bail};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use controllers::ControllerConfig;
-use montecarlo::{BatchConfig, Progress, Shard};
-use sim_runner::{Scenario, output, run_and_write, run_one};
+use montecarlo::{BatchConfig, MonteCarloError, Progress, Shard};
+use sim_runner::{Limits, Scenario, ScenarioError, WriteOptions, output, run_and_write, run_one};
+
+/// A command-line argument out of range: reported like a bad scenario
+/// (exit code 2, nothing written).
+#[derive(Debug)]
+pub struct Usage(pub String);
+
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Usage {}
+
+/// Whether `e` is bad input (a scenario or an argument), which exits with
+/// 2 as in `airship-sim`, rather than a failure while running (1).
+fn is_bad_input(e: &anyhow::Error) -> bool {
+    if e.downcast_ref::<Usage>().is_some() {
+        return true;
+    }
+    if let Some(s) = e.downcast_ref::<ScenarioError>() {
+        return matches!(
+            s,
+            ScenarioError::Invalid { .. }
+                | ScenarioError::Parse { .. }
+                | ScenarioError::Unreadable { .. }
+                | ScenarioError::OutDir { .. }
+        );
+    }
+    matches!(
+        e.downcast_ref::<MonteCarloError>(),
+        Some(
+            MonteCarloError::InvalidArgument { .. }
+                | MonteCarloError::Scenario { .. }
+                | MonteCarloError::BatchMismatch { .. }
+        )
+    )
+}
+
+/// The message of `e`: the workspace's errors already name their cause;
+/// others get their chain of context.
+fn message(e: &anyhow::Error) -> String {
+    if e.downcast_ref::<ScenarioError>().is_some()
+        || e.downcast_ref::<MonteCarloError>().is_some()
+        || e.downcast_ref::<Usage>().is_some()
+    {
+        e.to_string()
+    } else {
+        format!("{e:#}")
+    }
+}
 
 #[derive(Parser)]
 #[command(name = "cargo xtask", about = "airship-smc project tasks")]
@@ -67,6 +120,9 @@ enum Task {
         /// Output folder.
         #[arg(long, default_value = "target/montecarlo")]
         out: PathBuf,
+        /// Largest number of integration steps of one run.
+        #[arg(long, value_name = "N", default_value_t = Limits::DEFAULT_MAX_STEPS)]
+        max_steps: u64,
     },
     /// Measure throughput: steps/s per controller, the paper comparison's
     /// wall time, and Monte Carlo sample-steps/s; writes a JSON record.
@@ -103,8 +159,24 @@ fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-fn main() -> Result<()> {
+fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Errors are printed here, without anyhow's backtrace (RUST_BACKTRACE
+    // is for panics): a bad input is a message, not a crash.
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", message(&e));
+            if is_bad_input(&e) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
     // Under `cargo xtask` relative paths are taken from the workspace root,
     // wherever cargo was started; the bare binary (e.g. a Slurm task) keeps
     // its working directory.
@@ -126,6 +198,7 @@ fn main() -> Result<()> {
             jobs,
             shard,
             out,
+            max_steps,
         } => {
             let shard = shard.map(|s| s.parse::<Shard>()).transpose()?;
             let cfg = BatchConfig {
@@ -135,6 +208,7 @@ fn main() -> Result<()> {
                 shard,
                 out,
                 progress: Progress::Auto,
+                max_steps,
                 stop_after: None,
             };
             montecarlo(&scenario, &cfg)
@@ -160,7 +234,7 @@ fn peak_rss() -> Option<String> {
 
 fn montecarlo(scenario_file: &Path, cfg: &BatchConfig) -> Result<()> {
     // The engine's messages name the file, shard or sample; print them alone.
-    let r = montecarlo::run_batch_file(scenario_file, cfg).map_err(|e| anyhow!("{e}"))?;
+    let r = montecarlo::run_batch_file(scenario_file, cfg)?;
     let summary = r.summary.context("the batch is incomplete")?;
     print!("{}", montecarlo::table(&summary));
     println!(
@@ -180,7 +254,7 @@ fn montecarlo(scenario_file: &Path, cfg: &BatchConfig) -> Result<()> {
 }
 
 fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
-    let m = montecarlo::merge(dirs, out, Progress::Auto).map_err(|e| anyhow!("{e}"))?;
+    let m = montecarlo::merge(dirs, out, Progress::Auto)?;
     print!("{}", montecarlo::table(&m.summary));
     println!("{} files in {}", m.files.len(), m.dir.display());
     Ok(())
@@ -189,7 +263,14 @@ fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
 fn paper(scenario_file: &Path, out: &Path) -> Result<()> {
     let scenario = Scenario::load(scenario_file)?;
     let prepared = scenario.prepare()?;
-    let c = run_and_write(&scenario, scenario_file, &prepared, out, true)?;
+    // target/paper is this task's own folder: a run of another scenario
+    // there is replaced.
+    let opts = WriteOptions {
+        figures: true,
+        replace: true,
+        progress: true,
+    };
+    let c = run_and_write(&scenario, scenario_file, &prepared, out, &opts)?;
     print!("{}", output::table(&c.summary.runs));
     println!(
         "{} runs of {} s in {:.3} s wall; figures and traces in {}",

@@ -69,7 +69,9 @@ fn sh(word: &str) -> String {
 fn export_value(name: &str, value: &str) -> Result<String> {
     // sbatch --export splits on commas.
     if value.contains(',') {
-        bail!("{name} = {value:?} contains a comma, which sbatch --export cannot pass");
+        bail!(crate::Usage(format!(
+            "{name} = {value:?} contains a comma, which sbatch --export cannot pass"
+        )));
     }
     Ok(format!("{name}={value}"))
 }
@@ -83,30 +85,32 @@ struct Plan {
 
 fn plan(a: &SlurmArgs, root: &Path) -> Result<(PathBuf, Plan)> {
     if a.samples == 0 {
-        bail!("--samples must be at least 1");
+        bail!(crate::Usage("--samples must be at least 1".into()));
     }
     if a.array == 0 || a.array > a.samples {
-        bail!(
+        bail!(crate::Usage(format!(
             "--array {} must be between 1 and --samples {}",
-            a.array,
-            a.samples
-        );
+            a.array, a.samples
+        )));
     }
     if a.cpus_per_task == 0 {
-        bail!("--cpus-per-task must be at least 1");
+        bail!(crate::Usage("--cpus-per-task must be at least 1".into()));
     }
     let scenario = absolute(&a.scenario)?;
     if !scenario.is_file() {
-        bail!("scenario {} not found", scenario.display());
+        bail!(crate::Usage(format!(
+            "scenario {} not found",
+            scenario.display()
+        )));
     }
     // Validate it now rather than in K failed tasks.
     sim_runner::Scenario::load(&scenario)?;
     let run = absolute(&a.out)?;
     if run.display().to_string().contains('%') {
-        bail!(
+        bail!(crate::Usage(format!(
             "--out {} contains `%`, which sbatch expands in --output file names",
             run.display()
-        );
+        )));
     }
     let xtask = std::env::current_exe().context("locating the xtask binary")?;
     let scripts = root

@@ -126,6 +126,10 @@ pub enum Progress {
     Off,
 }
 
+/// The most worker threads a batch starts: far more than any machine has
+/// cores, few enough to start in milliseconds.
+pub const MAX_JOBS: usize = 1024;
+
 /// A batch's settings (the scenario is passed separately).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BatchConfig {
@@ -141,6 +145,9 @@ pub struct BatchConfig {
     pub out: PathBuf,
     /// Progress reporting.
     pub progress: Progress,
+    /// Largest number of integration steps of one run (the scenario is
+    /// refused before anything is written if a run would take more).
+    pub max_steps: u64,
     /// Test hook: compute at most this many samples in this invocation, then
     /// stop as a kill would (the journal keeps them; no final files are
     /// written unless the batch is then complete).
@@ -158,6 +165,7 @@ impl BatchConfig {
             shard: None,
             out: out.into(),
             progress: Progress::Auto,
+            max_steps: sim_runner::Limits::DEFAULT_MAX_STEPS,
             stop_after: None,
         }
     }
@@ -206,12 +214,25 @@ impl BatchConfig {
                 "a batch needs at least 1 sample",
             ));
         }
-        if self.jobs == Some(0) {
-            return Err(MonteCarloError::invalid(
-                "--jobs",
-                0,
-                "needs at least 1 worker thread",
-            ));
+        match self.jobs {
+            Some(0) => {
+                return Err(MonteCarloError::invalid(
+                    "--jobs",
+                    0,
+                    "needs at least 1 worker thread",
+                ));
+            }
+            Some(j) if j > MAX_JOBS => {
+                return Err(MonteCarloError::invalid(
+                    "--jobs",
+                    j,
+                    format!(
+                        "at most {MAX_JOBS} worker threads (this machine has {} cores)",
+                        std::thread::available_parallelism().map_or(1, |n| n.get())
+                    ),
+                ));
+            }
+            _ => {}
         }
         if let Some(s) = self.shard {
             Shard::new(s.index, s.count)?;

@@ -3,17 +3,17 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
-use sim_runner::Scenario;
 use sim_runner::output::write_atomic;
+use sim_runner::{Limits, Scenario};
 
 use crate::figures::write_figures;
 use crate::journal::{
-    JournalWriter, Manifest, journal_dir, read_journal, read_manifest, samples_path, write_journal,
-    write_manifest,
+    JournalWriter, Manifest, has_records, journal_dir, read_journal, read_manifest, samples_path,
+    write_journal, write_manifest,
 };
 use crate::progress::Reporter;
 use crate::report::{Summary, samples_csv, summary};
@@ -62,11 +62,21 @@ pub fn run_batch_file(
     cfg: &BatchConfig,
 ) -> Result<BatchReport, MonteCarloError> {
     cfg.validate()?;
-    let scenario = Scenario::load(scenario_file).map_err(|source| MonteCarloError::Scenario {
-        path: scenario_file.to_path_buf(),
-        source: Box::new(source),
+    let scenario = Scenario::load_with(scenario_file, &batch_limits(cfg)).map_err(|source| {
+        MonteCarloError::Scenario {
+            path: scenario_file.to_path_buf(),
+            source: Box::new(source),
+        }
     })?;
     run_batch(&scenario, &scenario_file.display().to_string(), cfg)
+}
+
+/// The limits a batch's scenario is checked against: no trace is kept.
+fn batch_limits(cfg: &BatchConfig) -> Limits {
+    Limits {
+        max_steps: cfg.max_steps,
+        max_trace_rows: None,
+    }
 }
 
 fn scenario_error(file: &str) -> impl FnOnce(sim_runner::ScenarioError) -> MonteCarloError + '_ {
@@ -76,13 +86,46 @@ fn scenario_error(file: &str) -> impl FnOnce(sim_runner::ScenarioError) -> Monte
     }
 }
 
+/// Consecutive samples of `it`, `lanes` at a time: the lock-step groups.
+struct Groups<I> {
+    it: I,
+    lanes: usize,
+}
+
+impl<I: Iterator<Item = u64>> Iterator for Groups<I> {
+    type Item = Vec<u64>;
+
+    fn next(&mut self) -> Option<Vec<u64>> {
+        let group: Vec<u64> = self.it.by_ref().take(self.lanes).collect();
+        (!group.is_empty()).then_some(group)
+    }
+}
+
+/// Removes what a killed writer of `dir` left: the temporaries of atomic
+/// writes, in the folder and its journal. The caller holds the folder's lock.
+fn remove_leftovers(dir: &Path) -> Result<(), MonteCarloError> {
+    for d in [dir.to_path_buf(), journal_dir(dir)] {
+        sim_runner::output::remove_stale_temporaries(&d).map_err(|e| MonteCarloError::Output {
+            path: d.clone(),
+            message: e.to_string(),
+        })?;
+    }
+    Ok(())
+}
+
 /// Runs (or resumes) a batch of `scenario` into `cfg.out`; `scenario_file`
-/// is recorded in the outputs.
+/// is recorded in the manifest (informational).
 ///
-/// Refuses a folder that holds another batch. Computes only the samples
-/// missing from the journal, appending each as it finishes; when the shard
-/// is complete, writes `samples.csv`, `summary.json` and the figures from
-/// the journal.
+/// Everything is checked before anything is written: the arguments, the
+/// scenario (within `cfg.max_steps`), the worker pool. Refuses a folder
+/// that holds another batch's samples; a folder holding only another
+/// batch's manifest (no sample recorded) is taken over. Computes only the
+/// samples missing from the journal, walking the shard's index range
+/// against it (nothing of the size of the batch is held in memory),
+/// appending each as it finishes; when the shard is complete, writes
+/// `samples.csv`, `summary.json` and the figures from the journal. A write
+/// that fails (a full disk) is rolled back and stops every worker: the
+/// journal stays resumable.
 pub fn run_batch(
     scenario: &Scenario,
     scenario_file: &str,
@@ -90,7 +133,9 @@ pub fn run_batch(
 ) -> Result<BatchReport, MonteCarloError> {
     let start = Instant::now();
     cfg.validate()?;
-    let prepared = scenario.prepare().map_err(scenario_error(scenario_file))?;
+    let prepared = scenario
+        .prepare_with(&batch_limits(cfg))
+        .map_err(scenario_error(scenario_file))?;
     let shard = cfg.shard.unwrap_or(Shard::WHOLE);
     let manifest = Manifest::new(
         &scenario.name,
@@ -100,20 +145,41 @@ pub fn run_batch(
         cfg.samples,
         cfg.shard.filter(|s| *s != Shard::WHOLE),
     );
+    let jobs = cfg
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .thread_name(|i| format!("montecarlo-{i}"))
+        .build()
+        .map_err(|e| {
+            MonteCarloError::invalid(
+                "--jobs",
+                jobs,
+                format!("cannot start the worker threads: {e}"),
+            )
+        })?;
     let out = &cfg.out;
     let jdir = journal_dir(out);
     std::fs::create_dir_all(&jdir).map_err(|e| MonteCarloError::io(&jdir, e))?;
     let _lock = crate::journal::lock(out)?;
+    remove_leftovers(out)?;
     match read_manifest(out)? {
         Some(existing) => {
             let d = existing.differences(&manifest);
-            if !d.is_empty() {
+            if !d.is_empty() && has_records(out)? {
                 return Err(MonteCarloError::BatchMismatch {
                     dir: out.clone(),
                     differences: d.join("; "),
                 });
             }
+            // The same batch (a path spelled differently), or another
+            // batch's manifest with no sample behind it: nothing to lose.
             if existing != manifest {
+                if !d.is_empty() {
+                    // A torn fragment of the other batch's first record.
+                    JournalWriter::open(out, 0, 0)?;
+                }
                 write_manifest(out, &manifest)?;
             }
         }
@@ -132,20 +198,16 @@ pub fn run_batch(
         }
     }
     let scan = read_journal(out, cfg.samples, shard, |_| {})?;
-    let missing: Vec<u64> = shard
-        .samples(cfg.samples)
-        .filter(|k| !scan.done.contains(k))
-        .collect();
     let reused = scan.done.len() as u64;
-    let limit = cfg.stop_after.unwrap_or(usize::MAX);
-    let to_run = missing.len().min(limit) as u64;
-    let writer = Mutex::new(JournalWriter::open(out, scan.valid_len)?);
+    let samples_in_shard = shard.len(cfg.samples);
+    let limit = cfg.stop_after.map_or(u64::MAX, |n| n as u64);
+    let to_run = (samples_in_shard - reused).min(limit);
+    let writer = Mutex::new(JournalWriter::open(out, scan.valid_len, reused)?);
     let what = match cfg.shard {
         Some(s) => format!("montecarlo {s}"),
         None => "montecarlo".to_string(),
     };
     let reporter = Reporter::new(cfg.progress, to_run, reused, &what);
-    let started = AtomicUsize::new(0);
     let computed = AtomicU64::new(0);
     let stop = AtomicBool::new(false);
     let failure: Mutex<Option<MonteCarloError>> = Mutex::new(None);
@@ -154,52 +216,39 @@ pub fn run_batch(
         let mut f = failure.lock().unwrap_or_else(|p| p.into_inner());
         f.get_or_insert(e);
     };
-    let jobs = cfg
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .thread_name(|i| format!("montecarlo-{i}"))
-        .build()
-        .map_err(|e| {
-            MonteCarloError::invalid(
-                "--jobs",
-                jobs,
-                format!("cannot start the worker threads: {e}"),
-            )
-        })?;
+    // The missing samples, walked lazily: the index range of the shard
+    // against the journal's set, in groups of lock-step lanes. Each
+    // sample's record is the same whatever group it lands in (see
+    // `run_samples`).
+    let done = &scan.done;
+    let groups = Groups {
+        it: shard
+            .samples(cfg.samples)
+            .filter(|k| !done.contains(k))
+            .take(usize::try_from(to_run).unwrap_or(usize::MAX)),
+        lanes: lockstep_lanes(),
+    };
     pool.install(|| {
-        // Groups of lock-step lanes' samples; each sample's record is
-        // the same whatever group it lands in (see `run_samples`).
-        missing
-            .par_chunks(lockstep_lanes())
-            .with_max_len(1)
-            .for_each(|group| {
-                if stop.load(Ordering::SeqCst) {
-                    return;
-                }
-                let first = started.fetch_add(group.len(), Ordering::SeqCst);
-                if first >= limit {
-                    return;
-                }
-                let group = &group[..group.len().min(limit - first)];
-                match run_samples(scenario, &prepared, cfg.seed, group) {
-                    Ok(recs) => {
-                        for rec in &recs {
-                            let appended =
-                                writer.lock().unwrap_or_else(|p| p.into_inner()).append(rec);
-                            match appended {
-                                Ok(()) => {
-                                    computed.fetch_add(1, Ordering::SeqCst);
-                                    reporter.inc(&what);
-                                }
-                                Err(e) => return fail(e),
-                            }
+        groups.par_bridge().for_each(|group| {
+            if stop.load(Ordering::SeqCst) {
+                return;
+            }
+            match run_samples(scenario, &prepared, cfg.seed, &group) {
+                Ok(recs) => {
+                    let mut w = writer.lock().unwrap_or_else(|p| p.into_inner());
+                    for rec in &recs {
+                        if let Err(e) = w.append(rec) {
+                            // Under the writer's lock: the first failure
+                            // is the one reported.
+                            return fail(e);
                         }
+                        computed.fetch_add(1, Ordering::SeqCst);
+                        reporter.inc(&what);
                     }
-                    Err(e) => fail(e),
                 }
-            });
+                Err(e) => fail(e),
+            }
+        });
     });
     reporter.finish();
     drop(writer);
@@ -207,10 +256,9 @@ pub fn run_batch(
         return Err(e);
     }
     let computed = computed.into_inner();
-    let samples_in_shard = shard.len(cfg.samples);
     let complete = reused + computed == samples_in_shard;
     let (summary, files) = if complete {
-        let mut records = Vec::with_capacity(samples_in_shard as usize);
+        let mut records = Vec::with_capacity(usize::try_from(samples_in_shard).unwrap_or(0));
         read_journal(out, cfg.samples, shard, |r| records.push(r))?;
         let (s, f) = write_outputs(out, &manifest, &mut records)?;
         (Some(s), f)
@@ -239,10 +287,15 @@ fn write_outputs(
     records: &mut [SampleRecord],
 ) -> Result<(Summary, Vec<PathBuf>), MonteCarloError> {
     records.sort_by_key(|r| r.sample);
-    let scenario = Scenario::from_ron(&manifest.scenario_ron, Path::new(&manifest.scenario_file))
-        .map_err(scenario_error(&manifest.scenario_file))?;
+    let scenario = Scenario::from_ron_with(
+        &manifest.scenario_ron,
+        Path::new(&manifest.scenario_file),
+        &Limits::NONE,
+    )
+    .map_err(scenario_error(&manifest.scenario_file))?;
+    // Accepted when the batch started: no limit applies again.
     let prepared = scenario
-        .prepare()
+        .prepare_with(&Limits::NONE)
         .map_err(scenario_error(&manifest.scenario_file))?;
     let mut files = Vec::new();
     let path = dir.join("samples.csv");
@@ -337,6 +390,13 @@ pub fn merge(
         if m.seed != m0.seed {
             return Err(what("seed", m.seed.to_string(), m0.seed.to_string()));
         }
+        if m.code_version != m0.code_version {
+            return Err(what(
+                "code version",
+                format!("{:?}", m.code_version),
+                format!("{:?}", m0.code_version),
+            ));
+        }
         if m.samples != m0.samples {
             return Err(what(
                 "samples",
@@ -419,6 +479,7 @@ pub fn merge(
     let jdir = journal_dir(out);
     std::fs::create_dir_all(&jdir).map_err(|e| MonteCarloError::io(&jdir, e))?;
     let _lock = crate::journal::lock(out)?;
+    remove_leftovers(out)?;
     if let Some(existing) = read_manifest(out)? {
         let d = existing.differences(&manifest);
         if !d.is_empty() {

@@ -55,6 +55,37 @@ pub enum MonteCarloError {
         /// What is wrong with it.
         message: String,
     },
+    /// Appending a sample to the journal failed (a full disk, a quota, an
+    /// I/O error). The partial line was cut, every worker stopped, and the
+    /// journal resumes once the cause is gone.
+    #[error(
+        "{}: writing sample {sample} failed: {source}; {}, and the batch stopped: {records} samples are safe in the journal; free space (or fix the cause) and rerun the same command to resume",
+        path.display(),
+        if *rolled_back { "the partial record was removed" } else { "the partial record could not be removed now (the next run cuts it)" }
+    )]
+    JournalWrite {
+        /// The journal.
+        path: PathBuf,
+        /// The sample being written.
+        sample: u64,
+        /// Complete records in the journal.
+        records: u64,
+        /// Whether the partial line was cut at once.
+        rolled_back: bool,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A record was not appended because an earlier append failed.
+    #[error("{}: sample {sample} not recorded: an earlier write failed ({why})", path.display())]
+    JournalStopped {
+        /// The journal.
+        path: PathBuf,
+        /// The sample not written.
+        sample: u64,
+        /// The first failure.
+        why: String,
+    },
     /// The output folder holds another batch: different scenario, seed,
     /// sample count or shard.
     #[error(

@@ -15,19 +15,11 @@ use crate::{MonteCarloError, Shard};
 /// The manifest's format tag; a different one is refused.
 pub const FORMAT: &str = "airship-smc montecarlo journal v1";
 
-/// 64-bit FNV-1a of `bytes`.
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
+pub use sim_runner::fnv1a64;
 
 /// The identity of a scenario: FNV-1a of its canonical RON text
 /// ([`sim_runner::Scenario::to_ron`]), so comments and layout of the file do
-/// not matter but every value does.
+/// not matter but every value does ([`sim_runner::Scenario::hash`]).
 pub fn scenario_hash(scenario_ron: &str) -> String {
     format!("fnv1a64:{:016x}", fnv1a64(scenario_ron.as_bytes()))
 }
@@ -44,6 +36,12 @@ pub struct Manifest {
     pub scenario_file: String,
     /// [`scenario_hash`] of `scenario_ron`.
     pub scenario_hash: String,
+    /// The code that computed the samples ([`sim_runner::CODE_VERSION`];
+    /// empty in manifests written before it was recorded). A journal is
+    /// resumed, and shards merged, only by the same code: samples of two
+    /// versions could differ in their last bits.
+    #[serde(default)]
+    pub code_version: String,
     /// Master seed.
     pub seed: u64,
     /// Samples of the whole batch (all shards).
@@ -71,6 +69,7 @@ impl Manifest {
             scenario: scenario_name.to_string(),
             scenario_file: scenario_file.to_string(),
             scenario_hash: scenario_hash(&scenario_ron),
+            code_version: sim_runner::CODE_VERSION.to_string(),
             seed,
             samples,
             shard,
@@ -98,6 +97,12 @@ impl Manifest {
             d.push(format!(
                 "scenario: {:?} ({}) in the folder, {:?} ({}) asked",
                 self.scenario, self.scenario_hash, asked.scenario, asked.scenario_hash
+            ));
+        }
+        if self.code_version != asked.code_version {
+            d.push(format!(
+                "code: {:?} computed the samples in the folder, this is {:?} (finish the batch with the build that started it)",
+                self.code_version, asked.code_version
             ));
         }
         if self.seed != asked.seed {
@@ -168,12 +173,31 @@ pub fn samples_path(dir: &Path) -> PathBuf {
 
 /// Reads `DIR/journal/manifest.json`; `Ok(None)` if there is none.
 pub fn read_manifest(dir: &Path) -> Result<Option<Manifest>, MonteCarloError> {
+    use std::io::Read;
     let path = manifest_path(dir);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
+    // The manifest holds the scenario's canonical RON and a few fields:
+    // never larger than a scenario file allows, with room to spare.
+    let limit = 2 * sim_runner::MAX_SCENARIO_BYTES + (64 << 10);
+    let mut text = String::new();
+    match File::open(&path) {
+        Ok(f) => {
+            f.take(limit + 1)
+                .read_to_string(&mut text)
+                .map_err(|e| MonteCarloError::io(&path, e))?;
+        }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(MonteCarloError::io(path, e)),
-    };
+    }
+    if text.len() as u64 > limit {
+        return Err(MonteCarloError::Journal {
+            path,
+            line: None,
+            message: format!(
+                "larger than {} MiB: not a Monte Carlo manifest",
+                limit >> 20
+            ),
+        });
+    }
     let m: Manifest = serde_json::from_str(&text).map_err(|e| MonteCarloError::Journal {
         path: path.clone(),
         line: Some(e.line()),
@@ -264,16 +288,53 @@ pub fn read_journal(
     Ok(scan)
 }
 
+/// Whether the journal of `dir` holds at least one complete record (a
+/// line ending in a newline); a missing journal holds none.
+pub fn has_records(dir: &Path) -> Result<bool, MonteCarloError> {
+    let path = samples_path(dir);
+    let file = match File::open(&path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(false),
+        Err(e) => return Err(MonteCarloError::io(path, e)),
+    };
+    let mut reader = BufReader::with_capacity(1 << 16, file);
+    loop {
+        let buf = reader
+            .fill_buf()
+            .map_err(|e| MonteCarloError::io(&path, e))?;
+        if buf.is_empty() {
+            return Ok(false);
+        }
+        if buf.contains(&b'\n') {
+            return Ok(true);
+        }
+        let n = buf.len();
+        reader.consume(n);
+    }
+}
+
 /// The journal opened for appending, after cutting a torn last line.
+///
+/// A failed append (a full disk, a quota, an I/O error) is rolled back:
+/// the file is cut to its last complete record, and every later append is
+/// refused, so no record can ever follow a fragment, even once space is
+/// back. The journal stays resumable whatever the OS did with the write.
 pub struct JournalWriter {
     path: PathBuf,
     file: File,
+    /// Bytes of complete records.
+    len: u64,
+    /// Records in the file.
+    records: u64,
+    /// Why appends stopped, after a failed one.
+    failed: Option<String>,
 }
 
 impl JournalWriter {
     /// Opens (creating) the journal and truncates it to `valid_len` bytes,
-    /// dropping a torn last line so the next record starts on a fresh line.
-    pub fn open(dir: &Path, valid_len: u64) -> Result<Self, MonteCarloError> {
+    /// dropping a torn last line so the next record starts on a fresh line;
+    /// `records` is how many complete records those bytes hold.
+    pub fn open(dir: &Path, valid_len: u64, records: u64) -> Result<Self, MonteCarloError> {
         let path = samples_path(dir);
         let file = OpenOptions::new()
             .create(true)
@@ -290,18 +351,56 @@ impl JournalWriter {
             file.sync_data()
                 .map_err(|e| MonteCarloError::io(&path, e))?;
         }
-        Ok(JournalWriter { path, file })
+        Ok(JournalWriter {
+            path,
+            file,
+            len: valid_len,
+            records,
+            failed: None,
+        })
     }
 
-    /// Appends one record as one line and waits until it is on disk.
+    /// Appends one record as one line and waits until it is on disk. On
+    /// failure the line is rolled back and the writer refuses any further
+    /// record ([`MonteCarloError::JournalWrite`] says which).
     pub fn append(&mut self, rec: &SampleRecord) -> Result<(), MonteCarloError> {
+        if let Some(why) = &self.failed {
+            return Err(MonteCarloError::JournalStopped {
+                path: self.path.clone(),
+                sample: rec.sample,
+                why: why.clone(),
+            });
+        }
         let mut line =
             serde_json::to_vec(rec).map_err(|e| MonteCarloError::output(&self.path, e))?;
         line.push(b'\n');
-        self.file
+        match self
+            .file
             .write_all(&line)
             .and_then(|()| self.file.sync_data())
-            .map_err(|e| MonteCarloError::io(&self.path, e))
+        {
+            Ok(()) => {
+                self.len += line.len() as u64;
+                self.records += 1;
+                Ok(())
+            }
+            Err(source) => {
+                // Cut whatever part of the line reached the file.
+                let rolled_back = self
+                    .file
+                    .set_len(self.len)
+                    .and_then(|()| self.file.sync_data())
+                    .is_ok();
+                self.failed = Some(source.to_string());
+                Err(MonteCarloError::JournalWrite {
+                    path: self.path.clone(),
+                    sample: rec.sample,
+                    records: self.records,
+                    rolled_back,
+                    source,
+                })
+            }
+        }
     }
 }
 

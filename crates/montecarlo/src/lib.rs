@@ -123,7 +123,7 @@ pub mod report;
 mod sample;
 pub mod stats;
 
-pub use config::{BatchConfig, Progress, Shard};
+pub use config::{BatchConfig, MAX_JOBS, Progress, Shard};
 pub use engine::{BatchReport, MergeReport, merge, run_batch, run_batch_file};
 pub use error::MonteCarloError;
 pub use journal::{Manifest, fnv1a64};

@@ -37,10 +37,12 @@ impl<T> Ordered<T> {
 pub struct Summary {
     /// The scenario's name.
     pub scenario: String,
-    /// The scenario file, as given.
-    pub scenario_file: String,
-    /// FNV-1a of the scenario's canonical RON.
+    /// FNV-1a of the scenario's canonical RON: the batch's identity, with
+    /// the seed and sample count (the file's path is not: two spellings of
+    /// one file give the same bytes).
     pub scenario_hash: String,
+    /// The code that computed the samples ([`sim_runner::CODE_VERSION`]).
+    pub code_version: String,
     /// Master seed.
     pub seed: u64,
     /// Samples of the whole batch.
@@ -254,8 +256,8 @@ pub fn summary(
         .collect();
     Summary {
         scenario: scenario.name.clone(),
-        scenario_file: manifest.scenario_file.clone(),
         scenario_hash: manifest.scenario_hash.clone(),
+        code_version: manifest.code_version.clone(),
         seed: manifest.seed,
         samples: manifest.samples,
         shard,

@@ -1,17 +1,19 @@
 //! Running a scenario's controllers side by side, as `airship-sim run` does.
 
-use std::path::Path;
-use std::time::Instant;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
-use airship_model::Airship;
-use controllers::{AnyController, Controller};
+use airship_model::{Airship, State, Vec6};
+use controllers::{AnyController, ControlOutput, Controller, RefSample};
 use disturbances::DisturbanceSet;
 
-use crate::output::{RunRecord, Summary, run_dir, trace_csv, write_atomic};
+use crate::output::{OutDir, RUN_FORMAT, RunRecord, Summary, run_dir, trace_csv, write_atomic};
 use crate::run::{Observer, RunSummary, simulate_any};
 use crate::scenario::{ControllerEntry, Prepared, Scenario};
 use crate::trace::{Trace, TraceRecorder};
-use crate::{ScenarioError, figures};
+use crate::{CODE_VERSION, ScenarioError, figures};
 
 /// One controller's run.
 #[derive(Clone, Debug)]
@@ -24,6 +26,33 @@ pub struct RunResult {
     pub trace: Option<Trace>,
 }
 
+/// Passes every sample on and publishes the simulated time every 2^14
+/// samples, for a progress line.
+struct Clocked<'a, O> {
+    inner: O,
+    t_bits: &'a AtomicU64,
+    n: u32,
+}
+
+impl<O: Observer> Observer for Clocked<'_, O> {
+    #[inline(always)]
+    fn sample(
+        &mut self,
+        t_s: f64,
+        x: &State,
+        r: &RefSample,
+        out: &ControlOutput,
+        tau: &Vec6,
+        log: bool,
+    ) {
+        self.inner.sample(t_s, x, r, out, tau, log);
+        self.n = self.n.wrapping_add(1);
+        if self.n & 0x3fff == 0 {
+            self.t_bits.store(t_s.to_bits(), Ordering::Relaxed);
+        }
+    }
+}
+
 /// Runs one controller on `plant` (the prepared single-run plant, or a
 /// Monte Carlo sample's) and times it.
 pub fn run_one(
@@ -34,23 +63,53 @@ pub fn run_one(
     disturbances: &DisturbanceSet,
     record_trace: bool,
 ) -> RunResult {
+    run_one_clocked(
+        prepared,
+        entry,
+        law,
+        plant,
+        disturbances,
+        record_trace,
+        &AtomicU64::new(0),
+    )
+}
+
+fn run_one_clocked(
+    prepared: &Prepared,
+    entry: &ControllerEntry,
+    law: &AnyController,
+    plant: &Airship,
+    disturbances: &DisturbanceSet,
+    record_trace: bool,
+    t_bits: &AtomicU64,
+) -> RunResult {
     let mut law = *law;
     law.reset();
     let sim = &prepared.sim;
     let start = Instant::now();
     let (summary, trace) = if record_trace && sim.log_every > 0 {
-        // Reserve for the rows a run will log, but no more than a million up
-        // front: a huge horizon grows the trace as it goes.
-        let rows = (sim.n_steps / sim.log_every + 2).min(1 << 20) as usize;
-        let mut rec = TraceRecorder::with_capacity(rows);
-        let s = simulate_prepared(prepared, &mut law, plant, disturbances, &mut rec);
-        (s, Some(rec.trace))
+        // Reserve for the rows a run will log (every `log_every`-th step
+        // and the final state), but no more than a million up front.
+        let rows = (sim.n_steps.div_ceil(sim.log_every) + 1).min(1 << 20) as usize;
+        let mut obs = Clocked {
+            inner: TraceRecorder::with_capacity(rows),
+            t_bits,
+            n: 0,
+        };
+        let s = simulate_prepared(prepared, &mut law, plant, disturbances, &mut obs);
+        (s, Some(obs.inner.trace))
     } else {
+        let mut obs = Clocked {
+            inner: (),
+            t_bits,
+            n: 0,
+        };
         (
-            simulate_prepared(prepared, &mut law, plant, disturbances, &mut ()),
+            simulate_prepared(prepared, &mut law, plant, disturbances, &mut obs),
             None,
         )
     };
+    t_bits.store(sim.t_end_s().to_bits(), Ordering::Relaxed);
     let wall_s = start.elapsed().as_secs_f64();
     let record = RunRecord::new(
         &entry.label,
@@ -93,28 +152,98 @@ fn simulate_prepared<O: Observer>(
 /// Every controller of the scenario on its single-run plant, one thread
 /// each, results in scenario order.
 pub fn run_all(scenario: &Scenario, prepared: &Prepared, record_trace: bool) -> Vec<RunResult> {
+    run_all_reporting(scenario, prepared, record_trace, false)
+}
+
+/// How long a comparison runs before it reports progress, and how often.
+const PROGRESS_AFTER: Duration = Duration::from_secs(5);
+const PROGRESS_EVERY: Duration = Duration::from_secs(10);
+
+/// [`run_all`]; with `progress`, a run that lasts over 5 s prints a line on
+/// stderr every 10 s: each controller's simulated time and an estimate of
+/// the time left.
+fn run_all_reporting(
+    scenario: &Scenario,
+    prepared: &Prepared,
+    record_trace: bool,
+    progress: bool,
+) -> Vec<RunResult> {
+    let clocks: Vec<AtomicU64> = scenario
+        .controllers
+        .iter()
+        .map(|_| AtomicU64::new(0))
+        .collect();
+    let finished = AtomicBool::new(false);
+    let t_end = prepared.sim.t_end_s();
     std::thread::scope(|scope| {
         let handles: Vec<_> = scenario
             .controllers
             .iter()
             .zip(&prepared.controllers)
-            .map(|(entry, law)| {
+            .zip(&clocks)
+            .map(|((entry, law), clock)| {
                 scope.spawn(move || {
-                    run_one(
+                    run_one_clocked(
                         prepared,
                         entry,
                         law,
                         &prepared.plant,
                         &prepared.disturbances,
                         record_trace,
+                        clock,
                     )
                 })
             })
             .collect();
-        handles
+        if progress {
+            let (clocks, finished) = (&clocks, &finished);
+            scope.spawn(move || {
+                let start = Instant::now();
+                let mut next = PROGRESS_AFTER;
+                while !finished.load(Ordering::Relaxed) {
+                    std::thread::sleep(Duration::from_millis(100));
+                    let elapsed = start.elapsed();
+                    if elapsed < next {
+                        continue;
+                    }
+                    next = elapsed + PROGRESS_EVERY;
+                    let fractions: Vec<f64> = clocks
+                        .iter()
+                        .map(|c| {
+                            (f64::from_bits(c.load(Ordering::Relaxed)) / t_end).clamp(0.0, 1.0)
+                        })
+                        .collect();
+                    let slowest = fractions.iter().copied().fold(1.0, f64::min);
+                    let left = if slowest > 0.0 {
+                        format!(
+                            "about {:.0} s left",
+                            elapsed.as_secs_f64() * (1.0 - slowest) / slowest
+                        )
+                    } else {
+                        "time left unknown".into()
+                    };
+                    let each: Vec<String> = scenario
+                        .controllers
+                        .iter()
+                        .zip(&fractions)
+                        .map(|(c, f)| format!("{} {:.0} %", c.label, 100.0 * f))
+                        .collect();
+                    let _ = writeln!(
+                        std::io::stderr(),
+                        "airship-sim: {:.1} of {t_end} s simulated ({}); {:.0} s elapsed, {left}",
+                        slowest * t_end,
+                        each.join(", "),
+                        elapsed.as_secs_f64(),
+                    );
+                }
+            });
+        }
+        let results = handles
             .into_iter()
             .map(|h| h.join().expect("a run thread panicked"))
-            .collect()
+            .collect();
+        finished.store(true, Ordering::Relaxed);
+        results
     })
 }
 
@@ -123,28 +252,57 @@ pub fn run_all(scenario: &Scenario, prepared: &Prepared, record_trace: bool) -> 
 pub struct Comparison {
     /// `summary.json`'s content.
     pub summary: Summary,
-    /// Files written, in order.
-    pub files: Vec<std::path::PathBuf>,
+    /// Files written, in order, at their final place under `out`.
+    pub files: Vec<PathBuf>,
+}
+
+/// How [`run_and_write`] writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WriteOptions {
+    /// Render the paper's figures.
+    pub figures: bool,
+    /// Replace a folder holding another scenario's run (a folder holding
+    /// anything else is never replaced).
+    pub replace: bool,
+    /// A progress line on stderr for a run that lasts over 5 s.
+    pub progress: bool,
+}
+
+impl Default for WriteOptions {
+    fn default() -> Self {
+        WriteOptions {
+            figures: true,
+            replace: false,
+            progress: false,
+        }
+    }
 }
 
 /// Runs the scenario and writes `summary.json`, `<label>/trace.csv` and,
-/// with `figures`, the paper's figures into `out` (created if needed).
-/// The scenario must already be validated; nothing is written before every
-/// run has finished.
+/// with `opts.figures`, the paper's figures into `out`.
+///
+/// The folder is checked and claimed before anything runs ([`OutDir`]): a
+/// path that is not a folder, a folder of other files, or (unless
+/// `opts.replace`) another scenario's run are refused. The files are
+/// written into a staging folder beside `out` and appear in `out` together
+/// when all are written, or not at all; a run of the same scenario already
+/// there is replaced whole.
 pub fn run_and_write(
     scenario: &Scenario,
     scenario_file: &Path,
     prepared: &Prepared,
     out: &Path,
-    with_figures: bool,
+    opts: &WriteOptions,
 ) -> Result<Comparison, ScenarioError> {
+    let hash = scenario.hash();
+    let claim = OutDir::claim(out, &hash, opts.replace)?;
+    let staging = claim.staging().to_path_buf();
     let start = Instant::now();
-    let results = run_all(scenario, prepared, true);
+    let results = run_all_reporting(scenario, prepared, true, opts.progress);
     let wall_s = start.elapsed().as_secs_f64();
     let mut files = Vec::new();
-    std::fs::create_dir_all(out).map_err(|e| ScenarioError::io(out, e))?;
     for r in &results {
-        let dir = run_dir(out, &r.record.label);
+        let dir = run_dir(&staging, &r.record.label);
         std::fs::create_dir_all(&dir).map_err(|e| ScenarioError::io(&dir, e))?;
         let path = dir.join("trace.csv");
         let bytes = trace_csv(r.trace.as_ref().unwrap_or(&Trace::default())).map_err(|e| {
@@ -156,17 +314,20 @@ pub fn run_and_write(
         write_atomic(&path, &bytes)?;
         files.push(path);
     }
-    if with_figures {
+    if opts.figures {
         let runs: Vec<(&ControllerEntry, &Trace)> = scenario
             .controllers
             .iter()
             .zip(&results)
             .filter_map(|(e, r)| r.trace.as_ref().map(|t| (e, t)))
             .collect();
-        files.extend(figures::paper_figures(out, &runs)?);
+        files.extend(figures::paper_figures(&staging, &runs)?);
     }
     let summary = Summary {
+        format: RUN_FORMAT,
         scenario: scenario.name.clone(),
+        scenario_hash: hash,
+        code_version: CODE_VERSION,
         scenario_file: scenario_file.display().to_string(),
         dt_s: prepared.sim.dt_s,
         t_end_s: prepared.sim.t_end_s(),
@@ -174,7 +335,7 @@ pub fn run_and_write(
         runs: results.into_iter().map(|r| r.record).collect(),
         wall_s,
     };
-    let path = out.join("summary.json");
+    let path = staging.join("summary.json");
     let mut json = serde_json::to_vec_pretty(&summary).map_err(|e| ScenarioError::Output {
         path: path.clone(),
         message: e.to_string(),
@@ -182,5 +343,13 @@ pub fn run_and_write(
     json.push(b'\n');
     write_atomic(&path, &json)?;
     files.push(path);
+    claim.commit()?;
+    let files = files
+        .into_iter()
+        .map(|f| {
+            f.strip_prefix(&staging)
+                .map_or(f.clone(), |rel| out.join(rel))
+        })
+        .collect();
     Ok(Comparison { summary, files })
 }

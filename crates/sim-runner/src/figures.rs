@@ -99,6 +99,15 @@ fn time_figure(
     }
 }
 
+/// The stems of the figures [`paper_figures`] writes (each `.svg` and `.png`).
+pub const FIGURE_NAMES: [&str; 5] = [
+    "trajectory_xy",
+    "tracking_errors",
+    "tracking_errors_70s",
+    "sliding_s1_s3",
+    "sliding_s4_s6",
+];
+
 /// Writes the five figures of the paper into `out` and returns their paths.
 pub fn paper_figures(
     out: &Path,

@@ -35,13 +35,37 @@ pub mod run;
 pub mod scenario;
 pub mod trace;
 
-pub use compare::{Comparison, RunResult, run_all, run_and_write, run_one};
-pub use error::{FieldPath, ScenarioError};
+pub use compare::{Comparison, RunResult, WriteOptions, run_all, run_and_write, run_one};
+pub use error::{FieldPath, ScenarioError, ValueText, shorten};
 pub use lockstep::{ISA_ENV, lockstep_isa, lockstep_lanes, simulate_lockstep};
 pub use reference::{PathReference, ReferenceConfig, Term};
 pub use run::{
     IntegratorConfig, Metrics, MetricsConfig, Observer, Outcome, RunSummary, SimSettings, simulate,
     simulate_any,
 };
-pub use scenario::{ControllerEntry, PlantConfig, Prepared, Scenario};
+pub use scenario::{
+    ControllerEntry, Limits, MAX_SCENARIO_BYTES, MIN_DT_S, PlantConfig, Prepared, Scenario,
+};
+
+/// The code that computed a result: this workspace's version and the git
+/// commit it was built from (`unknown` outside a git checkout; local
+/// changes on top of the commit are not seen). Recorded in every
+/// `summary.json` and batch manifest, so a result says what produced it.
+pub const CODE_VERSION: &str = concat!(
+    "airship-smc ",
+    env!("CARGO_PKG_VERSION"),
+    " (",
+    env!("AIRSHIP_SMC_COMMIT"),
+    ")"
+);
+
+/// 64-bit FNV-1a of `bytes`.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
 pub use trace::{Trace, TraceRecorder, TraceRow};

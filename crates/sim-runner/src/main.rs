@@ -1,13 +1,13 @@
 //! `airship-sim`: run or check a scenario file.
 //!
 //! Exit codes: 0 success, 2 invalid scenario or arguments (nothing is
-//! written), 1 a failure while writing results.
+//! written), 1 a failure while running or writing results.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
-use sim_runner::{Scenario, ScenarioError, output, run_and_write};
+use clap::{Args, Parser, Subcommand};
+use sim_runner::{Limits, Scenario, ScenarioError, WriteOptions, output, run_and_write};
 
 #[derive(Parser)]
 #[command(
@@ -20,35 +20,73 @@ struct Cli {
     command: Command,
 }
 
+/// The resource limits a scenario is checked against.
+#[derive(Args)]
+struct LimitArgs {
+    /// Largest number of integration steps per run.
+    #[arg(long, value_name = "N", default_value_t = Limits::DEFAULT_MAX_STEPS)]
+    max_steps: u64,
+    /// Largest number of trace rows per controller.
+    #[arg(long, value_name = "N", default_value_t = Limits::DEFAULT_MAX_TRACE_ROWS)]
+    max_trace_rows: u64,
+}
+
+impl LimitArgs {
+    fn limits(&self) -> Limits {
+        Limits {
+            max_steps: self.max_steps,
+            max_trace_rows: Some(self.max_trace_rows),
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run every controller of a scenario and write summary.json, LABEL/trace.csv and the figures.
     Run {
         /// The scenario file (RON).
         scenario: PathBuf,
-        /// Output folder (created if needed).
+        /// Output folder: new, empty, or holding an earlier run of the same scenario.
         #[arg(long, short)]
         out: PathBuf,
+        /// Replace the outputs of another scenario's run in --out.
+        #[arg(long)]
+        replace: bool,
         /// Skip the figures.
         #[arg(long)]
         no_plots: bool,
         /// Print only errors.
         #[arg(long, short)]
         quiet: bool,
+        #[command(flatten)]
+        limits: LimitArgs,
     },
     /// Validate a scenario file without running it.
     Check {
         /// The scenario file (RON).
         scenario: PathBuf,
+        #[command(flatten)]
+        limits: LimitArgs,
     },
 }
 
-fn load(path: &Path) -> Result<(Scenario, sim_runner::Prepared), ExitCode> {
-    let scenario = Scenario::load(path).map_err(|e| {
+fn fail(e: &ScenarioError) -> ExitCode {
+    eprintln!("error: {e}");
+    match e {
+        ScenarioError::Invalid { .. }
+        | ScenarioError::Parse { .. }
+        | ScenarioError::Unreadable { .. }
+        | ScenarioError::OutDir { .. } => ExitCode::from(2),
+        _ => ExitCode::FAILURE,
+    }
+}
+
+fn load(path: &Path, limits: &Limits) -> Result<(Scenario, sim_runner::Prepared), ExitCode> {
+    let scenario = Scenario::load_with(path, limits).map_err(|e| {
         eprintln!("error: {e}");
         ExitCode::from(2)
     })?;
-    let prepared = scenario.prepare().map_err(|e| {
+    let prepared = scenario.prepare_with(limits).map_err(|e| {
         eprintln!("error: {e}");
         ExitCode::from(2)
     })?;
@@ -58,10 +96,10 @@ fn load(path: &Path) -> Result<(Scenario, sim_runner::Prepared), ExitCode> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Check { scenario } => match load(&scenario) {
+        Command::Check { scenario, limits } => match load(&scenario, &limits.limits()) {
             Ok((s, p)) => {
                 println!(
-                    "{}: ok: scenario `{}`, {} controller(s), {} steps of {} s",
+                    "{}: ok: scenario `{}`, {} controller(s), {} steps of {:?} s",
                     scenario.display(),
                     s.name,
                     s.controllers.len(),
@@ -75,14 +113,21 @@ fn main() -> ExitCode {
         Command::Run {
             scenario,
             out,
+            replace,
             no_plots,
             quiet,
+            limits,
         } => {
-            let (s, p) = match load(&scenario) {
+            let (s, p) = match load(&scenario, &limits.limits()) {
                 Ok(v) => v,
                 Err(code) => return code,
             };
-            match run_and_write(&s, &scenario, &p, &out, !no_plots) {
+            let opts = WriteOptions {
+                figures: !no_plots,
+                replace,
+                progress: !quiet,
+            };
+            match run_and_write(&s, &scenario, &p, &out, &opts) {
                 Ok(c) => {
                     if !quiet {
                         print!("{}", output::table(&c.summary.runs));
@@ -96,14 +141,7 @@ fn main() -> ExitCode {
                     }
                     ExitCode::SUCCESS
                 }
-                Err(e @ ScenarioError::Invalid { .. }) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(2)
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::FAILURE
-                }
+                Err(e) => fail(&e),
             }
         }
     }

@@ -61,24 +61,29 @@ fn run_reproduces_the_paper_and_writes_its_files() {
         assert!(runs.iter().all(|r| r.get(key).is_some()), "missing {key}");
     }
     let by_label = |l: &str| runs.iter().find(|r| r["label"] == l).unwrap();
-    // TS-NTSMC: below 0.01 m by the specified time, and no later than 0.05 s after it...
-    for (label, t_s) in [("ts-ntsmc-20", 20.0), ("ts-ntsmc-30", 30.0)] {
+    // The README's figures, pinned to the digits it prints: TS-NTSMC
+    // 19.625 s and 29.489 s (within 0.005 s), NTSMC 338.11 s (within 0.1 s;
+    // a kappa off by 2e-4 moves it by 0.1 s).
+    for (label, t_s, readme) in [("ts-ntsmc-20", 20.0, 19.625), ("ts-ntsmc-30", 30.0, 29.489)] {
         let r = by_label(label);
         assert_eq!(r["outcome"], "completed");
         let t = r["convergence_time_s"].as_f64().unwrap();
-        assert!(t <= t_s + 0.05, "{label}: converged at {t} s");
-        // ... and not trivially early: SPEC 8 says shortly before t_s.
         assert!(
-            t >= t_s - 1.0,
-            "{label}: converged at {t} s, long before t_s"
+            (t - readme).abs() <= 0.005,
+            "{label}: converged at {t} s, the README says {readme} s"
         );
+        assert!(t <= t_s, "{label}: converged at {t} s, after t_s = {t_s} s");
         assert_eq!(r["steps"], 400_000);
     }
-    // NTSMC: within 5 % of the paper's 338.12 s with the recorded kappa.
     let t = by_label("ntsmc")["convergence_time_s"].as_f64().unwrap();
     assert!(
-        (t - 338.12).abs() <= 0.05 * 338.12,
-        "NTSMC converged at {t} s"
+        (t - 338.11).abs() <= 0.1,
+        "NTSMC converged at {t} s, the README says 338.11 s"
+    );
+    assert_eq!(summary["code_version"], sim_runner::CODE_VERSION);
+    assert_eq!(
+        summary["scenario_hash"],
+        sim_runner::Scenario::paper().hash()
     );
 
     // trace.csv: the documented header, one row per 0.05 s.
@@ -93,10 +98,13 @@ fn run_reproduces_the_paper_and_writes_its_files() {
         );
         assert!(header.ends_with("s6,u1,u2,u3,u4,u5,u6,tau1,tau2,tau3,tau4,tau5,tau6"));
         let rows: Vec<&str> = lines.collect();
-        assert_eq!(rows.len(), 8000, "{label}");
+        // Every 0.05 s from 0, and the final state at 400 s.
+        assert_eq!(rows.len(), 8001, "{label}");
         assert!(rows.iter().all(|r| r.split(',').count() == 37));
         let first: Vec<f64> = rows[0].split(',').map(|v| v.parse().unwrap()).collect();
         assert_eq!(&first[..7], &[0.0, 50.0, -50.0, 10.0, 0.01, 0.01, 0.01]);
+        let last: Vec<f64> = rows[8000].split(',').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(last[0], 400.0, "{label}");
     }
     for fig in [
         "trajectory_xy",
