@@ -268,7 +268,7 @@ fn paper(scenario_file: &Path, out: &Path) -> Result<()> {
     let opts = WriteOptions {
         figures: true,
         replace: true,
-        progress: true,
+        progress: Some(std::time::Duration::from_secs(10)),
     };
     let c = run_and_write(&scenario, scenario_file, &prepared, out, &opts)?;
     print!("{}", output::table(&c.summary.runs));

@@ -35,6 +35,20 @@ fn batch(scenario: &Path, out: &Path, isa: Option<&str>) {
 
 #[test]
 fn both_copies_of_the_lockstep_loop_give_the_same_bytes() {
+    // Without AVX2 both runs take the baseline copy: comparing them would
+    // compare the baseline with itself and prove nothing.
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = std::arch::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    let avx2 = false;
+    if !avx2 {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "\nSKIPPED both_copies_of_the_lockstep_loop_give_the_same_bytes: this CPU has no AVX2, so there is only the baseline copy to run\n"
+        );
+        return;
+    }
     let dir = std::env::temp_dir().join(format!("airship-isa-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -48,6 +62,7 @@ fn both_copies_of_the_lockstep_loop_give_the_same_bytes() {
     let (fast, base) = (dir.join("fast"), dir.join("baseline"));
     batch(&scenario, &fast, None);
     batch(&scenario, &base, Some("baseline"));
+
     for file in ["samples.csv", "summary.json"] {
         let a = std::fs::read(fast.join(file)).unwrap();
         let b = std::fs::read(base.join(file)).unwrap();

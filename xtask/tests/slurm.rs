@@ -4,9 +4,11 @@
 //!
 //! The test brings the cluster up itself from Debian's packages
 //! (`scripts/slurm/install.sh`, `scripts/slurm/cluster.sh`) and stops it at
-//! the end, whatever happens. It SKIPS, with a message on the terminal, only
-//! where the packages cannot be installed or Slurm cannot start here (not
-//! root, no package registry); everywhere else, CI included, it runs.
+//! the end, whatever happens. Installing packages and starting daemons
+//! changes the machine, so it runs only when asked: `.ci/run` sets
+//! `AIRSHIP_SMC_SYSTEM_TESTS=1`; elsewhere it prints SKIPPED with how to
+//! enable it. Asked, it still SKIPS (with the reason) where the packages
+//! cannot be installed or Slurm cannot start (not root, no registry).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -84,7 +86,16 @@ fn ok(out: &Output, what: &str) -> String {
     text
 }
 
+/// Set to `1` to let tests install packages and start system services.
+const SYSTEM_TESTS_ENV: &str = "AIRSHIP_SMC_SYSTEM_TESTS";
+
 fn start_cluster() -> Option<Cluster> {
+    if std::env::var(SYSTEM_TESTS_ENV).as_deref() != Ok("1") {
+        skip(&format!(
+            "installs and starts Slurm and munge daemons; run with {SYSTEM_TESTS_ENV}=1 to allow it (.ci/run does)"
+        ));
+        return None;
+    }
     let uid = Command::new("id")
         .arg("-u")
         .output()

@@ -4,19 +4,24 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-const WORKSPACE_CRATES: [&str; 8] = [
-    "airship-model",
-    "sliding-manifolds",
-    "disturbances",
-    "controllers",
-    "plots",
-    "sim-runner",
-    "montecarlo",
-    "xtask",
-];
+/// The workspace's crates: every folder under `crates/` and `xtask`, read
+/// from disk so a new crate cannot escape the check (a fixed list once
+/// left `lanes` out, and every dependency on it went unchecked).
+fn workspace_crates() -> BTreeSet<String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut out: BTreeSet<String> = std::fs::read_dir(root.join("crates"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.join("Cargo.toml").is_file())
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    out.insert("xtask".into());
+    out
+}
 
 /// Workspace crates named in a manifest's `[dependencies]` (not dev-dependencies).
 fn workspace_deps(manifest: &str) -> BTreeSet<String> {
+    let crates = workspace_crates();
     let mut in_deps = false;
     let mut out = BTreeSet::new();
     for line in manifest.lines() {
@@ -29,11 +34,21 @@ fn workspace_deps(manifest: &str) -> BTreeSet<String> {
             continue;
         }
         let name = line.split(['=', '.', ' ']).next().unwrap_or("").trim();
-        if WORKSPACE_CRATES.contains(&name) {
+        if crates.contains(name) {
             out.insert(name.to_string());
         }
     }
     out
+}
+
+#[test]
+fn the_check_sees_every_crate() {
+    let crates = workspace_crates();
+    assert!(crates.contains("lanes") && crates.contains("airship-model"));
+    // airship-model's dependency on lanes is seen (it is allowed).
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let manifest = std::fs::read_to_string(root.join("crates/airship-model/Cargo.toml")).unwrap();
+    assert!(workspace_deps(&manifest).contains("lanes"));
 }
 
 #[test]

@@ -62,6 +62,8 @@ fn assert_same_files(a: &Path, b: &Path) {
     }
 }
 
+mod hardening;
+
 mod batch {
     use super::*;
 

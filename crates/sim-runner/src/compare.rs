@@ -152,21 +152,17 @@ fn simulate_prepared<O: Observer>(
 /// Every controller of the scenario on its single-run plant, one thread
 /// each, results in scenario order.
 pub fn run_all(scenario: &Scenario, prepared: &Prepared, record_trace: bool) -> Vec<RunResult> {
-    run_all_reporting(scenario, prepared, record_trace, false)
+    run_all_reporting(scenario, prepared, record_trace, None)
 }
 
-/// How long a comparison runs before it reports progress, and how often.
-const PROGRESS_AFTER: Duration = Duration::from_secs(5);
-const PROGRESS_EVERY: Duration = Duration::from_secs(10);
-
-/// [`run_all`]; with `progress`, a run that lasts over 5 s prints a line on
-/// stderr every 10 s: each controller's simulated time and an estimate of
-/// the time left.
+/// [`run_all`]; with `progress: Some(every)`, a run that lasts longer than
+/// `every` prints a line on stderr every `every`: the simulated time of
+/// each controller and an estimate of the time left.
 fn run_all_reporting(
     scenario: &Scenario,
     prepared: &Prepared,
     record_trace: bool,
-    progress: bool,
+    progress: Option<Duration>,
 ) -> Vec<RunResult> {
     let clocks: Vec<AtomicU64> = scenario
         .controllers
@@ -195,18 +191,19 @@ fn run_all_reporting(
                 })
             })
             .collect();
-        if progress {
+        if let Some(every) = progress {
             let (clocks, finished) = (&clocks, &finished);
             scope.spawn(move || {
                 let start = Instant::now();
-                let mut next = PROGRESS_AFTER;
+                let mut next = every;
+                let tick = every.min(Duration::from_millis(100));
                 while !finished.load(Ordering::Relaxed) {
-                    std::thread::sleep(Duration::from_millis(100));
+                    std::thread::sleep(tick);
                     let elapsed = start.elapsed();
-                    if elapsed < next {
+                    if elapsed < next || finished.load(Ordering::Relaxed) {
                         continue;
                     }
-                    next = elapsed + PROGRESS_EVERY;
+                    next = elapsed + every;
                     let fractions: Vec<f64> = clocks
                         .iter()
                         .map(|c| {
@@ -264,8 +261,9 @@ pub struct WriteOptions {
     /// Replace a folder holding another scenario's run (a folder holding
     /// anything else is never replaced).
     pub replace: bool,
-    /// A progress line on stderr for a run that lasts over 5 s.
-    pub progress: bool,
+    /// A progress line on stderr this often, the first after this long
+    /// (`None`: silent). `airship-sim run` uses 10 s.
+    pub progress: Option<Duration>,
 }
 
 impl Default for WriteOptions {
@@ -273,7 +271,7 @@ impl Default for WriteOptions {
         WriteOptions {
             figures: true,
             replace: false,
-            progress: false,
+            progress: None,
         }
     }
 }

@@ -58,6 +58,9 @@ enum Command {
         /// Print only errors.
         #[arg(long, short)]
         quiet: bool,
+        /// Print a progress line this often, s (the first after as long).
+        #[arg(long, value_name = "S", default_value_t = 10.0)]
+        progress_every_s: f64,
         #[command(flatten)]
         limits: LimitArgs,
     },
@@ -116,8 +119,18 @@ fn main() -> ExitCode {
             replace,
             no_plots,
             quiet,
+            progress_every_s,
             limits,
         } => {
+            let Some(every) = std::time::Duration::try_from_secs_f64(progress_every_s)
+                .ok()
+                .filter(|d| !d.is_zero())
+            else {
+                eprintln!(
+                    "error: --progress-every-s {progress_every_s}: must be a positive number of seconds"
+                );
+                return ExitCode::from(2);
+            };
             let (s, p) = match load(&scenario, &limits.limits()) {
                 Ok(v) => v,
                 Err(code) => return code,
@@ -125,7 +138,7 @@ fn main() -> ExitCode {
             let opts = WriteOptions {
                 figures: !no_plots,
                 replace,
-                progress: !quiet,
+                progress: (!quiet).then_some(every),
             };
             match run_and_write(&s, &scenario, &p, &out, &opts) {
                 Ok(c) => {

@@ -2,6 +2,7 @@
 
 mod cli;
 mod golden;
+mod hardening;
 mod lockstep;
 mod runner;
 mod scenario_files;

@@ -1,0 +1,308 @@
+//! Issue 11: batches against a full disk, huge arguments, leftovers and
+//! path spellings. Each test reproduces a defect that was seen (its number
+//! in the issue in the doc comment).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use montecarlo::journal::{JournalWriter, read_journal};
+use montecarlo::{BatchConfig, MAX_JOBS, MonteCarloError, Shard, run_batch_file, run_sample};
+use sim_runner::Scenario;
+
+use super::{FINAL_FILES, assert_same_files, cfg, short_paper, temp_dir};
+
+/// A small tmpfs for one test, unmounted when dropped (also on a panic);
+/// `None`, with a printed reason, where it cannot be mounted (not root).
+struct Tmpfs {
+    dir: PathBuf,
+}
+
+impl Tmpfs {
+    fn mount(dir: &Path, size: &str, test: &str) -> Option<Tmpfs> {
+        let skip = |why: String| {
+            use std::io::Write;
+            let _ = writeln!(std::io::stderr(), "\nSKIPPED {test}: {why}\n");
+        };
+        let uid = Command::new("id").arg("-u").output().ok();
+        if !uid.is_some_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0") {
+            skip("needs root to mount a small tmpfs (a real full disk)".into());
+            return None;
+        }
+        std::fs::create_dir_all(dir).unwrap();
+        let o = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(dir)
+            .output();
+        match o {
+            Ok(o) if o.status.success() => Some(Tmpfs {
+                dir: dir.to_path_buf(),
+            }),
+            Ok(o) => {
+                skip(format!(
+                    "mount -t tmpfs failed: {}",
+                    String::from_utf8_lossy(&o.stderr).trim()
+                ));
+                None
+            }
+            Err(e) => {
+                skip(format!("mount cannot run: {e}"));
+                None
+            }
+        }
+    }
+
+    fn resize(&self, size: &str) {
+        let o = Command::new("mount")
+            .args(["-o", &format!("remount,size={size}")])
+            .arg(&self.dir)
+            .output()
+            .unwrap();
+        assert!(o.status.success());
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.dir).output();
+    }
+}
+
+/// 1: a failed append must not leave a fragment for a later record to
+/// follow. The disk fills mid-record, space comes back (another process
+/// frees it), and a second worker appends: before the fix that record
+/// landed after the fragment and every later resume failed with
+/// `samples.jsonl:N: unreadable sample record`.
+#[test]
+fn a_transient_full_disk_never_corrupts_the_journal() {
+    let root = temp_dir("enospc-writer");
+    let Some(fs) = Tmpfs::mount(
+        &root.join("fs"),
+        "64k",
+        "hardening::a_transient_full_disk_never_corrupts_the_journal",
+    ) else {
+        return;
+    };
+    let mut scenario = Scenario::paper();
+    scenario.sim.t_end_s = 0.5;
+    let prepared = scenario.prepare().unwrap();
+    let record = run_sample(&scenario, &prepared, 1, 0).unwrap();
+    let dir = fs.dir.join("batch");
+    std::fs::create_dir_all(dir.join("journal")).unwrap();
+    let mut w = JournalWriter::open(&dir, 0, 0).unwrap();
+    let mut written = Vec::new();
+    let mut k = 0;
+    let failure = loop {
+        let rec = montecarlo::SampleRecord {
+            sample: k,
+            ..record.clone()
+        };
+        match w.append(&rec) {
+            Ok(()) => written.push(k),
+            Err(e) => break e,
+        }
+        k += 1;
+        assert!(k < 10_000, "the 64k disk never filled");
+    };
+    assert!(
+        matches!(
+            failure,
+            MonteCarloError::JournalWrite {
+                rolled_back: true,
+                ..
+            }
+        ),
+        "{failure}"
+    );
+    let msg = failure.to_string();
+    assert!(
+        msg.contains("No space left") && msg.contains("rerun"),
+        "{msg}"
+    );
+    // Space is back, and another worker has a record to append.
+    fs.resize("4m");
+    let late = montecarlo::SampleRecord {
+        sample: k + 1,
+        ..record.clone()
+    };
+    let refused = w.append(&late);
+    assert!(
+        matches!(refused, Err(MonteCarloError::JournalStopped { .. })),
+        "a writer that failed once appends nothing more"
+    );
+    drop(w);
+    let mut read = Vec::new();
+    let scan = read_journal(&dir, u64::MAX, Shard::WHOLE, |r| read.push(r.sample)).unwrap();
+    assert!(!scan.torn, "the partial record was cut at once");
+    assert_eq!(read, written);
+}
+
+/// 1: the same through a whole batch on a full disk: the error says what
+/// happened and what to do, the journal is resumable, and once space is
+/// back the rerun gives the bytes of an uninterrupted batch.
+#[test]
+fn a_batch_on_a_full_disk_resumes_to_the_same_bytes() {
+    let root = temp_dir("enospc-batch");
+    let scenario = short_paper(&root, 2.0);
+    let n = 60;
+    run_batch_file(&scenario, &cfg(&root.join("straight"), n, 2)).unwrap();
+    let Some(fs) = Tmpfs::mount(
+        &root.join("fs"),
+        "96k",
+        "hardening::a_batch_on_a_full_disk_resumes_to_the_same_bytes",
+    ) else {
+        return;
+    };
+    let dir = fs.dir.join("b");
+    let e = run_batch_file(&scenario, &cfg(&dir, n, 2)).unwrap_err();
+    assert!(
+        matches!(e, MonteCarloError::JournalWrite { .. }),
+        "expected a journal write failure, got {e}"
+    );
+    let text = std::fs::read(dir.join("journal/samples.jsonl")).unwrap();
+    assert!(
+        text.is_empty() || text.ends_with(b"\n"),
+        "a fragment was left"
+    );
+    fs.resize("16m");
+    let r = run_batch_file(&scenario, &cfg(&dir, n, 2)).unwrap();
+    assert!(r.complete && r.reused > 0, "{r:?}");
+    assert_same_files(&root.join("straight"), &dir);
+}
+
+/// 2: a huge `--samples` walks its index range against the journal
+/// instead of listing the missing samples (1e12 aborted with "memory
+/// allocation of 4294967296 bytes failed" and left a manifest that refused
+/// a sane rerun). A folder holding only another batch's manifest is taken
+/// over; one holding its samples is not.
+#[test]
+fn a_huge_batch_walks_its_range() {
+    let root = temp_dir("huge");
+    let scenario = short_paper(&root, 0.2);
+    let dir = root.join("b");
+    let mut c = cfg(&dir, 1_000_000_000_000, 2);
+    c.stop_after = Some(0);
+    let start = Instant::now();
+    let r = run_batch_file(&scenario, &c).unwrap();
+    assert_eq!((r.computed, r.complete), (0, false));
+    assert!(start.elapsed() < Duration::from_secs(5));
+    // Nothing recorded: a sane batch takes the folder over.
+    let sane = run_batch_file(&scenario, &cfg(&dir, 4, 2)).unwrap();
+    assert!(sane.complete);
+    // With samples recorded, a different batch is refused.
+    c.out = root.join("c");
+    c.stop_after = Some(3);
+    let r = run_batch_file(&scenario, &c).unwrap();
+    assert_eq!((r.computed, r.samples_in_shard), (3, 1_000_000_000_000));
+    let e = run_batch_file(&scenario, &cfg(&c.out, 4, 2)).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("samples: 1000000000000 in the folder"),
+        "{e}"
+    );
+}
+
+/// 2: `--jobs 100000` is refused at once (it spent 15 s starting threads),
+/// before the folder is created.
+#[test]
+fn absurd_jobs_are_refused_before_anything_is_written() {
+    let root = temp_dir("jobs");
+    let scenario = short_paper(&root, 0.2);
+    let dir = root.join("b");
+    let start = Instant::now();
+    let e = run_batch_file(&scenario, &cfg(&dir, 4, 100_000)).unwrap_err();
+    assert!(start.elapsed() < Duration::from_secs(1));
+    assert!(
+        e.to_string().contains("--jobs 100000") && e.to_string().contains(&MAX_JOBS.to_string()),
+        "{e}"
+    );
+    assert!(!dir.exists());
+    // A horizon past the step limit: refused before anything is written too.
+    let mut c = cfg(&dir, 4, 2);
+    c.max_steps = 100;
+    let e = run_batch_file(&scenario, &c).unwrap_err();
+    assert!(e.to_string().contains("limited to 100 steps"), "{e}");
+    assert!(!dir.exists());
+}
+
+/// 6: the temporaries of a write killed before its rename are removed by
+/// the next run and by a merge (`.samples.csv.tmp-PID` stayed forever).
+#[test]
+fn leftover_temporaries_are_removed() {
+    let root = temp_dir("leftovers");
+    let scenario = short_paper(&root, 0.5);
+    let dir = root.join("b");
+    run_batch_file(&scenario, &cfg(&dir, 2, 1)).unwrap();
+    let stale = [
+        dir.join(".samples.csv.tmp-4000000"),
+        dir.join(".summary.json.tmp-12"),
+        dir.join("journal/.manifest.json.tmp-99"),
+    ];
+    for f in &stale {
+        std::fs::write(f, "half written").unwrap();
+    }
+    let keep = dir.join("notes.tmp-1");
+    std::fs::write(&keep, "a user's file").unwrap();
+    run_batch_file(&scenario, &cfg(&dir, 2, 1)).unwrap();
+    for f in &stale {
+        assert!(!f.exists(), "{} is left", f.display());
+    }
+    assert!(keep.exists(), "only our own temporaries are removed");
+
+    let merged = root.join("merged");
+    std::fs::create_dir_all(merged.join("journal")).unwrap();
+    let t = merged.join(".samples.csv.tmp-4000001");
+    std::fs::write(&t, "x").unwrap();
+    montecarlo::merge(&[dir.clone()], &merged, montecarlo::Progress::Off).unwrap();
+    assert!(!t.exists());
+    assert_same_files(&dir, &merged);
+}
+
+/// 7: the same batch gives the same bytes whatever the spelling of the
+/// scenario's path (summary.json recorded it as typed); the summary and the
+/// manifest say which code computed it, and a journal of another code
+/// version is not resumed.
+#[test]
+fn the_batch_identity_is_its_content_and_code() {
+    let root = temp_dir("identity");
+    let scenario = short_paper(&root, 0.5);
+    std::fs::create_dir_all(root.join("sub")).unwrap();
+    let spelled = root.join("sub/../.").join("scenario.ron");
+    run_batch_file(&scenario, &cfg(&root.join("a"), 3, 2)).unwrap();
+    run_batch_file(&spelled, &cfg(&root.join("b"), 3, 2)).unwrap();
+    assert_same_files(&root.join("a"), &root.join("b"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("a/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["code_version"], sim_runner::CODE_VERSION);
+    assert!(summary.get("scenario_file").is_none());
+    assert_eq!(
+        summary["scenario_hash"],
+        Scenario::load(&scenario).unwrap().hash()
+    );
+
+    // A journal left by another build is refused, naming the versions.
+    let dir = root.join("c");
+    let mut c = cfg(&dir, 3, 2);
+    c.stop_after = Some(1);
+    run_batch_file(&scenario, &c).unwrap();
+    let m = dir.join("journal/manifest.json");
+    let text = std::fs::read_to_string(&m).unwrap();
+    let other = text.replace(sim_runner::CODE_VERSION, "airship-smc 0.0.9 (0123456789ab)");
+    assert_ne!(other, text);
+    std::fs::write(&m, other).unwrap();
+    let e = run_batch_file(&scenario, &cfg(&dir, 3, 2)).unwrap_err();
+    assert!(e.to_string().contains("0.0.9 (0123456789ab)"), "{e}");
+    for f in FINAL_FILES {
+        assert!(!dir.join(f).exists());
+    }
+}
+
+/// `BatchConfig::new`'s documented defaults include the step limit.
+#[test]
+fn the_default_step_limit_is_the_runner_s() {
+    assert_eq!(
+        BatchConfig::new("x").max_steps,
+        sim_runner::Limits::DEFAULT_MAX_STEPS
+    );
+}

@@ -1,0 +1,440 @@
+//! Issue 11: `airship-sim` against hostile but realistic use. Each test
+//! reproduces a defect that was seen (its number in the issue in the doc
+//! comment) and checks the fixed behaviour from the outside, as a user
+//! meets it.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+fn airship_sim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_airship-sim"))
+        .args(args)
+        .current_dir(crate::root())
+        .output()
+        .expect("airship-sim runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The paper scenario with `from` replaced by `to` (which must occur),
+/// written to `dir/name.ron`.
+fn paper_with(dir: &Path, name: &str, edits: &[(&str, &str)]) -> PathBuf {
+    let mut text = std::fs::read_to_string(crate::root().join("scenarios/paper.ron")).unwrap();
+    for (from, to) in edits {
+        assert!(text.contains(from), "`{from}` is in paper.ron");
+        text = text.replacen(from, to, 1);
+    }
+    let path = dir.join(format!("{name}.ron"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Every file under `dir`, relative, sorted.
+fn tree(dir: &Path) -> Vec<String> {
+    fn walk(base: &Path, dir: &Path, out: &mut Vec<String>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(base, &p, out);
+            } else {
+                out.push(p.strip_prefix(base).unwrap().display().to_string());
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out);
+    out.sort();
+    out
+}
+
+/// A small tmpfs mounted for one test and unmounted when dropped (also on
+/// a panic), or `None` with a printed reason where that cannot be done.
+pub struct Tmpfs {
+    pub dir: PathBuf,
+}
+
+impl Tmpfs {
+    pub fn mount(dir: &Path, size: &str, test: &str) -> Option<Tmpfs> {
+        let uid = Command::new("id").arg("-u").output().ok();
+        let root = uid.is_some_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0");
+        let skip = |why: &str| {
+            use std::io::Write;
+            let _ = writeln!(std::io::stderr(), "\nSKIPPED {test}: {why}\n");
+        };
+        if !root {
+            skip("needs root to mount a small tmpfs (a real full disk)");
+            return None;
+        }
+        std::fs::create_dir_all(dir).unwrap();
+        let o = Command::new("mount")
+            .args([
+                "-t",
+                "tmpfs",
+                "-o",
+                &format!("size={size}"),
+                "tmpfs",
+                s(dir),
+            ])
+            .output();
+        match o {
+            Ok(o) if o.status.success() => Some(Tmpfs {
+                dir: dir.to_path_buf(),
+            }),
+            Ok(o) => {
+                skip(&format!("mount -t tmpfs failed: {}", stderr(&o).trim()));
+                None
+            }
+            Err(e) => {
+                skip(&format!("mount cannot run: {e}"));
+                None
+            }
+        }
+    }
+
+    pub fn resize(&self, size: &str) {
+        let o = Command::new("mount")
+            .args(["-o", &format!("remount,size={size}"), s(&self.dir)])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "remount: {}", stderr(&o));
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.dir).output();
+    }
+}
+
+/// 5: `--out` naming something that is not a folder is refused before the
+/// simulation, not after it (`/dev/null` failed only once every run was
+/// done); nothing is written.
+#[test]
+fn out_is_checked_before_anything_runs() {
+    let dir = crate::temp_dir("out-first");
+    // 2e7 steps per controller: tens of seconds if it ran.
+    let long = paper_with(&dir, "long", &[("t_end_s: 400.0", "t_end_s: 20000.0")]);
+    let file = dir.join("a-file");
+    std::fs::write(&file, "keep me").unwrap();
+    for out in [Path::new("/dev/null"), file.as_path()] {
+        let start = Instant::now();
+        let o = airship_sim(&["run", s(&long), "--out", s(out)]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("not a folder"), "{}", stderr(&o));
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "refused after {:?}: it simulated first",
+            start.elapsed()
+        );
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+    assert_eq!(
+        tree(&dir),
+        ["a-file", "long.ron"],
+        "nothing else was written"
+    );
+}
+
+/// 5: a run into a folder holding another scenario's run is refused and
+/// leaves it as it was; `--replace` replaces it whole (the paper's trace
+/// folders used to stay beside the helix's summary.json).
+#[test]
+fn another_scenarios_run_is_refused_or_replaced_whole() {
+    let dir = crate::temp_dir("replace");
+    let paper = paper_with(&dir, "paper", &[("t_end_s: 400.0", "t_end_s: 1.0")]);
+    let helix_text = std::fs::read_to_string(crate::root().join("scenarios/helix_gusts.ron"))
+        .unwrap()
+        .replace("t_end_s: 120.0", "t_end_s: 1.0");
+    let helix = dir.join("helix.ron");
+    std::fs::write(&helix, helix_text).unwrap();
+    let out = dir.join("out");
+    let o = airship_sim(&["run", s(&paper), "--out", s(&out), "--no-plots"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = tree(&out);
+    assert_eq!(
+        before,
+        [
+            "ntsmc/trace.csv",
+            "summary.json",
+            "ts-ntsmc-20/trace.csv",
+            "ts-ntsmc-30/trace.csv"
+        ]
+    );
+    let summary_before = std::fs::read(out.join("summary.json")).unwrap();
+
+    let o = airship_sim(&["run", s(&helix), "--out", s(&out), "--no-plots"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("another scenario") && stderr(&o).contains("--replace"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(tree(&out), before);
+    assert_eq!(
+        std::fs::read(out.join("summary.json")).unwrap(),
+        summary_before
+    );
+
+    // The same scenario again replaces its own run without being asked.
+    let o = airship_sim(&["run", s(&paper), "--out", s(&out), "--no-plots"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(tree(&out), before);
+
+    let o = airship_sim(&[
+        "run",
+        s(&helix),
+        "--out",
+        s(&out),
+        "--no-plots",
+        "--replace",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        tree(&out),
+        [
+            "linear-smc/trace.csv",
+            "summary.json",
+            "ts-ntsmc-bl/trace.csv",
+            "ts-ntsmc/trace.csv"
+        ],
+        "only the helix's files"
+    );
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"scenario\": \"helix_gusts\""));
+    // No staging or set-aside folder is left beside it.
+    let siblings: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(siblings.is_empty(), "{siblings:?}");
+}
+
+/// 5: a folder holding anything but a run's outputs is never replaced,
+/// even with `--replace` (which would otherwise delete a user's files).
+#[test]
+fn a_folder_of_other_files_is_never_replaced() {
+    let dir = crate::temp_dir("foreign");
+    let paper = paper_with(&dir, "paper", &[("t_end_s: 400.0", "t_end_s: 0.5")]);
+    let out = dir.join("out");
+    std::fs::create_dir_all(out.join("data")).unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    for extra in [&[][..], &["--replace"][..]] {
+        let mut args = vec!["run", s(&paper), "--out", s(&out), "--no-plots"];
+        args.extend(extra);
+        let o = airship_sim(&args);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("notes.txt"), "{}", stderr(&o));
+    }
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    assert!(out.join("data").is_dir());
+}
+
+/// 5, 6: on a full disk a run fails without leaving an empty label folder
+/// or a partial set of files, and an earlier run in the folder is kept
+/// whole. Staging folders of killed runs are removed by the next run.
+#[test]
+fn a_full_disk_leaves_the_folder_as_it_was() {
+    let dir = crate::temp_dir("disk-full");
+    let Some(fs) = Tmpfs::mount(
+        &dir.join("fs"),
+        "600k",
+        "hardening::a_full_disk_leaves_the_folder_as_it_was",
+    ) else {
+        return;
+    };
+    // A small run fits; a long one's traces (about 3 x 2 MB) do not.
+    let short = paper_with(&dir, "short", &[("t_end_s: 400.0", "t_end_s: 1.0")]);
+    let long = paper_with(&dir, "long", &[("t_end_s: 400.0", "t_end_s: 200.0")]);
+    let out = fs.dir.join("out");
+    let o = airship_sim(&["run", s(&short), "--out", s(&out), "--no-plots"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before: Vec<(String, Vec<u8>)> = tree(&out)
+        .into_iter()
+        .map(|f| {
+            let bytes = std::fs::read(out.join(&f)).unwrap();
+            (f, bytes)
+        })
+        .collect();
+    // A killed run's staging folder (no process holds its lock).
+    let stale = fs.dir.join(".out.run-4000000");
+    std::fs::create_dir_all(stale.join("ntsmc")).unwrap();
+
+    let o = airship_sim(&["run", s(&long), "--out", s(&out), "--no-plots", "--replace"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("No space left on device"),
+        "{}",
+        stderr(&o)
+    );
+    let after: Vec<(String, Vec<u8>)> = tree(&out)
+        .into_iter()
+        .map(|f| {
+            let bytes = std::fs::read(out.join(&f)).unwrap();
+            (f, bytes)
+        })
+        .collect();
+    assert!(after == before, "the earlier run changed");
+    let left: Vec<String> = std::fs::read_dir(&fs.dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(left, ["out"], "staging folders left: {left:?}");
+
+    // Space is back: the run lands whole.
+    fs.resize("64m");
+    let o = airship_sim(&["run", s(&long), "--out", s(&out), "--no-plots", "--replace"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let trace = std::fs::read_to_string(out.join("ntsmc/trace.csv")).unwrap();
+    assert_eq!(trace.lines().count(), 1 + 4001);
+}
+
+/// 3: an absurd horizon is refused before it starts (it used to run 1e14
+/// steps, growing memory until the machine ran out), with the limit named
+/// and a way to raise it; `1e12` no longer says "a whole multiple".
+#[test]
+fn absurd_horizons_are_refused_with_the_limit() {
+    let dir = crate::temp_dir("horizon");
+    for (t_end, steps) in [("1e11", "100000000000000"), ("1e12", "1000000000000000")] {
+        let f = paper_with(
+            &dir,
+            &format!("t{t_end}"),
+            &[("t_end_s: 400.0", &format!("t_end_s: {t_end}"))],
+        );
+        for cmd in ["check", "run"] {
+            let start = Instant::now();
+            let mut args = vec![cmd, s(&f)];
+            let out = dir.join("out");
+            if cmd == "run" {
+                args.extend(["--out", s(&out)]);
+            }
+            let o = airship_sim(&args);
+            let e = stderr(&o);
+            assert_eq!(o.status.code(), Some(2), "{e}");
+            assert!(e.contains("`sim.t_end_s`") && e.contains(steps), "{e}");
+            assert!(
+                e.contains("--max-steps") && !e.contains("whole multiple"),
+                "{e}"
+            );
+            assert!(start.elapsed() < Duration::from_secs(5));
+            assert!(!out.exists());
+        }
+    }
+    // Raised, the same horizon passes the step limit and meets the trace's.
+    let f = paper_with(&dir, "long", &[("t_end_s: 400.0", "t_end_s: 2e6")]);
+    let o = airship_sim(&["check", s(&f)]);
+    assert!(stderr(&o).contains("--max-steps"), "{}", stderr(&o));
+    let o = airship_sim(&["check", s(&f), "--max-steps", "3000000000"]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("`sim.log_interval_s`") && e.contains("--max-trace-rows"),
+        "{e}"
+    );
+    let o = airship_sim(&[
+        "check",
+        s(&f),
+        "--max-steps",
+        "3000000000",
+        "--max-trace-rows",
+        "50000000",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // A step of 5e-324 s is blamed on dt_s, in a short message.
+    let f = paper_with(&dir, "tiny-dt", &[("dt_s: 0.001", "dt_s: 5e-324")]);
+    let o = airship_sim(&["check", s(&f)]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("`sim.dt_s` = 5e-324") && e.len() < 200, "{e}");
+}
+
+/// 3: a run that lasts has a progress line (here every 0.05 s).
+#[test]
+fn long_runs_report_progress() {
+    let dir = crate::temp_dir("progress");
+    let o = airship_sim(&[
+        "run",
+        s(&crate::root().join("scenarios/paper.ron")),
+        "--out",
+        s(&dir.join("out")),
+        "--no-plots",
+        "--progress-every-s",
+        "0.05",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    let line = e
+        .lines()
+        .find(|l| l.starts_with("airship-sim: ") && l.contains("of 400 s simulated"))
+        .unwrap_or_else(|| panic!("no progress line in: {e}"));
+    assert!(line.contains("ntsmc ") && line.contains("left"), "{line}");
+    let o = airship_sim(&[
+        "run",
+        s(&crate::root().join("scenarios/paper.ron")),
+        "--out",
+        s(&dir.join("out")),
+        "--progress-every-s",
+        "-1",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+/// 4: a device or a huge file is refused after reading a few MiB (it used
+/// to read `/dev/zero` until memory ran out), and a huge token is not
+/// echoed whole.
+#[test]
+fn unbounded_input_is_capped() {
+    let start = Instant::now();
+    let o = airship_sim(&["check", "/dev/zero"]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("larger than 4 MiB"), "{e}");
+    assert!(start.elapsed() < Duration::from_secs(10));
+
+    let dir = crate::temp_dir("tokens");
+    let big = "x".repeat(3 << 20);
+    for (name, edit) in [("key", format!("name{big}: \"paper\","))] {
+        let f = paper_with(&dir, name, &[("name: \"paper\",", &edit)]);
+        let o = airship_sim(&["check", s(&f)]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}");
+        assert!(e.len() < 1000, "{name}: {} bytes of message", e.len());
+        assert!(e.contains("bytes in all"), "{name}: {e}");
+    }
+    for (name, edit) in [("label", format!("label: \"{big}\""))] {
+        let f = paper_with(&dir, name, &[("label: \"ntsmc\"", &edit)]);
+        let o = airship_sim(&["check", s(&f)]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}");
+        assert!(e.len() < 1000, "{name}: {} bytes of message", e.len());
+        assert!(e.contains("bytes in all"), "{name}: {e}");
+    }
+    let f = dir.join("binary.ron");
+    std::fs::write(&f, [0xff_u8, 0xfe, 0x28]).unwrap();
+    let o = airship_sim(&["check", s(&f)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not UTF-8"), "{}", stderr(&o));
+}
+
+/// 8: `a: 5.0` for an integer names the field and says what is wrong
+/// (it said only "Expected comma").
+#[test]
+fn a_float_for_an_integer_names_the_field() {
+    let dir = crate::temp_dir("a-float");
+    let f = paper_with(&dir, "a", &[("a: 5, b: 3", "a: 5.0, b: 3")]);
+    let o = airship_sim(&["check", s(&f)]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("`controllers[0].law.a`"), "{e}");
+    assert!(e.contains("whole number"), "{e}");
+}

@@ -1,0 +1,186 @@
+//! `cargo xtask` run as a user runs it: a batch killed with SIGKILL and
+//! rerun, the kappa bisection that gives the shipped NTSMC gain, and the
+//! exit codes and messages of bad input (issue 11).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn xtask() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_xtask"));
+    c.current_dir(root());
+    c
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("xtask-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// The paper's scenario with a shorter horizon, in `dir`.
+fn paper_for(dir: &Path, t_end_s: &str) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("scenarios/paper.ron")).unwrap();
+    let short = text.replace("t_end_s: 400.0", &format!("t_end_s: {t_end_s}"));
+    assert_ne!(short, text);
+    let p = dir.join("paper-short.ron");
+    std::fs::write(&p, short).unwrap();
+    p
+}
+
+fn batch_args<'a>(scenario: &'a str, out: &'a str, samples: &'a str) -> Vec<&'a str> {
+    vec![
+        "montecarlo",
+        "--scenario",
+        scenario,
+        "--samples",
+        samples,
+        "--out",
+        out,
+        "--jobs",
+        "2",
+    ]
+}
+
+fn journal_lines(dir: &Path) -> usize {
+    std::fs::read(dir.join("journal/samples.jsonl"))
+        .map(|b| b.iter().filter(|&&c| c == b'\n').count())
+        .unwrap_or(0)
+}
+
+/// A batch killed by SIGKILL mid-batch (a real process, mid-journal) and
+/// rerun writes the bytes of an uninterrupted batch.
+#[test]
+fn a_batch_killed_with_sigkill_resumes_to_the_same_bytes() {
+    let dir = temp_dir("kill");
+    let scenario = paper_for(&dir, "100.0");
+    let sc = scenario.display().to_string();
+    let n = 64;
+    let (killed, straight) = (dir.join("killed"), dir.join("straight"));
+    let (k, st) = (killed.display().to_string(), straight.display().to_string());
+    let ns = n.to_string();
+
+    let mut child = xtask()
+        .args(batch_args(&sc, &k, &ns))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while journal_lines(&killed) < 4 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the batch ended before it could be killed"
+        );
+        assert!(start.elapsed() < Duration::from_secs(120), "no progress");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let at_kill = journal_lines(&killed);
+    assert!(
+        at_kill < n && !killed.join("summary.json").exists(),
+        "killed after the batch finished ({at_kill} of {n})"
+    );
+
+    let o = xtask().args(batch_args(&sc, &k, &ns)).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("from the journal"),
+        "the rerun resumed: {}",
+        text(&o)
+    );
+    let o = xtask().args(batch_args(&sc, &st, &ns)).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    for f in [
+        "samples.csv",
+        "summary.json",
+        "error_envelope.svg",
+        "convergence_histogram.png",
+        "sensitivity_scatter.svg",
+    ] {
+        let a = std::fs::read(killed.join(f)).unwrap();
+        let b = std::fs::read(straight.join(f)).unwrap();
+        assert!(a == b, "{f} differs after the kill and resume");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `cargo xtask kappa` bisects to the NTSMC gain the paper scenario ships
+/// (SPEC 4.1): the constant is what the command finds, not a guess.
+#[test]
+fn kappa_bisects_to_the_shipped_gain() {
+    let o = xtask().args(["kappa", "--tol-s", "0.05"]).output().unwrap();
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let last = out
+        .lines()
+        .find(|l| l.contains(" gives ") && l.contains("target 338.12 s"))
+        .unwrap_or_else(|| panic!("no result line in {out}"));
+    let kappa: f64 = last
+        .strip_prefix("kappa = ")
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("unreadable: {last}"));
+    let t: f64 = last
+        .split(" gives ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("unreadable: {last}"));
+    assert!((t - 338.12).abs() <= 0.05, "{last}");
+    assert!(
+        (kappa - sim_runner::scenario::PAPER_NTSMC_KAPPA).abs() <= 1e-4,
+        "bisected {kappa}, shipped {}",
+        sim_runner::scenario::PAPER_NTSMC_KAPPA
+    );
+}
+
+/// Bad input exits with 2, as `airship-sim` does, with the message alone:
+/// no backtrace even with RUST_BACKTRACE set (it printed one, and exited 1).
+#[test]
+fn bad_input_exits_2_without_a_backtrace() {
+    let dir = temp_dir("bad");
+    let bad = dir.join("bad.ron");
+    let text_ok = std::fs::read_to_string(root().join("scenarios/paper.ron")).unwrap();
+    std::fs::write(&bad, text_ok.replace("dt_s: 0.001", "dt_s: -0.001")).unwrap();
+    let b = bad.display().to_string();
+    let out = dir.join("out").display().to_string();
+    for args in [
+        batch_args(&b, &out, "4"),
+        vec!["paper", "--scenario", &b, "--out", &out],
+        vec!["kappa", "--scenario", &b],
+        batch_args("scenarios/paper.ron", &out, "0"),
+        vec!["montecarlo", "--jobs", "100000", "--out", &out],
+        vec!["montecarlo", "--shard", "3/2", "--out", &out],
+    ] {
+        let o = xtask()
+            .args(&args)
+            .env("RUST_BACKTRACE", "1")
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(e.starts_with("error: "), "{args:?}: {e}");
+        assert!(
+            !e.contains("backtrace") && !e.contains("Stack"),
+            "{args:?}: {e}"
+        );
+        assert_eq!(e.lines().count(), 1, "{args:?}: one line: {e}");
+        assert!(!Path::new(&out).exists(), "{args:?} wrote {out}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
