@@ -4,6 +4,7 @@ mod cli;
 mod golden;
 mod hardening;
 mod lockstep;
+mod metrics;
 mod runner;
 mod scenario_files;
 mod validation;
