@@ -701,7 +701,7 @@ fn a_constant_surge_force_from_rest_gives_the_closed_form_metrics() {
     let (s2, s4) = power_sums(n);
     // IAE = sum_k a (k dt)²/2 dt, ISE = sum_k (a (k dt)²/2)² dt, over the
     // step starts k = 0..n-1 (the final state has weight 0: with it, IAE
-    // would grow by a t_end²/2 dt = 1% here).
+    // would grow by a t_end²/2 dt = 0.01 m·s, 1.5% here).
     assert!(
         close(m.iae, a / 2.0 * dt.powi(3) * s2, 1e-12),
         "IAE {}",
@@ -787,9 +787,9 @@ fn a_braking_approach_converges_at_the_closed_form_time() {
     let t_end = n as f64 * dt;
     let x0 = level(-a * t_end * t_end / 2.0, a * t_end);
     let sim = rk4(dt, n);
-    // |e_x(k dt)| = a (dt (n - k))²/2 = 0.0125 (n - k)² mm... is within
+    // |e_x(k dt)| = a (dt (n - k))²/2 = 0.025 (n - k)² mm is within
     // 1.2 cm exactly for n - k <= 21 (1.1025 cm; 22 gives 1.21 cm).
-    assert!((0.5..0.51).contains(&a), "a = {a}");
+    assert!((a - 0.5).abs() < 1e-12, "a = {a}");
     let cfg = MetricsConfig {
         position_tol_m: 0.012,
         ..MetricsConfig::default()
