@@ -488,9 +488,11 @@ def simulate(ctrl, p, t_end, dt, sample_times, conv_tol=0.01, progress=True):
     x = ETA0 + V0
     samples = []
     last_violation_k = -1         # last step with max|e_pos| > conv_tol
+    guard_steps = 0               # steps with the eps guard dominant at any stage
     wall0 = time.time()
     for k in range(n_steps + 1):
         t = k * dt                # time from the integer step, never accumulated
+        guard_before = getattr(ctrl, "guard_count", 0)
         # SPEC 7: position convergence evaluated at every step
         eta_d = reference(t)[0]
         epos = max(abs(x[i] - eta_d[i]) for i in range(3))
@@ -513,6 +515,8 @@ def simulate(ctrl, p, t_end, dt, sample_times, conv_tol=0.01, progress=True):
         k4 = closed_loop_deriv(t + dt, x4, ctrl, p)[0]
         x = [x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
              for i in range(12)]
+        if getattr(ctrl, "guard_count", 0) > guard_before:
+            guard_steps += 1
         check_finite(x, t + dt, "state")
         if progress and (k + 1) % 1000 == 0:
             print("  t = %6.2f s  max|e_pos| = %.3e  (wall %.1f s)"
@@ -523,7 +527,7 @@ def simulate(ctrl, p, t_end, dt, sample_times, conv_tol=0.01, progress=True):
         t_conv = math.inf
     else:
         t_conv = (last_violation_k + 1) * dt
-    return samples, t_conv
+    return samples, t_conv, guard_steps
 
 
 def initial_errors(p):
@@ -719,7 +723,7 @@ def main(argv=None):
                                                      args.dt), file=sys.stderr)
     wall0 = time.time()
     try:
-        samples, t_conv = simulate(ctrl, p, args.t_end, args.dt, times)
+        samples, t_conv, guard_steps = simulate(ctrl, p, args.t_end, args.dt, times)
     except SimulationError as exc:
         print("run ended: %s" % exc, file=sys.stderr)
         return 2
@@ -739,6 +743,9 @@ def main(argv=None):
     out.update(ctrl.params())
     if isinstance(ctrl, NTSMC):
         out["eps_dominant_evaluations"] = ctrl.guard_count
+        # Steps (of the n_steps integrated) with the guard dominant at any
+        # of their four stages; the final state's evaluation is no step.
+        out["eps_dominant_steps"] = guard_steps
     out.update({
         "eta0": ETA0, "nu0": V0,
         "disturbance": "tau_d = 0.2 cos(pi t/100) N, body sway (index 1)",

@@ -25,7 +25,8 @@ impl Tmpfs {
             let _ = writeln!(std::io::stderr(), "\nSKIPPED {test}: {why}\n");
         };
         let uid = Command::new("id").arg("-u").output().ok();
-        if !uid.is_some_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0") {
+        let root = uid.is_some_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0");
+        if !root {
             skip("needs root to mount a small tmpfs (a real full disk)".into());
             return None;
         }
@@ -253,7 +254,12 @@ fn leftover_temporaries_are_removed() {
     std::fs::create_dir_all(merged.join("journal")).unwrap();
     let t = merged.join(".samples.csv.tmp-4000001");
     std::fs::write(&t, "x").unwrap();
-    montecarlo::merge(&[dir.clone()], &merged, montecarlo::Progress::Off).unwrap();
+    montecarlo::merge(
+        std::slice::from_ref(&dir),
+        &merged,
+        montecarlo::Progress::Off,
+    )
+    .unwrap();
     assert!(!t.exists());
     assert_same_files(&dir, &merged);
 }

@@ -108,11 +108,13 @@ impl FieldPath {
                     while k < b.len() && b[k].is_ascii_whitespace() {
                         k += 1;
                     }
-                    if k < b.len() && b[k] == b':' && code[k] {
-                        if let Some(f) = stack.last_mut() {
-                            f.key = Some(text[i..j].to_string());
-                            f.keyed = true;
-                        }
+                    if k < b.len()
+                        && b[k] == b':'
+                        && code[k]
+                        && let Some(f) = stack.last_mut()
+                    {
+                        f.key = Some(text[i..j].to_string());
+                        f.keyed = true;
                     }
                     i = j;
                     continue;

@@ -116,7 +116,9 @@ fn within_bounds<const N: usize>(
         let d = x.eta[i] - r.eta_d[i];
         ep2 += d * d;
     }
-    let mut ok = sum.is_finite() & ep2.sqrt().le(F64x::splat(b.max_position_error_m));
+    // `check_state`'s pitch test, `|pitch| < pi/2`.
+    let pitch_ok = x.eta[4].abs().lt(F64x::splat(std::f64::consts::FRAC_PI_2));
+    let mut ok = sum.is_finite() & pitch_ok & ep2.sqrt().le(F64x::splat(b.max_position_error_m));
     for i in 0..3 {
         ok = ok & x.nu[i].abs().le(F64x::splat(b.max_speed_m_s));
         ok = ok & x.nu[3 + i].abs().le(F64x::splat(b.max_rate_rad_s));
@@ -250,7 +252,7 @@ where
         let acc = || MetricsAcc::new(metrics, 0.0);
         return Some(
             (0..N)
-                .map(|_| diverged(0.0, why.clone(), acc(), 0, x0))
+                .map(|_| diverged(0.0, why.clone(), acc(), 0, x0, &r, 0.0))
                 .collect(),
         );
     }
@@ -287,17 +289,15 @@ where
                 } else {
                     kinematics_error(&x, l)
                 };
-                lanes.retire(l, &ctl, |acc| diverged(t, why, acc, k, x.lane(l)));
+                lanes.retire(l, &ctl, |acc| diverged(t, why, acc, k, x.lane(l), &r, t));
                 retired.push(l);
             }
         }
         let log = sim.log_every > 0 && k % sim.log_every == 0;
         for l in 0..N {
-            if let Some(acc) = lanes.accs[l].as_mut() {
-                let xl = x.lane(l);
+            if lanes.is_live(l) {
                 let tau: Vec6 = s1.tau.map(|v| v.lane(l));
-                observers[l].sample(t, &xl, &r, &lane_output(&s1.out, l), &tau, log);
-                acc.error(t, &error(&xl, &r), dt);
+                observers[l].sample(t, &x.lane(l), &r, &lane_output(&s1.out, l), &tau, log);
             }
         }
         let rm = reference.sample(t_mid);
@@ -320,7 +320,7 @@ where
                     .find(|(s, _)| !s.ok.lane(l))
                     .map(|(_, xs)| kinematics_error(xs, l))
                     .unwrap_or_default();
-                lanes.retire(l, &ctl, |acc| diverged(t, why, acc, k, x.lane(l)));
+                lanes.retire(l, &ctl, |acc| diverged(t, why, acc, k, x.lane(l), &r, t));
                 retired.push(l);
             }
         }
@@ -332,13 +332,22 @@ where
                     continue;
                 }
                 if let Some(why) = check_state(&x_next.lane(l), &r_next, &sim.bounds) {
-                    lanes.retire(l, &ctl, |acc| diverged(t_next, why, acc, k + 1, x.lane(l)));
+                    lanes.retire(l, &ctl, |acc| {
+                        diverged(t_next, why, acc, k, x.lane(l), &r, t)
+                    });
                     retired.push(l);
                 }
             }
         }
         if lanes.live == 0 {
             break;
+        }
+        // The step is accepted for every live lane: its error at the step
+        // start enters the metrics now, as in `simulate`.
+        for l in 0..N {
+            if let Some(acc) = lanes.accs[l].as_mut() {
+                acc.error(t, &error(&x.lane(l), &r), dt);
+            }
         }
         let w = dt / 6.0;
         for (st, wi) in [(&s1, w), (&s2, 2.0 * w), (&s3, 2.0 * w), (&s4, w)] {

@@ -415,13 +415,14 @@ impl MetricsAcc {
         self.ctl.control(u, tau, weight_s);
     }
 
-    /// The metrics of a run that diverged at `t`: nothing converged, since
-    /// the error did not stay within tolerance to the end of the horizon.
-    pub(crate) fn finish_diverged(mut self, t: f64) -> Metrics {
+    /// The metrics of a diverged run whose accepted steps cover `t_last`
+    /// seconds: nothing converged, since the error did not stay within
+    /// tolerance to the end of the horizon.
+    pub(crate) fn finish_diverged(mut self, t_last: f64) -> Metrics {
         self.m.convergence_time_s = None;
         self.m.attitude_convergence_s = None;
         self.m.axis_convergence_s = [None; 6];
-        self.finish(t)
+        self.finish(t_last)
     }
 
     pub(crate) fn finish(mut self, duration_s: f64) -> Metrics {
@@ -494,6 +495,15 @@ pub(crate) fn check_state(x: &State, r: &RefSample, b: &Bounds) -> Option<String
     if !sum.is_finite() {
         let (name, v) = x.first_non_finite().unwrap_or(("state", sum));
         return Some(format!("state component `{name}` is not finite ({v})"));
+    }
+    // A pitch past ±90° was reached by stepping over the singularity
+    // between two stages (no stage landed within 1e-6 rad of it).
+    let pitch_ok = x.eta[4].abs() < std::f64::consts::FRAC_PI_2;
+    if !pitch_ok {
+        return Some(format!(
+            "pitch {:.6} rad passed ±90° between two steps: gimbal lock, the Euler-angle kinematics are singular there",
+            x.eta[4]
+        ));
     }
     let ep = ((x.eta[0] - r.eta_d[0]).powi(2)
         + (x.eta[1] - r.eta_d[1]).powi(2)
@@ -628,12 +638,25 @@ pub fn simulate_any<R: Reference, D: Disturbance, O: Observer>(
     }
 }
 
-/// The summary of a run that diverged at `t` after `steps` steps, `x` being
-/// its last acceptable state.
-pub(crate) fn diverged(t: f64, why: String, acc: MetricsAcc, steps: u64, x: State) -> RunSummary {
+/// The summary of a run that diverged at `t` (when the bad state or value
+/// was met) after `steps` accepted steps: `x` is its last acceptable state,
+/// at `t_last` (`steps * dt` for a fixed step), `r` the reference there.
+/// Every metric covers the accepted steps, `[0, t_last]`, and the final
+/// position error is that of `x`.
+pub(crate) fn diverged(
+    t: f64,
+    why: String,
+    mut acc: MetricsAcc,
+    steps: u64,
+    x: State,
+    r: &RefSample,
+    t_last: f64,
+) -> RunSummary {
+    let e = error(&x, r);
+    acc.m.final_position_error_m = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
     RunSummary {
         outcome: Outcome::Diverged { t_s: t, why },
-        metrics: acc.finish_diverged(t),
+        metrics: acc.finish_diverged(t_last),
         steps,
         final_state: x,
     }
@@ -656,7 +679,7 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
     let mut d_now = lp.disturbance.time_parts(0.0);
     let mut held: Option<Stage> = None;
     if let Some(why) = check_state(&x, &r, &sim.bounds) {
-        return diverged(0.0, why, acc, 0, x);
+        return diverged(0.0, why, acc, 0, x, &r, 0.0);
     }
     for k in 0..sim.n_steps {
         let t = k as f64 * dt;
@@ -670,9 +693,11 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
         } else {
             lp.eval(t, &x, &r, held.as_ref(), d_now.as_ref())
         };
+        // A step that fails leaves the metrics as they were after step k-1:
+        // they cover the accepted steps only.
         let s1 = match s1 {
             Ok(s) => s,
-            Err(e) => return diverged(t, e.to_string(), acc, k, x),
+            Err(e) => return diverged(t, e.to_string(), acc, k, x, &r, t),
         };
         if !s1.out.u.iter().sum::<f64>().is_finite() {
             return diverged(
@@ -681,11 +706,12 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
                 acc,
                 k,
                 x,
+                &r,
+                t,
             );
         }
         let log = sim.log_every > 0 && k % sim.log_every == 0;
         observer.sample(t, &x, &r, &s1.out, &s1.tau, log);
-        acc.error(t, &error(&x, &r), dt);
         let mut guard = s1.out.guard_active;
         if !continuous && k % hold_every == 0 {
             held = Some(s1);
@@ -698,25 +724,28 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
         let x2 = x.add_scaled(0.5 * dt, &s1.xdot);
         let s2 = match lp.eval(t_mid, &x2, &rm, hold, d_mid.as_ref()) {
             Ok(s) => s,
-            Err(e) => return diverged(t, e.to_string(), acc, k, x),
+            Err(e) => return diverged(t, e.to_string(), acc, k, x, &r, t),
         };
         let x3 = x.add_scaled(0.5 * dt, &s2.xdot);
         let s3 = match lp.eval(t_mid, &x3, &rm, hold, d_mid.as_ref()) {
             Ok(s) => s,
-            Err(e) => return diverged(t, e.to_string(), acc, k, x),
+            Err(e) => return diverged(t, e.to_string(), acc, k, x, &r, t),
         };
         let x4 = x.add_scaled(dt, &s3.xdot);
         let s4 = match lp.eval(t_next, &x4, &r_next, hold, d_next.as_ref()) {
             Ok(s) => s,
-            Err(e) => return diverged(t, e.to_string(), acc, k, x),
+            Err(e) => return diverged(t, e.to_string(), acc, k, x, &r, t),
         };
         let x_next = rk4_combine(&x, dt, &s1.xdot, &s2.xdot, &s3.xdot, &s4.xdot);
         // A non-finite stage makes x_next non-finite: checked before the
-        // stages enter the control integrals.
+        // step enters any metric. The divergence is met at t_next; the run's
+        // last acceptable state is x, at t.
         if let Some(why) = check_state(&x_next, &r_next, &sim.bounds) {
-            return diverged(t_next, why, acc, k + 1, x);
+            return diverged(t_next, why, acc, k, x, &r, t);
         }
-        // The control integrals use the RK4 weights of the stages.
+        // The step is accepted: its error (step start, weight dt) and its
+        // control integrals (the RK4 weights of the stages).
+        acc.error(t, &error(&x, &r), dt);
         let w = dt / 6.0;
         for (st, wi) in [(&s1, w), (&s2, 2.0 * w), (&s3, 2.0 * w), (&s4, w)] {
             acc.control(&st.out.u, &st.tau, wi);
@@ -734,7 +763,7 @@ fn fixed_step<C: Controller, R: Reference, D: Disturbance, O: Observer>(
     acc.error(t_end, &error(&x, &r), 0.0);
     // The final row of a trace: the law at the final state, as the next
     // step would have evaluated it (a new sample, or the held wrench).
-    let fresh = hold_every == 1 || sim.n_steps % hold_every == 0;
+    let fresh = hold_every == 1 || sim.n_steps.is_multiple_of(hold_every);
     let hold = if fresh { None } else { held.as_ref() };
     if let Ok(s) = lp.eval(t_end, &x, &r, hold, d_now.as_ref()) {
         observer.sample(t_end, &x, &r, &s.out, &s.tau, sim.log_every > 0);
@@ -811,7 +840,7 @@ fn dormand_prince<C: Controller, R: Reference, D: Disturbance, O: Observer>(
     // First-same-as-last: k1 of a step is the last stage of the previous one.
     let mut k1 = match lp.eval(t, &x, &r, None, None) {
         Ok(s) => s,
-        Err(e) => return diverged(t, e.to_string(), acc, 0, x),
+        Err(e) => return diverged(t, e.to_string(), acc, 0, x, &r, t),
     };
     while t < t_end {
         let on_log = log_dt > 0.0 && t >= log_idx as f64 * log_dt - 1e-9 * log_dt;
@@ -863,19 +892,20 @@ fn dormand_prince<C: Controller, R: Reference, D: Disturbance, O: Observer>(
         }
         if err <= 1.0 {
             observer.sample(t, &x, &r, &k1.out, &k1.tau, on_log);
-            acc.error(t, &error(&x, &r), h_try);
-            acc.control(&k1.out.u, &k1.tau, h_try);
-            acc.m.guard_activations += u64::from(ks.iter().any(|st| st.out.guard_active));
-            log_idx += u64::from(on_log);
             let t_new = if target - (t + h_try) <= 1e-12 * target.max(1.0) {
                 target
             } else {
                 t + h_try
             };
             let r_new = lp.reference.sample(t_new);
+            // Checked before the step enters any metric, as in RK4.
             if let Some(why) = check_state(&x5, &r_new, &sim.bounds) {
-                return diverged(t_new, why, acc, steps + 1, x);
+                return diverged(t_new, why, acc, steps, x, &r, t);
             }
+            acc.error(t, &error(&x, &r), h_try);
+            acc.control(&k1.out.u, &k1.tau, h_try);
+            acc.m.guard_activations += u64::from(ks.iter().any(|st| st.out.guard_active));
+            log_idx += u64::from(on_log);
             x = x5;
             t = t_new;
             r = r_new;
@@ -885,9 +915,9 @@ fn dormand_prince<C: Controller, R: Reference, D: Disturbance, O: Observer>(
         } else {
             h = h_try * (0.9 * err.powf(-0.25)).clamp(0.1, 0.5);
             if !h.is_finite() || h < min_dt {
-                let why =
-                    failed.unwrap_or_else(|| format!("step size fell below min_dt_s = {min_dt} s"));
-                return diverged(t, why, acc, steps, x);
+                let why = failed
+                    .unwrap_or_else(|| format!("step size fell below min_dt_s = {min_dt:?} s"));
+                return diverged(t, why, acc, steps, x, &r, t);
             }
         }
     }

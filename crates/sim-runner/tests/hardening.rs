@@ -403,16 +403,11 @@ fn unbounded_input_is_capped() {
 
     let dir = crate::temp_dir("tokens");
     let big = "x".repeat(3 << 20);
-    for (name, edit) in [("key", format!("name{big}: \"paper\","))] {
-        let f = paper_with(&dir, name, &[("name: \"paper\",", &edit)]);
-        let o = airship_sim(&["check", s(&f)]);
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{name}");
-        assert!(e.len() < 1000, "{name}: {} bytes of message", e.len());
-        assert!(e.contains("bytes in all"), "{name}: {e}");
-    }
-    for (name, edit) in [("label", format!("label: \"{big}\""))] {
-        let f = paper_with(&dir, name, &[("label: \"ntsmc\"", &edit)]);
+    for (name, from, to) in [
+        ("key", "name: \"paper\",", format!("name{big}: \"paper\",")),
+        ("label", "label: \"ntsmc\"", format!("label: \"{big}\"")),
+    ] {
+        let f = paper_with(&dir, name, &[(from, &to)]);
         let o = airship_sim(&["check", s(&f)]);
         let e = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{name}");

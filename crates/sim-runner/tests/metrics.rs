@@ -94,14 +94,12 @@ impl<C: Controller> Controller for Recording<C> {
 enum End<'a> {
     /// The horizon `t_end` was reached in this final state.
     Completed(f64, &'a State),
-    /// Diverged at `t_s`. The runner samples the error at the start of
-    /// step `k` once its stage 1 has run, and adds a step's evaluations to
-    /// the control integrals only once its end state passes the checks: so
-    /// the error integrals hold `sampled` step starts and the control
-    /// integrals the `controlled` steps before the failing one, and these
-    /// differ by one for a failure at stages 2-4 or at the end-state check
-    /// (see the tests).
-    Diverged { t_s: f64, sampled: usize },
+    /// Diverged after the accepted steps, `fin` being the last
+    /// acceptable state (the start of the step that failed, or the state
+    /// before an end state that failed its checks). Every metric covers the
+    /// accepted steps only: their step-start errors, their four stages, a
+    /// duration of `steps * dt`, and the error of `fin` as the final one.
+    Diverged { fin: &'a State },
 }
 
 /// The four calls of each of the first `controlled` steps, after checking
@@ -244,10 +242,7 @@ fn expected<'a>(
     end: End<'_>,
 ) -> Expected<'a> {
     let groups = stages(calls, controlled, dt, x0, end);
-    let sampled = match end {
-        End::Completed(..) => controlled,
-        End::Diverged { sampled, .. } => sampled,
-    };
+    let sampled = controlled;
     let mut samples: Vec<(f64, Vec6)> = calls
         .iter()
         .step_by(4)
@@ -281,7 +276,13 @@ fn expected<'a>(
             t_end
         }
         // A diverged run converges nowhere: Metrics::default() has None.
-        End::Diverged { t_s, .. } => t_s,
+        // Its final error is that of its last acceptable state, at the end
+        // of the accepted steps.
+        End::Diverged { fin, .. } => {
+            let t_last = controlled as f64 * dt;
+            samples.push((t_last, err(fin, &reference.sample(t_last))));
+            t_last
+        }
     };
     m.final_position_error_m = samples.last().map_or(0.0, |(_, e)| pos2(e).sqrt());
     m.peak_tau = peak(groups.iter().flat_map(|g| g.iter()));
@@ -899,8 +900,15 @@ fn why(s: &RunSummary) -> (f64, &str) {
     }
 }
 
+/// The kinematics refused a stage within 1e-6 rad of 90° pitch.
 fn is_pitch_singular(why: &str) -> bool {
-    why.contains("pitch") && why.contains("singular")
+    why.contains("pitch") && why.contains("within 1e-6 rad")
+}
+
+/// An end-of-step state past 90° pitch: no stage landed on the singularity,
+/// the step stepped over it.
+fn is_pitch_crossed(why: &str) -> bool {
+    why.contains("pitch") && why.contains("passed ±90°")
 }
 
 #[test]
@@ -956,18 +964,18 @@ fn a_run_into_gimbal_lock_diverges_at_the_stage_that_meets_it() {
     );
     assert_eq!(m.attitude_convergence_s, None);
     assert_eq!(m.axis_convergence_s, [None; 6], "not even y, z, roll, yaw");
-    // The runner's convention for a divergence inside step k (reported as
-    // an inconsistency, not a definition of the doc): the error integrals
-    // hold the step starts 0..=k (k + 1 = 500 samples, up to 0.5 s), the
-    // control integrals the k = 499 completed steps, and the chattering is
-    // divided by t_s = k dt.
-    assert!(close(m.iae, 5.0 * 500.0 * dt, 1e-12), "IAE {}", m.iae);
-    assert!(close(m.ise, 25.0 * 500.0 * dt, 1e-12), "ISE {}", m.ise);
+    // A divergence inside step k: every metric covers the k = 499 accepted
+    // steps (step starts 0..k, 0.499 s); step 499, which failed, adds
+    // nothing (it used to add its step start to the error integrals).
+    assert!(close(m.iae, 5.0 * 499.0 * dt, 1e-12), "IAE {}", m.iae);
+    assert!(close(m.ise, 25.0 * 499.0 * dt, 1e-12), "ISE {}", m.ise);
     assert_eq!(m.final_position_error_m, 5.0);
     assert_eq!(m.peak_tau, u);
     assert!(close(m.control_energy, moment * moment * 499.0 * dt, 1e-12));
     assert_eq!(m.chattering, 0.0);
-    let end = End::Diverged { t_s, sampled: 500 };
+    let end = End::Diverged {
+        fin: &s.final_state,
+    };
     check(
         "gimbal lock, scripted",
         m,
@@ -1063,30 +1071,18 @@ where
         let n = single.steps as usize;
         let end = match &single.outcome {
             Outcome::Completed => End::Completed(p.sim.t_end_s(), &single.final_state),
-            // Kinematics refused at stage 2-4 of step n: step n's start was
-            // sampled, its stages are not in the control integrals.
-            Outcome::Diverged { t_s, why: reason } if is_pitch_singular(reason) => End::Diverged {
-                t_s: *t_s,
-                sampled: n + 1,
-            },
-            // Out of bounds at the end of step n - 1: n step starts sampled,
-            // n - 1 steps in the control integrals.
-            Outcome::Diverged { t_s, why: reason } => {
-                assert!(reason.contains("exceeds bounds"), "{reason}");
-                let want = expected(
-                    calls,
-                    &p.reference,
-                    &p.initial,
-                    n - 1,
-                    dt,
-                    &p.metrics,
-                    End::Diverged {
-                        t_s: *t_s,
-                        sampled: n,
-                    },
+            // Kinematics refused at stage 2-4 of step n, or the end state
+            // of step n out of bounds: n accepted steps either way.
+            Outcome::Diverged { why: reason, .. } => {
+                assert!(
+                    is_pitch_singular(reason)
+                        || is_pitch_crossed(reason)
+                        || reason.contains("exceeds bounds"),
+                    "{reason}"
                 );
-                check(&format!("{label} lane {l}"), &single.metrics, &want.m);
-                continue;
+                End::Diverged {
+                    fin: &single.final_state,
+                }
             }
             other => panic!("{other:?}"),
         };
@@ -1102,6 +1098,14 @@ where
             Outcome::Diverged { t_s, why: reason } if is_pitch_singular(reason) => {
                 singular += 1;
                 assert_eq!(*t_s, lane.steps as f64 * dt, "{label} lane {l}");
+            }
+            // The end state of the step after the accepted ones: met at
+            // the end of that step.
+            Outcome::Diverged { t_s, why: reason }
+                if is_pitch_crossed(reason) || reason.contains("exceeds bounds") =>
+            {
+                assert!(factors[l] < 1e5, "{label} lane {l}: {reason}");
+                assert_eq!(*t_s, (lane.steps + 1) as f64 * dt, "{label} lane {l}");
             }
             _ => {
                 assert!(factors[l] < 1e5, "{label} lane {l}: {:?}", lane.outcome);
@@ -1150,16 +1154,16 @@ fn lock_step_lanes_that_reach_gimbal_lock_diverge_as_single_runs_do() {
 }
 
 // ---------------------------------------------------------------------------
-// Discrepancies found (ignored until the runner is fixed; see the report)
+// Divergences the runner once missed or mis-reported
 // ---------------------------------------------------------------------------
 
 #[test]
-#[ignore = "runner gap: a pitch that crosses 90° between two RK4 stages is not detected"]
 fn a_pitch_that_steps_over_90_degrees_is_a_divergence() {
     // The nominal airship, level at rest, under a constant 100 N·m pitch
     // moment: pitch passes 90° at about 0.95 s, 1.7 mrad per stage, and no
-    // stage lands within the 1e-6 rad the kinematics refuse. The run
-    // completes with pitch 3.93 rad (225°).
+    // stage lands within the 1e-6 rad the kinematics refuse. The run used
+    // to complete with pitch 3.93 rad (225°); the state check now sees a
+    // pitch past 90°.
     let plant = Airship::paper();
     let u = [0.0, 0.0, 0.0, 0.0, 100.0, 0.0];
     let cfg = MetricsConfig::default();
@@ -1176,12 +1180,15 @@ fn a_pitch_that_steps_over_90_degrees_is_a_divergence() {
         top > std::f64::consts::FRAC_PI_2,
         "the pitch went past 90°: {top}"
     );
-    let (_, reason) = why(&s);
-    assert!(is_pitch_singular(reason), "{reason}");
+    let (t_s, reason) = why(&s);
+    assert!(is_pitch_crossed(reason), "{reason}");
+    // Met at the end of the step that crossed; the last acceptable state
+    // is still below 90°.
+    assert_eq!(t_s, (s.steps + 1) as f64 * 1e-3);
+    assert!(s.final_state.eta[4] < std::f64::consts::FRAC_PI_2);
 }
 
 #[test]
-#[ignore = "runner gap: final_position_error_m is not the error of final_state in some divergences"]
 fn the_final_position_error_of_a_diverged_run_is_that_of_its_final_state() {
     let plant = Airship::paper();
     let cfg = MetricsConfig::default();
@@ -1190,18 +1197,18 @@ fn the_final_position_error_of_a_diverged_run_is_that_of_its_final_state() {
     at_90.eta[4] = std::f64::consts::FRAC_PI_2;
     type Script = Box<dyn Fn(u64) -> Vec6>;
     let cases: [(&str, State, Script, u64); 3] = [
-        // Out of bounds at t = 0 (20 km off): reports 0.
+        // Out of bounds at t = 0 (20 km off): reported 0.
         (
             "x0 out of bounds",
             level(2e4, 0.0),
             Box::new(|_| [0.0; 6]),
             10,
         ),
-        // Kinematics refused at t = 0 (3 m off): reports 0.
+        // Kinematics refused at t = 0 (3 m off): reported 0.
         ("x0 at 90° pitch", at_90, Box::new(|_| [0.0; 6]), 10),
         // A non-finite u at stage 1 of step 100 (dt = 0.01): final_state
         // is the start of step 100 (x = a t²/2 = 0.25 m), the error
-        // reported that of step 99 (0.245025 m).
+        // reported was that of step 99 (0.245025 m).
         (
             "NaN u at step 100",
             level(0.0, 0.0),
