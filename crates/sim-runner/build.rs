@@ -32,6 +32,9 @@ fn main() {
     let mut watch = Vec::new();
     if let Some(g) = &git_dir {
         watch.push(g.join("HEAD"));
+        // Written at every commit, checkout and reset, even when the branch
+        // lives in packed-refs and its loose file did not exist before.
+        watch.push(g.join("logs").join("HEAD"));
     }
     if let Some(c) = common.as_ref().or(git_dir.as_ref()) {
         watch.push(c.join("packed-refs"));

@@ -79,9 +79,13 @@ enum Task {
         /// The scenario.
         #[arg(long, default_value = "scenarios/paper.ron")]
         scenario: PathBuf,
-        /// Output folder.
-        #[arg(long, default_value = "target/paper")]
+        /// Output folder (another scenario's run there is replaced only in
+        /// the default target/paper, or with --replace).
+        #[arg(long, default_value = PAPER_OUT)]
         out: PathBuf,
+        /// Replace the outputs of another scenario's run in --out.
+        #[arg(long)]
+        replace: bool,
     },
     /// Find the NTSMC kappa that gives a convergence time, by bisection (SPEC 4.1).
     Kappa {
@@ -155,6 +159,9 @@ enum Task {
     },
 }
 
+/// `cargo xtask paper`'s own output folder.
+const PAPER_OUT: &str = "target/paper";
+
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
@@ -184,7 +191,11 @@ fn run(cli: Cli) -> Result<()> {
         std::env::set_current_dir(workspace_root())?;
     }
     match cli.task {
-        Task::Paper { scenario, out } => paper(&scenario, &out),
+        Task::Paper {
+            scenario,
+            out,
+            replace,
+        } => paper(&scenario, &out, replace || out == Path::new(PAPER_OUT)),
         Task::Kappa {
             scenario,
             target_s,
@@ -260,14 +271,12 @@ fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
     Ok(())
 }
 
-fn paper(scenario_file: &Path, out: &Path) -> Result<()> {
+fn paper(scenario_file: &Path, out: &Path, replace: bool) -> Result<()> {
     let scenario = Scenario::load(scenario_file)?;
     let prepared = scenario.prepare()?;
-    // target/paper is this task's own folder: a run of another scenario
-    // there is replaced.
     let opts = WriteOptions {
         figures: true,
-        replace: true,
+        replace,
         progress: Some(std::time::Duration::from_secs(10)),
     };
     let c = run_and_write(&scenario, scenario_file, &prepared, out, &opts)?;
@@ -293,7 +302,12 @@ fn kappa(
         .controllers
         .iter()
         .position(|c| matches!(c.law, ControllerConfig::Ntsmc(_)))
-        .context("the scenario has no Ntsmc controller")?;
+        .ok_or_else(|| {
+            Usage(format!(
+                "{}: the scenario has no Ntsmc controller to tune",
+                scenario_file.display()
+            ))
+        })?;
     let mut time_at = |kappa: f64| -> Result<Option<f64>> {
         if let ControllerConfig::Ntsmc(p) = &mut scenario.controllers[index].law {
             p.kappa = kappa;

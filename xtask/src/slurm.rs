@@ -104,7 +104,8 @@ fn plan(a: &SlurmArgs, root: &Path) -> Result<(PathBuf, Plan)> {
         )));
     }
     // Validate it now rather than in K failed tasks.
-    sim_runner::Scenario::load(&scenario)?;
+    // As a batch checks it: no trace is kept, so no trace limit applies.
+    sim_runner::Scenario::load_with(&scenario, &sim_runner::Limits::default().without_trace())?;
     let run = absolute(&a.out)?;
     if run.display().to_string().contains('%') {
         bail!(crate::Usage(format!(

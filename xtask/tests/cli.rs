@@ -166,6 +166,8 @@ fn bad_input_exits_2_without_a_backtrace() {
         batch_args("scenarios/paper.ron", &out, "0"),
         vec!["montecarlo", "--jobs", "100000", "--out", &out],
         vec!["montecarlo", "--shard", "3/2", "--out", &out],
+        vec!["montecarlo", "--samples", "2", "--out", "/dev/null"],
+        vec!["kappa", "--scenario", "scenarios/helix_gusts.ron"],
     ] {
         let o = xtask()
             .args(&args)

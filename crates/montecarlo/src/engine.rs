@@ -160,6 +160,14 @@ pub fn run_batch(
             )
         })?;
     let out = &cfg.out;
+    if out.exists() && !out.is_dir() {
+        return Err(MonteCarloError::invalid(
+            "--out",
+            out.display(),
+            "exists and is not a folder",
+        ));
+    }
+    manifest.check_size()?;
     let jdir = journal_dir(out);
     std::fs::create_dir_all(&jdir).map_err(|e| MonteCarloError::io(&jdir, e))?;
     let _lock = crate::journal::lock(out)?;
@@ -167,7 +175,13 @@ pub fn run_batch(
     match read_manifest(out)? {
         Some(existing) => {
             let d = existing.differences(&manifest);
-            if !d.is_empty() && has_records(out)? {
+            // Another batch's folder is taken over only when nothing of it
+            // would be lost: no sample in its journal, no final file.
+            let holds_results = has_records(out)?
+                || ["samples.csv", "summary.json"]
+                    .iter()
+                    .any(|f| out.join(f).exists());
+            if !d.is_empty() && holds_results {
                 return Err(MonteCarloError::BatchMismatch {
                     dir: out.clone(),
                     differences: d.join("; "),
@@ -225,7 +239,9 @@ pub fn run_batch(
         it: shard
             .samples(cfg.samples)
             .filter(|k| !done.contains(k))
-            .take(usize::try_from(to_run).unwrap_or(usize::MAX)),
+            .take(usize::try_from(to_run).unwrap_or(usize::MAX))
+            // After a failure the walk ends too, not only the work.
+            .take_while(|_| !stop.load(Ordering::SeqCst)),
         lanes: lockstep_lanes(),
     };
     pool.install(|| {
@@ -313,11 +329,11 @@ fn write_outputs(
     Ok((s, files))
 }
 
-/// Lists up to 10 sample indices, then how many more.
-fn list_samples(v: &[u64]) -> String {
-    let mut s: Vec<String> = v.iter().take(10).map(u64::to_string).collect();
-    if v.len() > 10 {
-        s.push(format!("and {} more", v.len() - 10));
+/// Lists the first sample indices of `total`, then how many more.
+fn list_samples(first: &[u64], total: u64) -> String {
+    let mut s: Vec<String> = first.iter().map(u64::to_string).collect();
+    if total > first.len() as u64 {
+        s.push(format!("and {} more", total - first.len() as u64));
     }
     s.join(", ")
 }
@@ -430,41 +446,49 @@ pub fn merge(
         }
         by_index.insert(sh.index, i);
     }
-    let missing: Vec<String> = (0..k0)
-        .filter(|i| !by_index.contains_key(i))
-        .map(|i| format!("{i}/{k0}"))
-        .collect();
-    match missing.len() {
-        0 => {}
-        1 => {
-            let i = (0..k0).find(|i| !by_index.contains_key(i)).unwrap_or(0);
-            return Err(MonteCarloError::merge(
-                format!("shard {} is missing", missing[0]),
-                Some((i, k0)),
-            ));
-        }
-        _ => {
-            return Err(MonteCarloError::merge(
-                format!("shards {} are missing", missing.join(", ")),
+    // Shards given are distinct and in 0..K: exactly K - given are missing.
+    let n_missing = k0 - by_index.len() as u64;
+    if n_missing > 0 {
+        let first: Vec<u64> = (0..k0)
+            .filter(|i| !by_index.contains_key(i))
+            .take(10)
+            .collect();
+        let names: Vec<String> = first.iter().map(|i| format!("{i}/{k0}")).collect();
+        return Err(if n_missing == 1 {
+            MonteCarloError::merge(
+                format!("shard {} is missing", names[0]),
+                Some((first[0], k0)),
+            )
+        } else {
+            let more = if n_missing > 10 {
+                format!(" and {} more", n_missing - 10)
+            } else {
+                String::new()
+            };
+            MonteCarloError::merge(
+                format!("shards {}{more} are missing", names.join(", ")),
                 None,
-            ));
-        }
+            )
+        });
     }
     let samples = m0.samples;
-    let mut records: Vec<SampleRecord> = Vec::with_capacity(samples as usize);
+    let mut records: Vec<SampleRecord> = Vec::new();
     for (&index, &i) in &by_index {
         let sh = Shard { index, count: k0 };
         let scan = read_journal(&dirs[i], samples, sh, |r| records.push(r))?;
-        let lacking: Vec<u64> = sh
-            .samples(samples)
-            .filter(|k| !scan.done.contains(k))
-            .collect();
-        if !lacking.is_empty() {
+        let lacking = sh.len(samples) - scan.done.len() as u64;
+        if lacking > 0 {
+            let first: Vec<u64> = sh
+                .samples(samples)
+                .filter(|k| !scan.done.contains(k))
+                .take(10)
+                .collect();
             return Err(MonteCarloError::merge(
                 format!(
-                    "shard {sh} ({}) lacks samples {}: it is incomplete; rerun it with the same arguments to finish it",
+                    "shard {sh} ({}) lacks {lacking} {} ({}): it is incomplete; rerun it with the same arguments to finish it",
                     dirs[i].display(),
-                    list_samples(&lacking)
+                    if lacking == 1 { "sample" } else { "samples" },
+                    list_samples(&first, lacking)
                 ),
                 Some((index, k0)),
             ));

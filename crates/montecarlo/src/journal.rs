@@ -54,7 +54,27 @@ pub struct Manifest {
     pub scenario_ron: String,
 }
 
+/// Largest manifest read, bytes. It holds the scenario's canonical RON,
+/// JSON-escaped, and a few fields; [`Manifest::check_size`] refuses, before
+/// anything is written, a batch whose manifest would not fit.
+pub const MAX_MANIFEST_BYTES: u64 = 16 * sim_runner::MAX_SCENARIO_BYTES;
+
 impl Manifest {
+    /// Refuses a manifest too large to be read back ([`MAX_MANIFEST_BYTES`]).
+    pub fn check_size(&self) -> Result<(), MonteCarloError> {
+        let n = serde_json::to_vec_pretty(self).map_or(u64::MAX, |v| v.len() as u64);
+        if n > MAX_MANIFEST_BYTES {
+            return Err(MonteCarloError::invalid(
+                "--scenario",
+                &self.scenario,
+                format!(
+                    "its canonical form takes {n} bytes in the manifest, more than the {MAX_MANIFEST_BYTES} a batch reads back"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// The manifest of a batch.
     pub fn new(
         scenario_name: &str,
@@ -175,9 +195,7 @@ pub fn samples_path(dir: &Path) -> PathBuf {
 pub fn read_manifest(dir: &Path) -> Result<Option<Manifest>, MonteCarloError> {
     use std::io::Read;
     let path = manifest_path(dir);
-    // The manifest holds the scenario's canonical RON and a few fields:
-    // never larger than a scenario file allows, with room to spare.
-    let limit = 2 * sim_runner::MAX_SCENARIO_BYTES + (64 << 10);
+    let limit = MAX_MANIFEST_BYTES;
     let mut text = String::new();
     match File::open(&path) {
         Ok(f) => {

@@ -237,7 +237,7 @@ pub fn run_samples(
         runs.push(
             per_sample
                 .into_iter()
-                .map(|(s, obs)| record(entry, s, obs, t_end_s))
+                .map(|(s, obs)| record(entry, s, obs))
                 .collect(),
         );
     }
@@ -332,21 +332,14 @@ fn fly<const N: usize, C: Controller<F64x<N>>>(
 }
 
 /// The journal record of one run.
-fn record(
-    entry: &sim_runner::ControllerEntry,
-    s: RunSummary,
-    mut obs: EnvelopeObserver,
-    t_end_s: f64,
-) -> RunRecord {
+/// A run's record; the envelope ends with the final state, which the
+/// runner observes at `t_end` (or earlier, where the run diverged).
+fn record(entry: &sim_runner::ControllerEntry, s: RunSummary, obs: EnvelopeObserver) -> RunRecord {
     let m = &s.metrics;
     let (diverged_at_s, why) = match &s.outcome {
         Outcome::Diverged { t_s, why } => (Some(*t_s), Some(why.clone())),
         _ => (None, None),
     };
-    if diverged_at_s.is_none() {
-        // The final state at the horizon is not an observer sample.
-        obs.push_until(t_end_s, m.final_position_error_m);
-    }
     let completed = diverged_at_s.is_none();
     let convergence_time_s = m.convergence_time_s.filter(|_| completed);
     RunRecord {

@@ -203,6 +203,57 @@ fn a_huge_batch_walks_its_range() {
     );
 }
 
+/// 2: merging incomplete shards of a huge batch names what is missing
+/// without listing it (a list of every missing sample aborted on memory).
+#[test]
+fn merging_incomplete_shards_of_a_huge_batch_reports_them() {
+    let root = temp_dir("huge-merge");
+    let scenario = short_paper(&root, 0.2);
+    let n = 1_000_000_000_000;
+    let dirs: Vec<PathBuf> = (0..2).map(|i| root.join(format!("s{i}"))).collect();
+    for (i, d) in dirs.iter().enumerate() {
+        let mut c = cfg(d, n, 2).shard(Shard::new(i as u64, 2).unwrap());
+        c.stop_after = Some(2);
+        run_batch_file(&scenario, &c).unwrap();
+    }
+    let start = Instant::now();
+    let e = montecarlo::merge(&dirs, &root.join("m"), montecarlo::Progress::Off)
+        .unwrap_err()
+        .to_string();
+    assert!(start.elapsed() < Duration::from_secs(5));
+    assert!(
+        e.contains("lacks 499999999998 samples") && e.contains("and 499999999988 more"),
+        "{e}"
+    );
+    // A shard set missing most of its shards is named briefly too.
+    let mut c = cfg(&root.join("t0"), 1000, 1).shard(Shard::new(0, 1000).unwrap());
+    c.stop_after = None;
+    run_batch_file(&scenario, &c).unwrap();
+    let e = montecarlo::merge(
+        &[root.join("t0")],
+        &root.join("m2"),
+        montecarlo::Progress::Off,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("and 989 more are missing"), "{e}");
+}
+
+/// 2: a folder whose journal was deleted but whose final files remain is
+/// not taken over by another batch (its results would be overwritten).
+#[test]
+fn a_finished_batch_without_its_journal_is_not_taken_over() {
+    let root = temp_dir("no-journal");
+    let scenario = short_paper(&root, 0.2);
+    let dir = root.join("b");
+    run_batch_file(&scenario, &cfg(&dir, 3, 1)).unwrap();
+    std::fs::remove_file(dir.join("journal/samples.jsonl")).unwrap();
+    let before = std::fs::read(dir.join("summary.json")).unwrap();
+    let e = run_batch_file(&scenario, &cfg(&dir, 4, 1)).unwrap_err();
+    assert!(matches!(e, MonteCarloError::BatchMismatch { .. }), "{e}");
+    assert_eq!(std::fs::read(dir.join("summary.json")).unwrap(), before);
+}
+
 /// 2: `--jobs 100000` is refused at once (it spent 15 s starting threads),
 /// before the folder is created.
 #[test]

@@ -142,7 +142,7 @@ mod batch {
         assert!(!r.complete && r.summary.is_none());
         let e = err(vec![shard_dir(0), partial, shard_dir(2)]);
         assert!(
-            e.contains("shard 1/3") && e.contains("lacks samples 4"),
+            e.contains("shard 1/3") && e.contains("lacks 1 sample (4)"),
             "{e}"
         );
         // Not a batch folder; merging into an input.

@@ -9,7 +9,8 @@ use airship_model::{Airship, State, Vec6};
 use controllers::{AnyController, ControlOutput, Controller, RefSample};
 use disturbances::DisturbanceSet;
 
-use crate::output::{OutDir, RUN_FORMAT, RunRecord, Summary, run_dir, trace_csv, write_atomic};
+use crate::outdir::{OutDir, RUN_FORMAT};
+use crate::output::{RunRecord, Summary, run_dir, trace_csv, write_atomic};
 use crate::run::{Observer, RunSummary, simulate_any};
 use crate::scenario::{ControllerEntry, Prepared, Scenario};
 use crate::trace::{Trace, TraceRecorder};
@@ -235,12 +236,14 @@ fn run_all_reporting(
                 }
             });
         }
-        let results = handles
-            .into_iter()
-            .map(|h| h.join().expect("a run thread panicked"))
-            .collect();
+        // Every run joined before any panic is passed on, so the progress
+        // thread is told to stop whatever happened.
+        let joined: Vec<_> = handles.into_iter().map(|h| h.join()).collect();
         finished.store(true, Ordering::Relaxed);
-        results
+        joined
+            .into_iter()
+            .map(|r| r.unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
     })
 }
 

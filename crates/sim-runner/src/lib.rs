@@ -29,6 +29,7 @@ mod compare;
 mod error;
 pub mod figures;
 pub mod lockstep;
+pub mod outdir;
 pub mod output;
 pub mod reference;
 pub mod run;

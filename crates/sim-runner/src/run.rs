@@ -66,7 +66,7 @@ impl IntegratorConfig {
                     Err(ScenarioError::invalid(
                         path.key("control_dt_s"),
                         control_dt_s,
-                        format!("must be a whole multiple of dt_s = {dt_s}"),
+                        format!("must be a whole multiple of dt_s = {dt_s:?}"),
                     ))
                 }
             }
@@ -180,6 +180,9 @@ pub struct SimSettings {
     pub integrator: IntegratorConfig,
     /// Divergence bounds.
     pub bounds: Bounds,
+    /// The most steps an adaptive integrator may try, accepted or rejected,
+    /// before the run ends as diverged (fixed-step runs take `n_steps`).
+    pub max_steps: u64,
 }
 
 impl SimSettings {
@@ -842,7 +845,17 @@ fn dormand_prince<C: Controller, R: Reference, D: Disturbance, O: Observer>(
         Ok(s) => s,
         Err(e) => return diverged(t, e.to_string(), acc, 0, x, &r, t),
     };
+    let mut tries = 0u64;
     while t < t_end {
+        tries += 1;
+        if tries > sim.max_steps {
+            let why = format!(
+                "{} steps tried before t_end: more than the limit of {} (--max-steps)",
+                tries - 1,
+                sim.max_steps
+            );
+            return diverged(t, why, acc, steps, x, &r, t);
+        }
         let on_log = log_dt > 0.0 && t >= log_idx as f64 * log_dt - 1e-9 * log_dt;
         let next_log = if log_dt > 0.0 {
             (log_idx + u64::from(on_log)) as f64 * log_dt
@@ -851,6 +864,11 @@ fn dormand_prince<C: Controller, R: Reference, D: Disturbance, O: Observer>(
         };
         let target = next_log.min(t_end);
         let h_try = h.min(target - t).min(max_dt);
+        if t + h_try <= t {
+            // The step no longer advances time (it is below t's resolution).
+            let why = format!("the step {h_try:?} s no longer advances t = {t:?} s");
+            return diverged(t, why, acc, steps, x, &r, t);
+        }
         let mut ks = [k1; 7];
         let mut failed = None;
         for s in 1..7 {

@@ -123,6 +123,16 @@ fn unique_factors<'de, D: serde::Deserializer<'de>>(
     d.deserialize_map(Unique)
 }
 
+/// Whether `label` may name a controller (and its output folder): 1-64
+/// of `A-Z a-z 0-9 - _`, so never `.`, `..` or a file beside it.
+pub(crate) fn label_ok(label: &str) -> bool {
+    !label.is_empty()
+        && label.len() <= 64
+        && label
+            .chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || "-_".contains(ch))
+}
+
 /// One controller of the comparison.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -484,12 +494,7 @@ impl Scenario {
             let path = root.key("controllers").index(i);
             // No `.`: a label names a folder beside summary.json and the
             // figures, and must never collide with one of them.
-            let label_ok = !c.label.is_empty()
-                && c.label.len() <= 64
-                && c.label
-                    .chars()
-                    .all(|ch| ch.is_ascii_alphanumeric() || "-_".contains(ch));
-            if !label_ok {
+            if !label_ok(&c.label) {
                 return Err(ScenarioError::invalid(
                     path.key("label"),
                     format!("{:?}", c.label),
@@ -635,6 +640,20 @@ impl Scenario {
             }
         }
         s.integrator.validate(&path.key("integrator"), s.dt_s)?;
+        if let IntegratorConfig::DormandPrince { max_dt_s, .. } = s.integrator {
+            // Adaptive steps are at most max_dt_s: at least this many.
+            let fewest = (s.t_end_s / max_dt_s).ceil();
+            if fewest > limits.max_steps as f64 {
+                return Err(ScenarioError::invalid(
+                    path.key("integrator").key("max_dt_s"),
+                    max_dt_s,
+                    format!(
+                        "needs at least {fewest:e} steps over t_end_s = {:?} s; a run is limited to {} steps (raise the limit with --max-steps)",
+                        s.t_end_s, limits.max_steps
+                    ),
+                ));
+            }
+        }
         s.bounds.validate(&path.key("bounds"))?;
         Ok(SimSettings {
             dt_s: s.dt_s,
@@ -642,6 +661,7 @@ impl Scenario {
             log_every,
             integrator: s.integrator,
             bounds: s.bounds,
+            max_steps: limits.max_steps,
         })
     }
 }

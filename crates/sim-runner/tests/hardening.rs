@@ -54,6 +54,17 @@ fn tree(dir: &Path) -> Vec<String> {
     out
 }
 
+/// Every file under `dir` with its bytes.
+fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    tree(dir)
+        .into_iter()
+        .map(|f| {
+            let bytes = std::fs::read(dir.join(&f)).unwrap();
+            (f, bytes)
+        })
+        .collect()
+}
+
 /// A small tmpfs mounted for one test and unmounted when dropped (also on
 /// a panic), or `None` with a printed reason where that cannot be done.
 pub struct Tmpfs {
@@ -259,16 +270,11 @@ fn a_full_disk_leaves_the_folder_as_it_was() {
     let out = fs.dir.join("out");
     let o = airship_sim(&["run", s(&short), "--out", s(&out), "--no-plots"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let before: Vec<(String, Vec<u8>)> = tree(&out)
-        .into_iter()
-        .map(|f| {
-            let bytes = std::fs::read(out.join(&f)).unwrap();
-            (f, bytes)
-        })
-        .collect();
-    // A killed run's staging folder (no process holds its lock).
-    let stale = fs.dir.join(".out.run-4000000");
+    let before = snapshot(&out);
+    // A killed run's staging folder, inside the folder it was claiming.
+    let stale = out.join(".run-4000000");
     std::fs::create_dir_all(stale.join("ntsmc")).unwrap();
+    std::fs::write(stale.join("ntsmc/trace.csv"), "t_s\n").unwrap();
 
     let o = airship_sim(&["run", s(&long), "--out", s(&out), "--no-plots", "--replace"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
@@ -277,19 +283,14 @@ fn a_full_disk_leaves_the_folder_as_it_was() {
         "{}",
         stderr(&o)
     );
-    let after: Vec<(String, Vec<u8>)> = tree(&out)
-        .into_iter()
-        .map(|f| {
-            let bytes = std::fs::read(out.join(&f)).unwrap();
-            (f, bytes)
-        })
-        .collect();
-    assert!(after == before, "the earlier run changed");
+    // The earlier run is intact, and the failed run left nothing (not
+    // even its staging folder; the dead run's is gone too).
+    assert!(snapshot(&out) == before, "the earlier run changed");
     let left: Vec<String> = std::fs::read_dir(&fs.dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(left, ["out"], "staging folders left: {left:?}");
+    assert_eq!(left, ["out"], "{left:?}");
 
     // Space is back: the run lands whole.
     fs.resize("64m");
@@ -356,6 +357,63 @@ fn absurd_horizons_are_refused_with_the_limit() {
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("`sim.dt_s` = 5e-324") && e.len() < 200, "{e}");
+}
+
+/// 3: an adaptive integrator cannot escape the step limit: a `max_dt_s`
+/// that needs more steps than allowed is refused, and a step too small to
+/// advance time ends the run as diverged instead of looping forever.
+#[test]
+fn adaptive_steps_are_bounded_too() {
+    let dir = crate::temp_dir("dp-steps");
+    let dp = |max_dt: &str, min_dt: &str| {
+        format!(
+            "integrator: DormandPrince(rtol: 1e-6, atol: 1e-9, max_dt_s: {max_dt}, min_dt_s: {min_dt})"
+        )
+    };
+    let f = paper_with(
+        &dir,
+        "tiny-max",
+        &[
+            ("t_end_s: 400.0", "t_end_s: 1.0"),
+            ("integrator: Rk4", &dp("1e-18", "1e-19")),
+        ],
+    );
+    let o = airship_sim(&["check", s(&f)]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("`sim.integrator.max_dt_s`") && e.contains("--max-steps"),
+        "{e}"
+    );
+
+    let mut scenario = sim_runner::Scenario::paper();
+    scenario.sim.t_end_s = 0.01;
+    scenario.sim.dt_s = 1e-3;
+    scenario.sim.integrator = sim_runner::IntegratorConfig::DormandPrince {
+        rtol: 1e-12,
+        atol: 1e-15,
+        max_dt_s: 1e-3,
+        min_dt_s: 1e-30,
+    };
+    let limits = sim_runner::Limits {
+        max_steps: 50,
+        max_trace_rows: None,
+    };
+    let p = scenario.prepare_with(&limits).unwrap();
+    let start = Instant::now();
+    let r = sim_runner::run_all(&scenario, &p, false);
+    assert!(start.elapsed() < Duration::from_secs(5));
+    for run in &r {
+        match &run.summary.outcome {
+            sim_runner::Outcome::Diverged { why, .. } => {
+                assert!(
+                    why.contains("steps tried") || why.contains("no longer advances"),
+                    "{why}"
+                )
+            }
+            other => assert!(run.summary.steps <= 50, "{other:?}"),
+        }
+    }
 }
 
 /// 3: a run that lasts has a progress line (here every 0.05 s).
@@ -432,4 +490,107 @@ fn a_float_for_an_integer_names_the_field() {
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("`controllers[0].law.a`"), "{e}");
     assert!(e.contains("whole number"), "{e}");
+}
+
+/// 5: a mount point (a container's volume, a scratch disk) can be the
+/// output folder: the staging folder lives inside it, so nothing is renamed
+/// across file systems, and the folder itself is never replaced.
+#[test]
+fn a_mount_point_can_be_the_output_folder() {
+    let dir = crate::temp_dir("mount-point");
+    let Some(fs) = Tmpfs::mount(
+        &dir.join("vol"),
+        "64m",
+        "hardening::a_mount_point_can_be_the_output_folder",
+    ) else {
+        return;
+    };
+    let short = paper_with(&dir, "short", &[("t_end_s: 400.0", "t_end_s: 1.0")]);
+    let other = paper_with(&dir, "other", &[("t_end_s: 400.0", "t_end_s: 2.0")]);
+    for (f, extra) in [(&short, None), (&short, None), (&other, Some("--replace"))] {
+        let mut args = vec!["run", s(f), "--out", s(&fs.dir), "--no-plots"];
+        args.extend(extra);
+        let o = airship_sim(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let summary = std::fs::read_to_string(fs.dir.join("summary.json")).unwrap();
+    assert!(summary.contains("\"t_end_s\": 2.0"), "the last run's files");
+    assert_eq!(tree(&fs.dir).len(), 4, "{:?}", tree(&fs.dir));
+}
+
+/// 5: one folder, one run at a time; and a swap killed half-way is
+/// finished by the next claim, so the folder never stays a mix of two runs.
+#[test]
+fn claims_are_exclusive_and_a_killed_swap_is_finished() {
+    use sim_runner::outdir::OutDir;
+    let dir = crate::temp_dir("swap");
+    let a = paper_with(&dir, "a", &[("t_end_s: 400.0", "t_end_s: 0.5")]);
+    let b = paper_with(&dir, "b", &[("t_end_s: 400.0", "t_end_s: 1.0")]);
+    let (out, b_alone) = (dir.join("out"), dir.join("b-alone"));
+    for (f, o) in [(&a, &out), (&b, &b_alone)] {
+        let r = airship_sim(&["run", s(f), "--out", s(o), "--no-plots"]);
+        assert!(r.status.success(), "{}", stderr(&r));
+    }
+    let hash_b = sim_runner::Scenario::load(&b).unwrap().hash();
+
+    // A second claim while one is held is refused, and leaves nothing.
+    let held = OutDir::claim(&out, &hash_b, true).unwrap();
+    let e = OutDir::claim(&out, &hash_b, true).unwrap_err().to_string();
+    assert!(e.contains("in use by another airship-sim run"), "{e}");
+    drop(held);
+
+    // Killed in each phase of the swap of b into a's folder.
+    for phase in ["set aside", "moved in"] {
+        let old = out.join(".old-77777777");
+        let staging = out.join(".run-77777777");
+        std::fs::create_dir_all(&old).unwrap();
+        std::fs::create_dir_all(&staging).unwrap();
+        copy_tree(&b_alone, &staging);
+        // a's outputs half moved aside...
+        std::fs::rename(out.join("summary.json"), old.join("summary.json")).unwrap();
+        if phase == "moved in" {
+            // ...then all of them, marked, and b's first files moved in.
+            for n in ["ntsmc", "ts-ntsmc-20", "ts-ntsmc-30"] {
+                std::fs::rename(out.join(n), old.join(n)).unwrap();
+            }
+            std::fs::write(old.join(".complete"), "").unwrap();
+            std::fs::rename(staging.join("ntsmc"), out.join("ntsmc")).unwrap();
+        }
+        let claim = OutDir::claim(&out, &hash_b, false).unwrap();
+        drop(claim);
+        assert!(
+            snapshot(&out) == snapshot(&b_alone),
+            "{phase}: {:?}",
+            tree(&out)
+        );
+        // Back to a's run for the next phase.
+        let r = airship_sim(&["run", s(&a), "--out", s(&out), "--no-plots", "--replace"]);
+        assert!(r.status.success(), "{}", stderr(&r));
+    }
+
+    // Files that appear during a run: nothing is replaced, the run's
+    // outputs are kept and named.
+    let claim = OutDir::claim(&out, &hash_b, true).unwrap();
+    let staging = claim.staging().to_path_buf();
+    copy_tree(&b_alone, &staging);
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let e = claim.commit().unwrap_err().to_string();
+    assert!(e.contains("notes.txt") && e.contains(".run-"), "{e}");
+    assert!(
+        staging.join("summary.json").is_file(),
+        "the run's outputs are kept"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+}
+
+/// Copies the files of `from` into `to`, recursively.
+fn copy_tree(from: &Path, to: &Path) {
+    for f in tree(from) {
+        let dest = to.join(&f);
+        std::fs::create_dir_all(dest.parent().unwrap()).unwrap();
+        std::fs::copy(from.join(&f), dest).unwrap();
+    }
 }

@@ -600,6 +600,7 @@ fn rk4(dt: f64, n: u64) -> SimSettings {
         log_every: 0,
         integrator: IntegratorConfig::Rk4,
         bounds: Bounds::default(),
+        max_steps: u64::MAX,
     }
 }
 
