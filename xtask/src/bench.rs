@@ -88,12 +88,12 @@ pub fn run(scenario_file: &Path, samples: u64, repeats: usize, out: &Path) -> Re
     })?;
     let sample_steps = samples as f64 * steps as f64;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let isa = sim_runner::lockstep_isa();
+    let isa = sim_runner::Isa::detect();
     println!(
         "Monte Carlo, {} samples of {} on {threads} threads ({} lanes, {isa}): {mc_wall:.2} s wall, {:.2} M sample-steps/s ({} computed)",
         samples,
         mc.controllers[0].label,
-        sim_runner::lockstep_lanes(),
+        isa.lanes(),
         sample_steps / mc_wall / 1e6,
         report.computed
     );
@@ -106,7 +106,7 @@ pub fn run(scenario_file: &Path, samples: u64, repeats: usize, out: &Path) -> Re
         "montecarlo": {
             "controller": mc.controllers[0].label, "samples": samples,
             "wall_s": mc_wall, "sample_steps_per_s": sample_steps / mc_wall,
-            "lanes": sim_runner::lockstep_lanes(), "isa": isa,
+            "lanes": isa.lanes(), "isa": isa.name(),
         },
     });
     if let Some(parent) = out.parent() {

@@ -219,6 +219,7 @@ fn run(cli: Cli) -> Result<()> {
                 shard,
                 out,
                 progress: Progress::Auto,
+                isa: sim_runner::Isa::detect(),
                 max_steps,
                 stop_after: None,
             };

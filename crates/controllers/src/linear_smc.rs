@@ -1,9 +1,9 @@
 //! Conventional sliding mode control with a linear surface: the baseline
 //! the paper argues against (asymptotic, not finite-time, convergence).
 
-use airship_model::{Airship, Kinematics, State, Vec6};
+use airship_model::{Airship, Dynamics, Kinematics, Real, State, Vec6};
 use serde::{Deserialize, Serialize};
-use sliding_manifolds::{LinearManifold, sat};
+use sliding_manifolds::{LinearManifold, sat_lanes};
 
 use crate::{ControlError, ControlOutput, Controller, RefSample, tracking_error};
 
@@ -55,6 +55,7 @@ impl LinearSmcParams {
             k: self.k,
             phi: self.phi,
             nominal,
+            nominal_dynamics: *nominal.dynamics(),
         })
     }
 }
@@ -64,33 +65,60 @@ impl LinearSmcParams {
 ///
 /// On the nominal model `s_i s_dot_i = -k_i s_i sat(s_i/phi_i) <= 0`, and on
 /// the surface the error only decays exponentially.
+///
+/// `LinearSmc<F64x<N>>` ([`LinearSmc::lanes`]) flies `N` samples at once,
+/// each lane with the bits `LinearSmc` gives it.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LinearSmc {
+pub struct LinearSmc<T: Real = f64> {
     manifold: LinearManifold,
     k: Vec6,
     phi: Vec6,
     nominal: Airship,
+    nominal_dynamics: Dynamics<T>,
 }
 
-impl Controller for LinearSmc {
-    #[inline]
+impl<T: Real> LinearSmc<T> {
+    /// The law for `T::LANES` samples in lock-step (the same gains and
+    /// nominal model in every lane).
+    pub fn lanes(law: &LinearSmc) -> Self {
+        LinearSmc {
+            manifold: law.manifold,
+            k: law.k,
+            phi: law.phi,
+            nominal: law.nominal,
+            nominal_dynamics: Dynamics::splat(&law.nominal),
+        }
+    }
+
+    /// The nominal airship the law inverts.
+    pub fn nominal(&self) -> &Airship {
+        &self.nominal
+    }
+}
+
+impl<T: Real> Controller<T> for LinearSmc<T> {
+    #[inline(always)]
     fn control(
         &mut self,
-        _t_s: f64,
-        state: &State,
-        kin: &Kinematics,
+        _time_s: f64,
+        state: &State<T>,
+        kin: &Kinematics<T>,
         r: &RefSample,
-    ) -> ControlOutput {
+    ) -> ControlOutput<T> {
         let (e, e_dot) = tracking_error(state, kin, r);
         let s = self.manifold.s(&e, &e_dot);
         let lambda = self.manifold.lambda();
-        let a_des: Vec6 = std::array::from_fn(|i| {
-            r.eta_d_ddot[i] - lambda[i] * e_dot[i] - self.k[i] * sat(s[i], self.phi[i])
+        let a_des: Vec6<T> = std::array::from_fn(|i| {
+            T::splat(r.eta_d_ddot[i])
+                - e_dot[i] * lambda[i]
+                - sat_lanes(s[i], self.phi[i]) * self.k[i]
         });
         ControlOutput {
-            u: self.nominal.earth_inverse_dynamics(state, kin, &a_des),
+            u: self
+                .nominal_dynamics
+                .earth_inverse_dynamics(state, kin, &a_des),
             s,
-            guard_active: false,
+            guard_active: Default::default(),
         }
     }
 }

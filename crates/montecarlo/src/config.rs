@@ -145,6 +145,10 @@ pub struct BatchConfig {
     pub out: PathBuf,
     /// Progress reporting.
     pub progress: Progress,
+    /// The instruction set of lock-step groups (and so their width):
+    /// [`Isa::detect`](sim_runner::Isa::detect) by default. Any choice gives
+    /// the same bytes.
+    pub isa: sim_runner::Isa,
     /// Largest number of integration steps of one run (the scenario is
     /// refused before anything is written if a run would take more).
     pub max_steps: u64,
@@ -165,6 +169,7 @@ impl BatchConfig {
             shard: None,
             out: out.into(),
             progress: Progress::Auto,
+            isa: sim_runner::Isa::detect(),
             max_steps: sim_runner::Limits::DEFAULT_MAX_STEPS,
             stop_after: None,
         }

@@ -19,7 +19,6 @@ use crate::progress::Reporter;
 use crate::report::{Summary, samples_csv, summary};
 use crate::sample::{SampleRecord, run_samples};
 use crate::{BatchConfig, MonteCarloError, Progress, Shard};
-use sim_runner::lockstep_lanes;
 
 /// What [`run_batch`] did.
 #[derive(Clone, Debug)]
@@ -242,14 +241,14 @@ pub fn run_batch(
             .take(usize::try_from(to_run).unwrap_or(usize::MAX))
             // After a failure the walk ends too, not only the work.
             .take_while(|_| !stop.load(Ordering::SeqCst)),
-        lanes: lockstep_lanes(),
+        lanes: cfg.isa.lanes(),
     };
     pool.install(|| {
         groups.par_bridge().for_each(|group| {
             if stop.load(Ordering::SeqCst) {
                 return;
             }
-            match run_samples(scenario, &prepared, cfg.seed, &group) {
+            match run_samples(scenario, &prepared, cfg.seed, &group, cfg.isa) {
                 Ok(recs) => {
                     let mut w = writer.lock().unwrap_or_else(|p| p.into_inner());
                     for rec in &recs {

@@ -1,13 +1,10 @@
 //! One Monte Carlo sample: a perturbed airship flown by every controller.
 
-use airship_model::{Airship, Dynamics, F64x, State, Vec6};
-use controllers::{AnyController, ControlOutput, Controller, Ntsmc, RefSample, TsNtsmc};
-use disturbances::{Disturbance, DisturbanceSet, TimeParts};
+use airship_model::{Airship, State, Vec6};
+use controllers::{ControlOutput, RefSample};
+use disturbances::DisturbanceSet;
 use serde::{Deserialize, Serialize};
-use sim_runner::{
-    Observer, Outcome, Prepared, RunSummary, Scenario, lockstep_lanes, simulate_any,
-    simulate_lockstep,
-};
+use sim_runner::{Isa, Observer, Outcome, Prepared, RunSummary, Sample, Scenario, fly_samples};
 
 use crate::{MonteCarloError, real};
 
@@ -191,56 +188,47 @@ pub fn run_sample(
     seed: u64,
     k: u64,
 ) -> Result<SampleRecord, MonteCarloError> {
-    let mut records = run_samples(scenario, prepared, seed, &[k])?;
+    let mut records = run_samples(scenario, prepared, seed, &[k], Isa::baseline())?;
     Ok(records.remove(0))
 }
 
 /// [`run_sample`] for each of `ks`, in order, with the same results bit for
-/// bit: the TS-NTSMC and the NTSMC fly the samples [`lockstep_lanes`] at a time in
-/// lock-step ([`simulate_lockstep`]); the linear SMC, or an integrator other
-/// than RK4, flies them one by one.
+/// bit: the runner flies them ([`fly_samples`]) in lock-step groups of
+/// `isa.lanes()` where it can, one by one where it cannot.
 pub fn run_samples(
     scenario: &Scenario,
     prepared: &Prepared,
     seed: u64,
     ks: &[u64],
+    isa: Isa,
 ) -> Result<Vec<SampleRecord>, MonteCarloError> {
     let setups = ks
         .iter()
         .map(|&k| setup(scenario, seed, k))
         .collect::<Result<Vec<_>, _>>()?;
+    let samples: Vec<Sample<'_>> = setups
+        .iter()
+        .map(|su| Sample {
+            plant: &su.plant,
+            disturbances: &su.dist,
+            models: &su.models,
+        })
+        .collect();
     let t_end_s = prepared.sim.t_end_s();
     // runs[c][j]: controller c on sample ks[j].
-    let mut runs: Vec<Vec<RunRecord>> = Vec::with_capacity(prepared.controllers.len());
-    for (entry, law) in scenario.controllers.iter().zip(&prepared.controllers) {
-        let mut per_sample: Vec<(RunSummary, EnvelopeObserver)> = Vec::with_capacity(ks.len());
-        for group in setups.chunks(lockstep_lanes()) {
-            match lockstep(prepared, law, group, t_end_s) {
-                Some(done) => per_sample.extend(done),
-                None => per_sample.extend(group.iter().map(|su| {
-                    let mut law = *law;
-                    let mut obs = EnvelopeObserver::new(t_end_s);
-                    let s = simulate_any(
-                        &su.plant,
-                        &mut law,
-                        &prepared.reference,
-                        &su.dist,
-                        prepared.initial,
-                        &prepared.sim,
-                        &prepared.metrics,
-                        &mut obs,
-                    );
-                    (s, obs)
-                })),
-            }
-        }
-        runs.push(
-            per_sample
-                .into_iter()
-                .map(|(s, obs)| record(entry, s, obs))
-                .collect(),
-        );
-    }
+    let runs: Vec<Vec<RunRecord>> = scenario
+        .controllers
+        .iter()
+        .zip(&prepared.controllers)
+        .map(|(entry, law)| {
+            fly_samples(prepared, law, &samples, isa, || {
+                EnvelopeObserver::new(t_end_s)
+            })
+            .into_iter()
+            .map(|(s, obs)| record(entry, s, obs))
+            .collect()
+        })
+        .collect();
     let dispersion = &scenario.dispersion;
     Ok(setups
         .iter()
@@ -260,75 +248,6 @@ pub fn run_samples(
             runs: runs.iter().map(|r| r[j].clone()).collect(),
         })
         .collect())
-}
-
-/// A group of up to [`lockstep_lanes`] samples flown in lock-step, when the law and
-/// the integrator allow it. A short group is padded with copies of its
-/// first sample, whose results are dropped.
-fn lockstep(
-    prepared: &Prepared,
-    law: &AnyController,
-    group: &[SampleSetup],
-    t_end_s: f64,
-) -> Option<Vec<(RunSummary, EnvelopeObserver)>> {
-    if group.len() < 2 {
-        return None;
-    }
-    match (law, lockstep_lanes()) {
-        (AnyController::TsNtsmc(l), 4) => {
-            fly::<4, _>(prepared, &mut TsNtsmc::lanes(l), group, t_end_s)
-        }
-        (AnyController::TsNtsmc(l), _) => {
-            fly::<2, _>(prepared, &mut TsNtsmc::lanes(l), group, t_end_s)
-        }
-        (AnyController::Ntsmc(l), 4) => fly::<4, _>(prepared, &mut Ntsmc::lanes(l), group, t_end_s),
-        (AnyController::Ntsmc(l), _) => fly::<2, _>(prepared, &mut Ntsmc::lanes(l), group, t_end_s),
-        _ => None,
-    }
-}
-
-fn fly<const N: usize, C: Controller<F64x<N>>>(
-    prepared: &Prepared,
-    law: &mut C,
-    group: &[SampleSetup],
-    t_end_s: f64,
-) -> Option<Vec<(RunSummary, EnvelopeObserver)>> {
-    let lane = |l: usize| &group[l.min(group.len() - 1)];
-    // The disturbances' time parts, once for the group when every sample
-    // has the same ones (no per-sample gust seed), else per lane.
-    let shared = group.iter().all(|su| su.models == group[0].models);
-    group[0].dist.time_parts(0.0)?;
-    if !shared && group.iter().any(|su| su.dist.time_parts(0.0).is_none()) {
-        return None;
-    }
-    let parts = |t: f64| -> TimeParts<F64x<N>> {
-        if shared {
-            TimeParts::splat(&group[0].dist.time_parts(t).unwrap_or_default())
-        } else {
-            let p: [TimeParts; N] =
-                std::array::from_fn(|l| lane(l).dist.time_parts(t).unwrap_or_default());
-            TimeParts::from_lanes(&p)
-        }
-    };
-    let mut observers: Vec<EnvelopeObserver> =
-        (0..N).map(|_| EnvelopeObserver::new(t_end_s)).collect();
-    let summaries = simulate_lockstep(
-        &Dynamics::<F64x<N>>::from_lanes(|l| lane(l).plant),
-        law,
-        &prepared.reference,
-        parts,
-        prepared.initial,
-        &prepared.sim,
-        &prepared.metrics,
-        &mut observers,
-    )?;
-    Some(
-        summaries
-            .into_iter()
-            .zip(observers)
-            .take(group.len())
-            .collect(),
-    )
 }
 
 /// The journal record of one run.

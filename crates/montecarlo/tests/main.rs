@@ -273,7 +273,7 @@ mod batch {
         s.sim.t_end_s = 22.0;
         let p = s.prepare().unwrap();
         let ks = [3, 4, 5, 6, 7, 9];
-        let together = montecarlo::run_samples(&s, &p, 11, &ks).unwrap();
+        let together = montecarlo::run_samples(&s, &p, 11, &ks, sim_runner::Isa::detect()).unwrap();
         assert_eq!(together.len(), ks.len());
         for (k, rec) in ks.iter().zip(&together) {
             let alone = montecarlo::run_sample(&s, &p, 11, *k).unwrap();
@@ -295,7 +295,7 @@ mod batch {
         s.sim.t_end_s = 5.0;
         let p = s.prepare().unwrap();
         let ks = [0, 1, 2, 3];
-        let together = montecarlo::run_samples(&s, &p, 2, &ks).unwrap();
+        let together = montecarlo::run_samples(&s, &p, 2, &ks, sim_runner::Isa::detect()).unwrap();
         for (k, rec) in ks.iter().zip(&together) {
             let alone = montecarlo::run_sample(&s, &p, 2, *k).unwrap();
             assert_eq!(format!("{alone:?}"), format!("{rec:?}"), "sample {k}");

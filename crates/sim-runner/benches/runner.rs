@@ -6,8 +6,7 @@ use std::hint::black_box;
 use airship_model::{Dynamics, F64x};
 use controllers::{AnyController, TsNtsmc};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use disturbances::{Disturbance, TimeParts};
-use sim_runner::{Scenario, simulate, simulate_lockstep};
+use sim_runner::{Isa, Same, Scenario, simulate, simulate_lockstep};
 
 /// Lanes of the lock-step bench (what the batch engine uses with AVX2).
 const LANES: usize = 4;
@@ -57,10 +56,11 @@ fn bench_lockstep(c: &mut Criterion) {
             let mut lanes = TsNtsmc::<F64x<LANES>>::lanes(&law);
             let mut obs = [(); LANES];
             simulate_lockstep(
+                Isa::detect(),
                 black_box(&plant),
                 &mut lanes,
                 &p.reference,
-                |t| TimeParts::splat(&p.disturbances.time_parts(t).unwrap_or_default()),
+                &Same(&p.disturbances),
                 black_box(p.initial),
                 &p.sim,
                 &p.metrics,

@@ -9,9 +9,10 @@ use airship_model::{Airship, State, Vec6};
 use controllers::{AnyController, ControlOutput, Controller, RefSample};
 use disturbances::DisturbanceSet;
 
+use crate::engine::simulate_any;
 use crate::outdir::{OutDir, RUN_FORMAT};
 use crate::output::{RunRecord, Summary, run_dir, trace_csv, write_atomic};
-use crate::run::{Observer, RunSummary, simulate_any};
+use crate::run::{Observer, RunSummary};
 use crate::scenario::{ControllerEntry, Prepared, Scenario};
 use crate::trace::{Trace, TraceRecorder};
 use crate::{CODE_VERSION, ScenarioError, figures};

@@ -26,6 +26,7 @@
 //! ```
 
 mod compare;
+pub mod engine;
 mod error;
 pub mod figures;
 pub mod lockstep;
@@ -37,12 +38,12 @@ pub mod scenario;
 pub mod trace;
 
 pub use compare::{Comparison, RunResult, WriteOptions, run_all, run_and_write, run_one};
+pub use engine::{LaneDisturbance, PerLane, Same, fly, simulate, simulate_any};
 pub use error::{FieldPath, ScenarioError, ValueText, shorten};
-pub use lockstep::{ISA_ENV, lockstep_isa, lockstep_lanes, simulate_lockstep};
+pub use lockstep::{ISA_ENV, Isa, Sample, fly_samples, simulate_lockstep};
 pub use reference::{PathReference, ReferenceConfig, Term};
 pub use run::{
-    IntegratorConfig, Metrics, MetricsConfig, Observer, Outcome, RunSummary, SimSettings, simulate,
-    simulate_any,
+    Bounds, IntegratorConfig, Metrics, MetricsConfig, Observer, Outcome, RunSummary, SimSettings,
 };
 pub use scenario::{
     ControllerEntry, Limits, MAX_SCENARIO_BYTES, MIN_DT_S, PlantConfig, Prepared, Scenario,

@@ -2,8 +2,7 @@
 
 use airship_model::{Airship, Dynamics, F64x, State, Vec6};
 use controllers::{AnyController, ControlOutput, Controller, Ntsmc, RefSample, TsNtsmc};
-use disturbances::TimeParts;
-use sim_runner::{Observer, RunSummary, Scenario, simulate, simulate_lockstep};
+use sim_runner::{Isa, Observer, RunSummary, Same, Scenario, simulate, simulate_lockstep};
 
 use crate::root;
 
@@ -102,10 +101,11 @@ where
     let mut recs: Vec<Recorder> = (0..4).map(|_| Recorder::default()).collect();
     let dist = &prepared.disturbances;
     let together = simulate_lockstep(
-        &Dynamics::from_lanes(|l| plants[l]),
+        Isa::detect(),
+        &Dynamics::<F64x<4>>::from_lanes(|l| plants[l]),
         &mut lanes_law,
         &prepared.reference,
-        |t| TimeParts::splat(&disturbances::Disturbance::time_parts(dist, t).unwrap()),
+        &Same(dist),
         prepared.initial,
         &prepared.sim,
         &prepared.metrics,

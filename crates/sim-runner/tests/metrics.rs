@@ -27,7 +27,7 @@ use controllers::{
     AnyController, ControlOutput, Controller, ControllerConfig, Ntsmc, NtsmcParams, RefSample,
     Reference, TsNtsmc, TsNtsmcParams,
 };
-use disturbances::{Disturbance, DisturbanceSet, TimeParts};
+use disturbances::DisturbanceSet;
 use sim_runner::run::Bounds;
 use sim_runner::{
     IntegratorConfig, Metrics, MetricsConfig, Outcome, Prepared, RunSummary, Scenario, SimSettings,
@@ -946,8 +946,10 @@ fn a_run_into_gimbal_lock_diverges_at_the_stage_that_meets_it() {
     assert!(is_pitch_singular(reason), "{reason}");
     assert_eq!(t_s, 499.0 * dt, "the time of the step it diverged in");
     assert_eq!(s.steps, 499);
-    // Stages 1-3 of step 499 ran; stage 4's kinematics failed before the law.
-    assert_eq!(calls.len(), 4 * 499 + 3);
+    // The four stages of step 499 ran (the law sees every stage, as a
+    // lock-step lane does); stage 4's kinematics failed, and the step with it.
+    assert_eq!(calls.len(), 4 * 499 + 4);
+    assert_eq!(calls[4 * 499 + 3].t, 0.5, "stage 4 of step 499");
     // The last acceptable state: the start of step 499.
     assert_eq!(s.final_state, calls[4 * 499].x);
     let t = 499.0 * dt;
@@ -1054,10 +1056,11 @@ where
         .collect();
     let dist = &p.disturbances;
     let together = simulate_lockstep(
-        &Dynamics::from_lanes(|l| plants[l]),
+        sim_runner::Isa::detect(),
+        &Dynamics::<F64x<4>>::from_lanes(|l| plants[l]),
         &mut lanes_law,
         &p.reference,
-        |t| TimeParts::splat(&dist.time_parts(t).expect("time-only disturbance")),
+        &sim_runner::Same(dist),
         p.initial,
         &p.sim,
         &p.metrics,

@@ -84,7 +84,7 @@ pub use error::ManifoldError;
 pub use linear::{LinearManifold, LinearParams};
 pub use ntsm::{NtsmManifold, NtsmParams, NtsmSample};
 pub use power::{FractionalPower, Powers, signed_pow};
-pub use switching::{Switching, norm, sat};
+pub use switching::{Switching, norm, sat, sat_lanes};
 pub use time_specified::{TimeSpecifiedManifold, TsParams};
 pub use zeta::{QuinticZeta, ZetaSample};
 

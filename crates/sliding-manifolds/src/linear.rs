@@ -1,6 +1,7 @@
 //! The conventional linear sliding manifold of a baseline SMC (not in the
 //! paper; its introduction contrasts TSMC with it).
 
+use lanes::Real;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_positive_vec, indexed_names};
@@ -22,10 +23,11 @@ impl LinearManifold {
         Ok(Self { lambda })
     }
 
-    /// The manifold value `s_i = lambda_i e_i + e_dot_i`.
+    /// The manifold value `s_i = lambda_i e_i + e_dot_i` (per lane for a
+    /// lane vector `T`).
     #[inline]
-    pub fn s(&self, e: &Vec6, e_dot: &Vec6) -> Vec6 {
-        std::array::from_fn(|i| self.lambda[i] * e[i] + e_dot[i])
+    pub fn s<T: Real>(&self, e: &[T; 6], e_dot: &[T; 6]) -> [T; 6] {
+        std::array::from_fn(|i| e[i] * self.lambda[i] + e_dot[i])
     }
 
     /// The gains `lambda_i`, 1/s.

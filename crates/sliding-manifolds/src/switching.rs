@@ -140,14 +140,25 @@ impl Switching {
 /// `sign(0) = 0`. NaN propagates.
 #[inline]
 pub fn sat(x: f64, width: f64) -> f64 {
+    sat_lanes(x, width)
+}
+
+/// [`sat`] lane by lane: the same selections, so a lane gives the bits of
+/// `sat` on its value (NaN propagates, as `f64::clamp` lets it).
+#[inline(always)]
+pub fn sat_lanes<T: Real>(x: T, width: f64) -> T {
     debug_assert!(width >= 0.0, "sat width must be >= 0, got {width}");
-    if width > 0.0 {
-        (x / width).clamp(-1.0, 1.0)
-    } else if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
+    let (one, minus_one) = (T::splat(1.0), T::splat(-1.0));
+    let y = if width > 0.0 { x / width } else { x };
+    let hi = if width > 0.0 {
+        y.gt(one)
     } else {
-        x // 0, -0 or NaN
-    }
+        y.gt(T::zero())
+    };
+    let lo = if width > 0.0 {
+        y.lt(minus_one)
+    } else {
+        y.lt(T::zero())
+    };
+    T::select(hi, one, T::select(lo, minus_one, y))
 }

@@ -1,0 +1,834 @@
+//! The run loop: one implementation for one run and for lock-step groups.
+//!
+//! [`fly`] integrates a closed loop (a [`Plant`], a [`Controller`], a
+//! [`Reference`], a [`LaneDisturbance`]) with a number type `T`: `f64` for
+//! one run, [`F64x<N>`](airship_model::F64x) for `N` samples in lock-step,
+//! one per lane. Every stage goes through [`eval`], every state through
+//! [`state_ok`], every step through the same loop; a lane that fails a check
+//! retires with its own outcome while the others fly on, and a single run is
+//! the one-lane case of that. So a sample gives the same bits alone or in
+//! any lane of a group, by construction: there is no second loop to agree
+//! with.
+//!
+//! The adaptive Dormand-Prince integrator ([`dormand_prince`]) takes its
+//! own step sizes per run and so flies one run at a time, with the same
+//! stage evaluation and state check.
+
+use airship_model::{Kinematics, Mask, Plant, Real, State, Vec6};
+use controllers::{AnyController, ControlOutput, Controller, RefSample, Reference};
+use disturbances::{Disturbance, TimeParts};
+
+use crate::run::{
+    Bounds, ControlAcc, IntegratorConfig, MetricsAcc, MetricsConfig, Observer, Outcome, RunSummary,
+    SimSettings,
+};
+
+/// The most lanes a group may have (the widest lane vector of this crate
+/// is 4; room to spare).
+pub const MAX_LANES: usize = 8;
+
+/// The disturbance of a closed loop, lane by lane.
+///
+/// A time-only split ([`TimeParts`]) lets the loop compute the disturbance
+/// once per distinct stage time for every lane; otherwise it is evaluated
+/// at each lane's state.
+pub trait LaneDisturbance<T: Real> {
+    /// The time-only parts of every lane at `t_s`, when every lane has them.
+    fn time_parts(&self, t_s: f64) -> Option<TimeParts<T>>;
+    /// The body wrench of every lane at `t_s` and its state.
+    fn wrench(&self, t_s: f64, x: &State<T>, kin: &Kinematics<T>) -> Vec6<T>;
+}
+
+/// The same disturbance in every lane: one run, or a group of samples
+/// whose disturbances are equal (its time parts are computed once).
+#[derive(Clone, Copy, Debug)]
+pub struct Same<'a, D: ?Sized>(pub &'a D);
+
+/// Lane `l` disturbed by `self.0[l]` (`T::LANES` of them).
+#[derive(Clone, Copy, Debug)]
+pub struct PerLane<'a, D>(pub &'a [&'a D]);
+
+/// `f(l)` for every lane, assembled into lane vectors.
+#[inline(always)]
+fn per_lane<T: Real>(mut f: impl FnMut(usize) -> Vec6) -> Vec6<T> {
+    let mut w = [[0.0; 6]; MAX_LANES];
+    for (l, wl) in w.iter_mut().enumerate().take(T::LANES) {
+        *wl = f(l);
+    }
+    std::array::from_fn(|i| T::from_fn(|l| w[l][i]))
+}
+
+impl<T: Real, D: Disturbance + ?Sized> LaneDisturbance<T> for Same<'_, D> {
+    #[inline(always)]
+    fn time_parts(&self, t_s: f64) -> Option<TimeParts<T>> {
+        self.0.time_parts(t_s).map(|p| TimeParts::splat(&p))
+    }
+
+    #[inline(always)]
+    fn wrench(&self, t_s: f64, x: &State<T>, kin: &Kinematics<T>) -> Vec6<T> {
+        per_lane(|l| self.0.wrench(t_s, &x.lane(l), &kin.lane(l)))
+    }
+}
+
+impl<T: Real, D: Disturbance> LaneDisturbance<T> for PerLane<'_, D> {
+    #[inline(always)]
+    fn time_parts(&self, t_s: f64) -> Option<TimeParts<T>> {
+        let mut parts = [TimeParts::default(); MAX_LANES];
+        for (p, d) in parts.iter_mut().zip(self.0.iter().take(T::LANES)) {
+            *p = d.time_parts(t_s)?;
+        }
+        Some(TimeParts::from_lanes(&parts[..T::LANES]))
+    }
+
+    #[inline(always)]
+    fn wrench(&self, t_s: f64, x: &State<T>, kin: &Kinematics<T>) -> Vec6<T> {
+        per_lane(|l| self.0[l].wrench(t_s, &x.lane(l), &kin.lane(l)))
+    }
+}
+
+/// One evaluation of the closed loop at a stage, every lane.
+#[derive(Clone, Copy)]
+pub(crate) struct Stage<T: Real> {
+    pub(crate) xdot: State<T>,
+    pub(crate) out: ControlOutput<T>,
+    pub(crate) tau: Vec6<T>,
+    /// Per lane, the kinematics were admissible ([`Kinematics::new`] would
+    /// accept them): a lane that is not is diverged, whatever the rest.
+    pub(crate) ok: T::Mask,
+}
+
+/// The stage at `t`, `x`: kinematics once, shared by the law, the
+/// disturbance and the plant. With `held`, the law is not called and its
+/// output and body wrench are applied (zero-order hold). `parts` is the
+/// disturbance's time-only split at `t`, when it has one.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn eval<T, P, C, D>(
+    plant: &P,
+    law: &mut C,
+    dist: &D,
+    t: f64,
+    x: &State<T>,
+    r: &RefSample,
+    held: Option<&Stage<T>>,
+    parts: Option<&TimeParts<T>>,
+) -> Stage<T>
+where
+    T: Real,
+    P: Plant<T> + ?Sized,
+    C: Controller<T> + ?Sized,
+    D: LaneDisturbance<T> + ?Sized,
+{
+    let kin = Kinematics::evaluate(&x.eta);
+    let ok = kin.admissible(&x.eta);
+    let (out, tau) = match held {
+        Some(h) => (h.out, h.tau),
+        None => {
+            let out = law.control(t, x, &kin, r);
+            (out, kin.tau_from_u(&out.u))
+        }
+    };
+    let d = match parts {
+        Some(p) => p.apply(&kin),
+        None => dist.wrench(t, x, &kin),
+    };
+    let total: Vec6<T> = std::array::from_fn(|i| tau[i] + d[i]);
+    Stage {
+        xdot: plant.derivative(x, &kin, &total),
+        out,
+        tau,
+        ok,
+    }
+}
+
+/// `||e_pos||`, summed x, y, z.
+#[inline(always)]
+fn position_error<T: Real>(x: &State<T>, r: &RefSample) -> T {
+    let mut e2 = T::zero();
+    for i in 0..3 {
+        let d = x.eta[i] - r.eta_d[i];
+        e2 += d * d;
+    }
+    e2.sqrt()
+}
+
+/// The state checks of a run, per lane, in the order a failure is
+/// explained: every component finite; pitch strictly within ±90° (a step's
+/// end past it stepped over the singularity); the position error, body
+/// speeds and body rates within `b`.
+#[inline(always)]
+fn state_tests<T: Real>(x: &State<T>, r: &RefSample, b: &Bounds) -> [T::Mask; 5] {
+    let mut sum = T::zero();
+    for v in x.eta.iter().chain(&x.nu) {
+        sum += *v;
+    }
+    let pitch = x.eta[4].abs().lt(T::splat(std::f64::consts::FRAC_PI_2));
+    let position = position_error(x, r).le(T::splat(b.max_position_error_m));
+    let (mut speed, mut rate) = (T::Mask::default(), T::Mask::default());
+    speed = !speed;
+    rate = !rate;
+    for i in 0..3 {
+        speed = speed & x.nu[i].abs().le(T::splat(b.max_speed_m_s));
+        rate = rate & x.nu[3 + i].abs().le(T::splat(b.max_rate_rad_s));
+    }
+    [sum.is_finite(), pitch, position, speed, rate]
+}
+
+/// Per lane, whether `x` is an acceptable state: the one check of every
+/// run and every lane ([`explain`] says why a lane fails it).
+#[inline(always)]
+pub(crate) fn state_ok<T: Real>(x: &State<T>, r: &RefSample, b: &Bounds) -> T::Mask {
+    let [finite, pitch, position, speed, rate] = state_tests(x, r, b);
+    finite & pitch & position & speed & rate
+}
+
+/// Why `x` fails [`state_ok`], in words (`None` if it passes): the first
+/// failing test, from the same functions, with the values that failed it.
+pub(crate) fn explain(x: &State, r: &RefSample, b: &Bounds) -> Option<String> {
+    let [finite, pitch, position, speed, rate] = state_tests(x, r, b);
+    if !finite {
+        let (name, v) = x.first_non_finite().unwrap_or(("state", f64::NAN));
+        return Some(format!("state component `{name}` is not finite ({v})"));
+    }
+    if !pitch {
+        return Some(format!(
+            "pitch {:.6} rad passed ±90° between two steps: gimbal lock, the Euler-angle kinematics are singular there",
+            x.eta[4]
+        ));
+    }
+    if !position {
+        return Some(format!(
+            "position error {:.4e} m exceeds bounds.max_position_error_m",
+            position_error(x, r)
+        ));
+    }
+    for i in 0..3 {
+        if !speed && x.nu[i].abs() > b.max_speed_m_s {
+            return Some(format!(
+                "body speed {} = {:.4e} m/s exceeds bounds.max_speed_m_s",
+                State::NAMES[6 + i],
+                x.nu[i]
+            ));
+        }
+        if !rate && x.nu[3 + i].abs() > b.max_rate_rad_s {
+            return Some(format!(
+                "body rate {} = {:.4e} rad/s exceeds bounds.max_rate_rad_s",
+                State::NAMES[9 + i],
+                x.nu[3 + i]
+            ));
+        }
+    }
+    None
+}
+
+/// Why the kinematics refuse lane `l` of `x` (their error message).
+fn kinematics_error<T: Real>(x: &State<T>, l: usize) -> String {
+    match Kinematics::new(&x.lane(l).eta) {
+        Err(e) => e.to_string(),
+        Ok(_) => "the kinematics were refused".into(),
+    }
+}
+
+#[inline(always)]
+fn rk4_combine<T: Real>(
+    x: &State<T>,
+    h: f64,
+    k1: &State<T>,
+    k2: &State<T>,
+    k3: &State<T>,
+    k4: &State<T>,
+) -> State<T> {
+    let mut out = *x;
+    let w = h / 6.0;
+    for i in 0..6 {
+        out.eta[i] += (k1.eta[i] + (k2.eta[i] + k3.eta[i]) * 2.0 + k4.eta[i]) * w;
+        out.nu[i] += (k1.nu[i] + (k2.nu[i] + k3.nu[i]) * 2.0 + k4.nu[i]) * w;
+    }
+    out
+}
+
+/// `e = eta - eta_d`.
+#[inline(always)]
+pub(crate) fn error(x: &State, r: &RefSample) -> Vec6 {
+    std::array::from_fn(|i| x.eta[i] - r.eta_d[i])
+}
+
+/// The summary of a run that diverged at `t` (when the bad state or value
+/// was met) after `steps` accepted steps: `x` is its last acceptable state,
+/// at `t_last` (`steps * dt` for a fixed step), `r` the reference there.
+/// Every metric covers the accepted steps, `[0, t_last]`, and the final
+/// position error is that of `x`.
+pub(crate) fn diverged(
+    t: f64,
+    why: String,
+    mut acc: MetricsAcc,
+    steps: u64,
+    x: State,
+    r: &RefSample,
+    t_last: f64,
+) -> RunSummary {
+    acc.m.final_position_error_m = position_error(&x, r);
+    RunSummary {
+        outcome: Outcome::Diverged { t_s: t, why },
+        metrics: acc.finish_diverged(t_last),
+        steps,
+        final_state: x,
+    }
+}
+
+/// Lane `l` of a law's output.
+#[inline(always)]
+fn lane_output<T: Real>(out: &ControlOutput<T>, l: usize) -> ControlOutput {
+    ControlOutput {
+        u: out.u.map(|v| v.lane(l)),
+        s: out.s.map(|v| v.lane(l)),
+        guard_active: out.guard_active.lane(l),
+    }
+}
+
+/// The lanes of a run: each flying with its metrics, or done with its
+/// summary.
+struct Lanes {
+    accs: Vec<Option<MetricsAcc>>,
+    done: Vec<Option<RunSummary>>,
+    live: usize,
+    /// Lanes retired during the current step, to park at `x0`.
+    retired: Vec<usize>,
+}
+
+impl Lanes {
+    fn new(n: usize, cfg: &MetricsConfig) -> Self {
+        Lanes {
+            accs: (0..n).map(|_| Some(MetricsAcc::new(cfg, 0.0))).collect(),
+            done: vec![None; n],
+            live: n,
+            retired: Vec::with_capacity(n),
+        }
+    }
+
+    #[inline(always)]
+    fn is_live(&self, l: usize) -> bool {
+        self.done[l].is_none()
+    }
+
+    /// Ends lane `l` with the summary `f` makes of its metrics, the control
+    /// integrals of `ctl` up to now.
+    fn retire<T: Real>(
+        &mut self,
+        l: usize,
+        ctl: &ControlAcc<T>,
+        f: impl FnOnce(MetricsAcc) -> RunSummary,
+    ) {
+        let mut acc = self.accs[l].take().expect("a live lane has its metrics");
+        acc.ctl = ctl.lane(l);
+        self.done[l] = Some(f(acc));
+        self.live -= 1;
+        self.retired.push(l);
+    }
+}
+
+/// Flies the closed loop from `x0` over the horizon of `sim` with RK4 at
+/// `dt_s` (the law at every stage, or held for `control_dt_s` with
+/// [`IntegratorConfig::ZohRk4`]): one run for `T = f64`, `T::LANES`
+/// samples in lock-step otherwise, lane `l` on lane `l` of `plant` and
+/// `dist`, seen by `observers[l]`. The law is reset first. Returns one
+/// summary per lane; `None` for [`IntegratorConfig::DormandPrince`], whose
+/// step sizes are a run's own (see [`simulate`](crate::simulate)).
+///
+/// A lane whose kinematics fail, whose law returns a non-finite `u`, or
+/// whose state fails [`state_ok`] retires with its outcome and the metrics
+/// of its accepted steps; the others fly on. A retired lane is parked at
+/// `x0` so that NaN arithmetic cannot slow the others down.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn fly<T, P, C, R, D, O>(
+    plant: &P,
+    law: &mut C,
+    reference: &R,
+    dist: &D,
+    x0: State,
+    sim: &SimSettings,
+    metrics: &MetricsConfig,
+    observers: &mut [O],
+) -> Option<Vec<RunSummary>>
+where
+    T: Real,
+    P: Plant<T> + ?Sized,
+    C: Controller<T> + ?Sized,
+    R: Reference + ?Sized,
+    D: LaneDisturbance<T> + ?Sized,
+    O: Observer,
+{
+    let hold_every = match sim.integrator {
+        IntegratorConfig::Rk4 => 1,
+        IntegratorConfig::ZohRk4 { control_dt_s } => {
+            (control_dt_s / sim.dt_s).round().max(1.0) as u64
+        }
+        IntegratorConfig::DormandPrince { .. } => return None,
+    };
+    let n = T::LANES;
+    assert!(n <= MAX_LANES, "at most {MAX_LANES} lanes");
+    assert_eq!(observers.len(), n, "one observer per lane");
+    law.reset();
+    let dt = sim.dt_s;
+    let mut r = reference.sample(0.0);
+    if let Some(why) = explain(&x0, &r, &sim.bounds) {
+        let acc = || MetricsAcc::new(metrics, 0.0);
+        return Some(
+            (0..n)
+                .map(|_| diverged(0.0, why.clone(), acc(), 0, x0, &r, 0.0))
+                .collect(),
+        );
+    }
+    let continuous = hold_every == 1;
+    let mut lanes = Lanes::new(n, metrics);
+    let mut ctl = ControlAcc::<T>::new();
+    let mut x = State::<T>::splat(&x0);
+    let mut d_now = dist.time_parts(0.0);
+    let mut held: Option<Stage<T>> = None;
+    for k in 0..sim.n_steps {
+        let t = k as f64 * dt;
+        let t_mid = (k as f64 + 0.5) * dt;
+        let t_next = (k + 1) as f64 * dt;
+        let d_mid = dist.time_parts(t_mid);
+        let d_next = dist.time_parts(t_next);
+        let fresh = continuous || k % hold_every == 0;
+        let hold1 = if fresh { None } else { held.as_ref() };
+        let s1 = eval(plant, law, dist, t, &x, &r, hold1, d_now.as_ref());
+        // Stage 1: a lane fails on its kinematics or a non-finite u.
+        let mut u_sum = T::zero();
+        for u in &s1.out.u {
+            u_sum += *u;
+        }
+        let bad = !s1.ok | !u_sum.is_finite();
+        if bad.any() {
+            for l in (0..n).filter(|&l| bad.lane(l)) {
+                if !lanes.is_live(l) {
+                    continue;
+                }
+                let why = if s1.ok.lane(l) {
+                    "the control law returned a non-finite u".to_string()
+                } else {
+                    kinematics_error(&x, l)
+                };
+                lanes.retire(l, &ctl, |acc| diverged(t, why, acc, k, x.lane(l), &r, t));
+            }
+            if lanes.live == 0 {
+                break;
+            }
+        }
+        let log = sim.log_every > 0 && k % sim.log_every == 0;
+        for (l, obs) in observers.iter_mut().enumerate() {
+            if lanes.is_live(l) {
+                let tau: Vec6 = s1.tau.map(|v| v.lane(l));
+                obs.sample(t, &x.lane(l), &r, &lane_output(&s1.out, l), &tau, log);
+            }
+        }
+        let mut guard = s1.out.guard_active;
+        if !continuous && fresh {
+            held = Some(s1);
+        }
+        let hold = if continuous { None } else { held.as_ref() };
+        let rm = reference.sample(t_mid);
+        let r_next = reference.sample(t_next);
+        let x2 = x.add_scaled(0.5 * dt, &s1.xdot);
+        let s2 = eval(plant, law, dist, t_mid, &x2, &rm, hold, d_mid.as_ref());
+        let x3 = x.add_scaled(0.5 * dt, &s2.xdot);
+        let s3 = eval(plant, law, dist, t_mid, &x3, &rm, hold, d_mid.as_ref());
+        let x4 = x.add_scaled(dt, &s3.xdot);
+        let s4 = eval(
+            plant,
+            law,
+            dist,
+            t_next,
+            &x4,
+            &r_next,
+            hold,
+            d_next.as_ref(),
+        );
+        let stages_ok = s2.ok & s3.ok & s4.ok;
+        if !stages_ok.all() {
+            for l in (0..n).filter(|&l| !stages_ok.lane(l)) {
+                if !lanes.is_live(l) {
+                    continue;
+                }
+                // The first failing stage explains it.
+                let why = [(&s2, &x2), (&s3, &x3), (&s4, &x4)]
+                    .iter()
+                    .find(|(s, _)| !s.ok.lane(l))
+                    .map(|(_, xs)| kinematics_error(xs, l))
+                    .unwrap_or_default();
+                lanes.retire(l, &ctl, |acc| diverged(t, why, acc, k, x.lane(l), &r, t));
+            }
+        }
+        let x_next = rk4_combine(&x, dt, &s1.xdot, &s2.xdot, &s3.xdot, &s4.xdot);
+        // A non-finite stage makes x_next non-finite: checked before the
+        // step enters any metric. The divergence is met at t_next; the
+        // lane's last acceptable state is x, at t.
+        let fine = state_ok(&x_next, &r_next, &sim.bounds);
+        if !fine.all() {
+            for l in (0..n).filter(|&l| !fine.lane(l)) {
+                if !lanes.is_live(l) {
+                    continue;
+                }
+                let why = explain(&x_next.lane(l), &r_next, &sim.bounds).unwrap_or_default();
+                lanes.retire(l, &ctl, |acc| {
+                    diverged(t_next, why, acc, k, x.lane(l), &r, t)
+                });
+            }
+        }
+        if lanes.live == 0 {
+            break;
+        }
+        // The step is accepted for every live lane: its error at the step
+        // start (weight dt) and its control integrals (the RK4 weights of
+        // the stages; lanes retired before now took theirs already).
+        for l in 0..n {
+            if let Some(acc) = lanes.accs[l].as_mut() {
+                acc.error(t, &error(&x.lane(l), &r), dt);
+            }
+        }
+        let w = dt / 6.0;
+        for (st, wi) in [(&s1, w), (&s2, 2.0 * w), (&s3, 2.0 * w), (&s4, w)] {
+            ctl.control(&st.out.u, &st.tau, wi);
+        }
+        if continuous {
+            guard = guard | s2.out.guard_active | s3.out.guard_active | s4.out.guard_active;
+        }
+        for l in 0..n {
+            if let Some(acc) = lanes.accs[l].as_mut() {
+                acc.m.guard_activations += u64::from(guard.lane(l));
+            }
+        }
+        x = x_next;
+        r = r_next;
+        d_now = d_next;
+        for l in lanes.retired.drain(..) {
+            x.set_lane(l, &x0);
+        }
+    }
+    if lanes.live > 0 {
+        let t_end = sim.t_end_s();
+        // The final sample: the law at the final state, as the next step
+        // would have evaluated it (a new sample, or the held output).
+        let fresh = continuous || sim.n_steps.is_multiple_of(hold_every);
+        let hold = if fresh { None } else { held.as_ref() };
+        let last = eval(plant, law, dist, t_end, &x, &r, hold, d_now.as_ref());
+        for l in 0..n {
+            let Some(mut acc) = lanes.accs[l].take() else {
+                continue;
+            };
+            let xl = x.lane(l);
+            // The final state counts for convergence (no integral weight).
+            acc.error(t_end, &error(&xl, &r), 0.0);
+            if last.ok.lane(l) {
+                let tau: Vec6 = last.tau.map(|v| v.lane(l));
+                let out = lane_output(&last.out, l);
+                observers[l].sample(t_end, &xl, &r, &out, &tau, sim.log_every > 0);
+            }
+            acc.ctl = ctl.lane(l);
+            lanes.done[l] = Some(RunSummary {
+                outcome: Outcome::Completed,
+                metrics: acc.finish(t_end),
+                steps: sim.n_steps,
+                final_state: xl,
+            });
+        }
+    }
+    Some(
+        lanes
+            .done
+            .into_iter()
+            .map(|s| s.expect("every lane ended"))
+            .collect(),
+    )
+}
+
+/// Dormand-Prince 5(4) with FSAL, elementary step-size control, and steps
+/// clipped to land on log times and the horizon: one run, its own steps,
+/// with [`eval`] at every stage and [`state_ok`] at every step's end.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn dormand_prince<P, C, R, D, O>(
+    plant: &P,
+    law: &mut C,
+    reference: &R,
+    dist: &D,
+    x0: State,
+    sim: &SimSettings,
+    mcfg: &MetricsConfig,
+    observer: &mut O,
+    [rtol, atol, max_dt, min_dt]: [f64; 4],
+) -> RunSummary
+where
+    P: Plant + ?Sized,
+    C: Controller + ?Sized,
+    R: Reference + ?Sized,
+    D: LaneDisturbance<f64> + ?Sized,
+    O: Observer,
+{
+    const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+    const A: [[f64; 6]; 7] = [
+        [0.0; 6],
+        [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+        [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+        [
+            19372.0 / 6561.0,
+            -25360.0 / 2187.0,
+            64448.0 / 6561.0,
+            -212.0 / 729.0,
+            0.0,
+            0.0,
+        ],
+        [
+            9017.0 / 3168.0,
+            -355.0 / 33.0,
+            46732.0 / 5247.0,
+            49.0 / 176.0,
+            -5103.0 / 18656.0,
+            0.0,
+        ],
+        [
+            35.0 / 384.0,
+            0.0,
+            500.0 / 1113.0,
+            125.0 / 192.0,
+            -2187.0 / 6784.0,
+            11.0 / 84.0,
+        ],
+    ];
+    // 5th-order weights are A[6]; the error is (b5 - b4) · k.
+    const E: [f64; 7] = [
+        71.0 / 57600.0,
+        0.0,
+        -71.0 / 16695.0,
+        71.0 / 1920.0,
+        -17253.0 / 339200.0,
+        22.0 / 525.0,
+        -1.0 / 40.0,
+    ];
+    law.reset();
+    let t_end = sim.t_end_s();
+    let log_dt = sim.log_every as f64 * sim.dt_s;
+    let mut acc = MetricsAcc::new(mcfg, 0.0);
+    let mut x = x0;
+    let mut t = 0.0;
+    let mut h = sim.dt_s.min(max_dt);
+    let mut steps = 0u64;
+    // Index of the next log time to emit (log times are `i * log_dt`).
+    let mut log_idx = 0u64;
+    let mut r = reference.sample(0.0);
+    if let Some(why) = explain(&x, &r, &sim.bounds) {
+        return diverged(0.0, why, acc, 0, x, &r, 0.0);
+    }
+    // First-same-as-last: k1 of a step is the last stage of the previous one.
+    let mut k1 = eval(plant, law, dist, t, &x, &r, None, None);
+    if !k1.ok {
+        return diverged(t, kinematics_error(&x, 0), acc, 0, x, &r, t);
+    }
+    let mut tries = 0u64;
+    while t < t_end {
+        tries += 1;
+        if tries > sim.max_steps {
+            let why = format!(
+                "{} steps tried before t_end: more than the limit of {} (--max-steps)",
+                tries - 1,
+                sim.max_steps
+            );
+            return diverged(t, why, acc, steps, x, &r, t);
+        }
+        let on_log = log_dt > 0.0 && t >= log_idx as f64 * log_dt - 1e-9 * log_dt;
+        let next_log = if log_dt > 0.0 {
+            (log_idx + u64::from(on_log)) as f64 * log_dt
+        } else {
+            f64::INFINITY
+        };
+        let target = next_log.min(t_end);
+        let h_try = h.min(target - t).min(max_dt);
+        if t + h_try <= t {
+            // The step no longer advances time (it is below t's resolution).
+            let why = format!("the step {h_try:?} s no longer advances t = {t:?} s");
+            return diverged(t, why, acc, steps, x, &r, t);
+        }
+        let mut ks = [k1; 7];
+        let mut failed = None;
+        for s in 1..7 {
+            let mut xs = x;
+            for j in 0..s {
+                if A[s][j] != 0.0 {
+                    xs = xs.add_scaled(h_try * A[s][j], &ks[j].xdot);
+                }
+            }
+            let ts = t + C[s] * h_try;
+            let st = eval(plant, law, dist, ts, &xs, &reference.sample(ts), None, None);
+            if !st.ok {
+                failed = Some(kinematics_error(&xs, 0));
+                break;
+            }
+            ks[s] = st;
+        }
+        // Stage 7 was evaluated at the 5th-order solution.
+        let mut x5 = x;
+        for j in 0..6 {
+            if A[6][j] != 0.0 {
+                x5 = x5.add_scaled(h_try * A[6][j], &ks[j].xdot);
+            }
+        }
+        let mut err: f64 = 0.0;
+        if failed.is_some() {
+            err = f64::INFINITY;
+        } else {
+            let comp = |st: &State, i: usize| if i < 6 { st.eta[i] } else { st.nu[i - 6] };
+            for i in 0..12 {
+                let e = h_try * (0..7).map(|j| E[j] * comp(&ks[j].xdot, i)).sum::<f64>();
+                let sc = atol + rtol * comp(&x, i).abs().max(comp(&x5, i).abs());
+                err = err.max((e / sc).abs());
+            }
+            if err.is_nan() {
+                err = f64::INFINITY;
+            }
+        }
+        if err <= 1.0 {
+            observer.sample(t, &x, &r, &k1.out, &k1.tau, on_log);
+            let t_new = if target - (t + h_try) <= 1e-12 * target.max(1.0) {
+                target
+            } else {
+                t + h_try
+            };
+            let r_new = reference.sample(t_new);
+            // Checked before the step enters any metric, as in RK4.
+            if let Some(why) = explain(&x5, &r_new, &sim.bounds) {
+                return diverged(t_new, why, acc, steps, x, &r, t);
+            }
+            acc.error(t, &error(&x, &r), h_try);
+            acc.ctl.control(&k1.out.u, &k1.tau, h_try);
+            acc.m.guard_activations += u64::from(ks.iter().any(|st| st.out.guard_active));
+            log_idx += u64::from(on_log);
+            x = x5;
+            t = t_new;
+            r = r_new;
+            k1 = ks[6];
+            steps += 1;
+            h = h_try * (0.9 * err.max(1e-10).powf(-0.2)).clamp(0.2, 5.0);
+        } else {
+            h = h_try * (0.9 * err.powf(-0.25)).clamp(0.1, 0.5);
+            if !h.is_finite() || h < min_dt {
+                let why = failed
+                    .unwrap_or_else(|| format!("step size fell below min_dt_s = {min_dt:?} s"));
+                return diverged(t, why, acc, steps, x, &r, t);
+            }
+        }
+    }
+    acc.error(t_end, &error(&x, &r), 0.0);
+    // First-same-as-last: `k1` is the law at the final state already.
+    observer.sample(t_end, &x, &r, &k1.out, &k1.tau, log_dt > 0.0);
+    RunSummary {
+        outcome: Outcome::Completed,
+        metrics: acc.finish(t_end),
+        steps,
+        final_state: x,
+    }
+}
+
+/// Runs one closed loop from `x0` over the horizon of `sim`: the plant may
+/// be any [`Plant`] (the [`Airship`](airship_model::Airship) of a scenario, a
+/// user's own vehicle model), the law any [`Controller`].
+///
+/// Generic over every part, so the hot path is monomorphised. The law is
+/// reset first. Returns the outcome and the metrics; `observer` sees every
+/// step, and the final state of a completed run.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate<P, C, R, D, O>(
+    plant: &P,
+    law: &mut C,
+    reference: &R,
+    disturbance: &D,
+    x0: State,
+    sim: &SimSettings,
+    metrics: &MetricsConfig,
+    observer: &mut O,
+) -> RunSummary
+where
+    P: Plant + ?Sized,
+    C: Controller + ?Sized,
+    R: Reference + ?Sized,
+    D: Disturbance + ?Sized,
+    O: Observer,
+{
+    let dist = Same(disturbance);
+    match sim.integrator {
+        IntegratorConfig::DormandPrince {
+            rtol,
+            atol,
+            max_dt_s,
+            min_dt_s,
+        } => dormand_prince(
+            plant,
+            law,
+            reference,
+            &dist,
+            x0,
+            sim,
+            metrics,
+            observer,
+            [rtol, atol, max_dt_s, min_dt_s],
+        ),
+        _ => {
+            let runs = fly::<f64, _, _, _, _, _>(
+                plant,
+                law,
+                reference,
+                &dist,
+                x0,
+                sim,
+                metrics,
+                std::slice::from_mut(observer),
+            );
+            runs.and_then(|mut v| v.pop())
+                .expect("a fixed-step run gives one summary")
+        }
+    }
+}
+
+/// [`simulate`] with a law a scenario built, dispatched once here rather
+/// than at every stage: each arm instantiates the loop with the concrete
+/// law, which the compiler then inlines into it.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_any<P, R, D, O>(
+    plant: &P,
+    law: &mut AnyController,
+    reference: &R,
+    disturbance: &D,
+    x0: State,
+    sim: &SimSettings,
+    metrics: &MetricsConfig,
+    observer: &mut O,
+) -> RunSummary
+where
+    P: Plant + ?Sized,
+    R: Reference + ?Sized,
+    D: Disturbance + ?Sized,
+    O: Observer,
+{
+    match law {
+        AnyController::Ntsmc(l) => {
+            simulate(plant, l, reference, disturbance, x0, sim, metrics, observer)
+        }
+        AnyController::TsNtsmc(l) => {
+            simulate(plant, l, reference, disturbance, x0, sim, metrics, observer)
+        }
+        AnyController::LinearSmc(l) => {
+            simulate(plant, l, reference, disturbance, x0, sim, metrics, observer)
+        }
+        other => simulate(
+            plant,
+            other,
+            reference,
+            disturbance,
+            x0,
+            sim,
+            metrics,
+            observer,
+        ),
+    }
+}
