@@ -248,7 +248,7 @@ fn montecarlo(scenario_file: &Path, cfg: &BatchConfig) -> Result<()> {
     // The engine's messages name the file, shard or sample; print them alone.
     let r = montecarlo::run_batch_file(scenario_file, cfg)?;
     let summary = r.summary.context("the batch is incomplete")?;
-    print!("{}", montecarlo::table(&summary));
+    print!("{}", montecarlo::batch_table(&summary));
     println!(
         "{} samples ({} computed, {} from the journal) in {:.1} s wall: {:.2} samples/s computed; peak RSS {}",
         r.samples_in_shard,
@@ -267,7 +267,7 @@ fn montecarlo(scenario_file: &Path, cfg: &BatchConfig) -> Result<()> {
 
 fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
     let m = montecarlo::merge(dirs, out, Progress::Auto)?;
-    print!("{}", montecarlo::table(&m.summary));
+    print!("{}", montecarlo::batch_table(&m.summary));
     println!("{} files in {}", m.files.len(), m.dir.display());
     Ok(())
 }
@@ -281,7 +281,7 @@ fn paper(scenario_file: &Path, out: &Path, replace: bool) -> Result<()> {
         progress: Some(std::time::Duration::from_secs(10)),
     };
     let c = run_and_write(&scenario, scenario_file, &prepared, out, &opts)?;
-    print!("{}", output::table(&c.summary.runs));
+    print!("{}", output::comparison_table(&c.summary.runs));
     println!(
         "{} runs of {} s in {:.3} s wall; figures and traces in {}",
         c.summary.runs.len(),

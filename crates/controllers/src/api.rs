@@ -55,11 +55,12 @@ pub struct ControlOutput<T: Real = f64> {
 /// runs `N` samples in lock-step, one per lane, sharing the reference (time
 /// is the same in every lane) and every instruction.
 pub trait Controller<T: Real = f64> {
-    /// The control at time `t_s` for `state`, with `kin` evaluated at
+    /// The control at time `time_s` (s since the start of the run) for
+    /// `state`, with `kin` evaluated at
     /// `state.eta`, tracking `reference`.
     fn control(
         &mut self,
-        t_s: f64,
+        time_s: f64,
         state: &State<T>,
         kin: &Kinematics<T>,
         reference: &RefSample,

@@ -66,15 +66,15 @@ impl Controller for AnyController {
     #[inline]
     fn control(
         &mut self,
-        t_s: f64,
+        time_s: f64,
         state: &State,
         kin: &Kinematics,
         r: &RefSample,
     ) -> ControlOutput {
         match self {
-            AnyController::Ntsmc(c) => c.control(t_s, state, kin, r),
-            AnyController::TsNtsmc(c) => c.control(t_s, state, kin, r),
-            AnyController::LinearSmc(c) => c.control(t_s, state, kin, r),
+            AnyController::Ntsmc(c) => c.control(time_s, state, kin, r),
+            AnyController::TsNtsmc(c) => c.control(time_s, state, kin, r),
+            AnyController::LinearSmc(c) => c.control(time_s, state, kin, r),
         }
     }
 

@@ -133,7 +133,7 @@ impl<T: Real> Controller<T> for Ntsmc<T> {
     #[inline(always)]
     fn control(
         &mut self,
-        _t_s: f64,
+        _time_s: f64,
         state: &State<T>,
         kin: &Kinematics<T>,
         r: &RefSample,

@@ -144,10 +144,11 @@ impl<T: Real> TsNtsmc<T> {
         self.start.as_ref().map(|(_, z)| z)
     }
 
-    /// `zeta` and its derivatives at `t_s`, zero before the first call.
-    pub fn zeta_at(&self, t_s: f64) -> ZetaSample<T> {
+    /// `zeta` and its derivatives at time `time_s`, zero before the first
+    /// call.
+    pub fn zeta_at(&self, time_s: f64) -> ZetaSample<T> {
         match &self.start {
-            Some((t0, z)) => z.eval(t_s - t0),
+            Some((t0, z)) => z.eval(time_s - t0),
             None => ZetaSample::zero(),
         }
     }
@@ -156,14 +157,14 @@ impl<T: Real> TsNtsmc<T> {
     /// starts from the bits a single run starts from.
     fn initialise(
         &mut self,
-        t_s: f64,
+        time_s: f64,
         state: &State<T>,
         kin: &Kinematics<T>,
         r: &RefSample,
     ) -> QuinticZeta<T> {
         let zeta = QuinticZeta::from_lanes(|l| self.initial_zeta(&state.lane(l), &kin.lane(l), r))
             .expect("every lane has the law's t_s");
-        self.start = Some((t_s, zeta));
+        self.start = Some((time_s, zeta));
         zeta
     }
 
@@ -193,7 +194,7 @@ impl<T: Real> Controller<T> for TsNtsmc<T> {
     #[inline(always)]
     fn control(
         &mut self,
-        t_s: f64,
+        time_s: f64,
         state: &State<T>,
         kin: &Kinematics<T>,
         r: &RefSample,
@@ -201,8 +202,8 @@ impl<T: Real> Controller<T> for TsNtsmc<T> {
         // By reference: the frozen quintic is 720 bytes, and copying it per
         // call was a measurable memcpy.
         let z = match &self.start {
-            Some((t0, zeta)) => zeta.eval(t_s - t0),
-            None => self.initialise(t_s, state, kin, r).eval(0.0),
+            Some((t0, zeta)) => zeta.eval(time_s - t0),
+            None => self.initialise(time_s, state, kin, r).eval(0.0),
         };
         let (e, e_dot) = tracking_error(state, kin, r);
         let s = self.manifold.s(&e, &e_dot, &z);

@@ -16,7 +16,7 @@ use crate::journal::{
     write_journal, write_manifest,
 };
 use crate::progress::Reporter;
-use crate::report::{Summary, samples_csv, summary};
+use crate::report::{BatchSummary, samples_csv, summary};
 use crate::sample::{SampleRecord, run_samples};
 use crate::{BatchConfig, MonteCarloError, Progress, Shard};
 
@@ -39,7 +39,7 @@ pub struct BatchReport {
     /// Wall-clock time of this call, s (never written to a file).
     pub wall_s: f64,
     /// `summary.json`'s content, when complete.
-    pub summary: Option<Summary>,
+    pub summary: Option<BatchSummary>,
     /// Files written, when complete.
     pub files: Vec<PathBuf>,
 }
@@ -50,7 +50,7 @@ pub struct MergeReport {
     /// The output folder.
     pub dir: PathBuf,
     /// `summary.json`'s content.
-    pub summary: Summary,
+    pub summary: BatchSummary,
     /// Files written.
     pub files: Vec<PathBuf>,
 }
@@ -104,10 +104,8 @@ impl<I: Iterator<Item = u64>> Iterator for Groups<I> {
 /// writes, in the folder and its journal. The caller holds the folder's lock.
 fn remove_leftovers(dir: &Path) -> Result<(), MonteCarloError> {
     for d in [dir.to_path_buf(), journal_dir(dir)] {
-        sim_runner::output::remove_stale_temporaries(&d).map_err(|e| MonteCarloError::Output {
-            path: d.clone(),
-            message: e.to_string(),
-        })?;
+        sim_runner::output::remove_stale_temporaries(&d)
+            .map_err(|e| MonteCarloError::output(&d, e))?;
     }
     Ok(())
 }
@@ -300,7 +298,7 @@ fn write_outputs(
     dir: &Path,
     manifest: &Manifest,
     records: &mut [SampleRecord],
-) -> Result<(Summary, Vec<PathBuf>), MonteCarloError> {
+) -> Result<(BatchSummary, Vec<PathBuf>), MonteCarloError> {
     records.sort_by_key(|r| r.sample);
     let scenario = Scenario::from_ron_with(
         &manifest.scenario_ron,

@@ -29,12 +29,15 @@ pub enum MonteCarloError {
         source: Box<sim_runner::ScenarioError>,
     },
     /// A sample's plant or disturbances could not be built.
-    #[error("sample {sample}: {message}")]
+    #[error("sample {sample}: {what}: {source}")]
     Sample {
         /// The sample index.
         sample: u64,
-        /// What went wrong.
-        message: String,
+        /// What was being built (`perturbed airship`, `disturbances`).
+        what: &'static str,
+        /// Why it failed.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// Reading or writing a file failed.
     #[error("{}: {source}", path.display())]
@@ -116,12 +119,13 @@ pub enum MonteCarloError {
         shard: Option<(u64, u64)>,
     },
     /// Writing an output file failed.
-    #[error("{}: {message}", path.display())]
+    #[error("{}: {source}", path.display())]
     Output {
         /// The file.
         path: PathBuf,
-        /// What went wrong.
-        message: String,
+        /// What went wrong (a serialiser's or the runner's error).
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// Rendering a figure failed.
     #[error("figure {}: {source}", path.display())]
@@ -161,10 +165,13 @@ impl MonteCarloError {
         }
     }
 
-    pub(crate) fn output(path: impl Into<PathBuf>, e: impl ToString) -> Self {
+    pub(crate) fn output(
+        path: impl Into<PathBuf>,
+        e: impl Into<Box<dyn std::error::Error + Send + Sync>>,
+    ) -> Self {
         MonteCarloError::Output {
             path: path.into(),
-            message: e.to_string(),
+            source: e.into(),
         }
     }
 }

@@ -8,7 +8,7 @@ use plots::{
 use sim_runner::{Prepared, Scenario};
 
 use crate::MonteCarloError;
-use crate::report::{Summary, metric_of};
+use crate::report::{BatchSummary, metric_of};
 use crate::sample::{ENVELOPE_INTERVALS, SampleRecord};
 use crate::stats::quantile_sorted;
 
@@ -34,7 +34,7 @@ pub fn write_figures(
     dir: &Path,
     scenario: &Scenario,
     prepared: &Prepared,
-    summary: &Summary,
+    summary: &BatchSummary,
     records: &[SampleRecord],
 ) -> Result<Vec<PathBuf>, MonteCarloError> {
     let mut files = Vec::new();

@@ -68,7 +68,7 @@
 //!   `guard_activations`, `final_position_error_m`, `steps`, then the true
 //!   value of each dispersion parameter (`m_kg`, ...) and its factor
 //!   (`f_m_kg`, ...). Floats in shortest round-trip form (`f64::to_string`).
-//! - `summary.json` ([`Summary`]): scenario, file, hash, seed, sample count,
+//! - `summary.json` ([`BatchSummary`]): scenario, file, hash, seed, sample count,
 //!   shard, the dispersion; per controller the outcome counts, converged
 //!   count and fraction, the fraction converged by `t_s` (TS-NTSMC), and
 //!   `{n, mean, std, min, p5, p50, p95, max}` ([`Stats`]) of the convergence
@@ -127,6 +127,6 @@ pub use config::{BatchConfig, MAX_JOBS, Progress, Shard};
 pub use engine::{BatchReport, MergeReport, merge, run_batch, run_batch_file};
 pub use error::MonteCarloError;
 pub use journal::{Manifest, fnv1a64};
-pub use report::{Summary, table};
-pub use sample::{ENVELOPE_INTERVALS, RunRecord, SampleRecord, run_sample, run_samples};
+pub use report::{BatchSummary, batch_table};
+pub use sample::{ENVELOPE_INTERVALS, SampleRecord, SampleRun, run_sample, run_samples};
 pub use stats::{Regression, Stats, quantile_sorted, standardized_regression};

@@ -34,7 +34,7 @@ impl<T> Ordered<T> {
 
 /// `summary.json`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Summary {
+pub struct BatchSummary {
     /// The scenario's name.
     pub scenario: String,
     /// FNV-1a of the scenario's canonical RON: the batch's identity, with
@@ -190,7 +190,7 @@ pub fn summary(
     prepared: &Prepared,
     shard: Option<Shard>,
     records: &[SampleRecord],
-) -> Summary {
+) -> BatchSummary {
     let n = records.len();
     let params: &[ParamId] = &scenario.dispersion.params;
     let named = |v: &[f64]| {
@@ -254,7 +254,7 @@ pub fn summary(
             })
         })
         .collect();
-    Summary {
+    BatchSummary {
         scenario: scenario.name.clone(),
         scenario_hash: manifest.scenario_hash.clone(),
         code_version: manifest.code_version.clone(),
@@ -428,7 +428,7 @@ pub fn samples_csv(
 }
 
 /// The per-controller table `cargo xtask montecarlo` prints.
-pub fn table(s: &Summary) -> String {
+pub fn batch_table(s: &BatchSummary) -> String {
     let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
     let mut out = format!(
         "{} samples of {:?} (seed {}{}), dispersion {:?}\n",

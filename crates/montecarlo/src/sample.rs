@@ -17,7 +17,7 @@ pub const ENVELOPE_INTERVALS: usize = 200;
 /// data. One element of [`SampleRecord::runs`]; one row of `samples.csv`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct RunRecord {
+pub struct SampleRun {
     /// The scenario's label of the controller.
     pub label: String,
     /// The law (`Ntsmc`, `TsNtsmc`, `LinearSmc`).
@@ -65,7 +65,7 @@ pub struct RunRecord {
     pub envelope: Vec<f32>,
 }
 
-impl RunRecord {
+impl SampleRun {
     /// Whether the run completed and its position error converged.
     pub fn converged(&self) -> bool {
         self.convergence_time_s.is_some()
@@ -95,7 +95,7 @@ pub struct SampleRecord {
     #[serde(with = "real::vec")]
     pub values: Vec<f64>,
     /// One run per scenario controller, in scenario order.
-    pub runs: Vec<RunRecord>,
+    pub runs: Vec<SampleRun>,
 }
 
 /// Records `||e_pos||` at the first step at or after each grid time.
@@ -152,20 +152,25 @@ struct SampleSetup {
 }
 
 fn setup(scenario: &Scenario, seed: u64, k: u64) -> Result<SampleSetup, MonteCarloError> {
-    let fail = |message: String| MonteCarloError::Sample { sample: k, message };
+    let fail = |what: &'static str| {
+        move |e: Box<dyn std::error::Error + Send + Sync>| MonteCarloError::Sample {
+            sample: k,
+            what,
+            source: e,
+        }
+    };
     let dispersion = &scenario.dispersion;
     let params = dispersion
         .sample_params(&scenario.airship, seed, k)
-        .map_err(|e| fail(format!("perturbed parameters: {e}")))?;
+        .map_err(|e| fail("perturbed parameters")(e.into()))?;
     let perturbation = dispersion.sample_at(seed, k);
-    let plant = Airship::new(params).map_err(|e| fail(format!("perturbed airship: {e}")))?;
+    let plant = Airship::new(params).map_err(|e| fail("perturbed airship")(e.into()))?;
     let models: Vec<_> = scenario
         .disturbances
         .iter()
         .map(|d| d.for_sample(k))
         .collect();
-    let dist =
-        DisturbanceSet::from_models(&models).map_err(|e| fail(format!("disturbances: {e}")))?;
+    let dist = DisturbanceSet::from_models(&models).map_err(|e| fail("disturbances")(e.into()))?;
     Ok(SampleSetup {
         k,
         params,
@@ -216,7 +221,7 @@ pub fn run_samples(
         .collect();
     let t_end_s = prepared.sim.t_end_s();
     // runs[c][j]: controller c on sample ks[j].
-    let runs: Vec<Vec<RunRecord>> = scenario
+    let runs: Vec<Vec<SampleRun>> = scenario
         .controllers
         .iter()
         .zip(&prepared.controllers)
@@ -253,7 +258,7 @@ pub fn run_samples(
 /// The journal record of one run.
 /// A run's record; the envelope ends with the final state, which the
 /// runner observes at `t_end` (or earlier, where the run diverged).
-fn record(entry: &sim_runner::ControllerEntry, s: RunSummary, obs: EnvelopeObserver) -> RunRecord {
+fn record(entry: &sim_runner::ControllerEntry, s: RunSummary, obs: EnvelopeObserver) -> SampleRun {
     let m = &s.metrics;
     let (diverged_at_s, why) = match &s.outcome {
         Outcome::Diverged { t_s, why } => (Some(*t_s), Some(why.clone())),
@@ -261,7 +266,7 @@ fn record(entry: &sim_runner::ControllerEntry, s: RunSummary, obs: EnvelopeObser
     };
     let completed = diverged_at_s.is_none();
     let convergence_time_s = m.convergence_time_s.filter(|_| completed);
-    RunRecord {
+    SampleRun {
         label: entry.label.clone(),
         controller: entry.law.kind().to_string(),
         outcome: s.outcome.name().to_string(),

@@ -487,12 +487,12 @@ mod stats {
 }
 
 mod journal {
-    use montecarlo::{RunRecord, SampleRecord};
+    use montecarlo::{SampleRecord, SampleRun};
     use sim_runner::Scenario;
 
     #[test]
     fn records_round_trip_exactly_even_non_finite() {
-        let run = RunRecord {
+        let run = SampleRun {
             label: "x".into(),
             controller: "TsNtsmc".into(),
             outcome: "diverged".into(),

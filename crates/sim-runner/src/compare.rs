@@ -11,7 +11,7 @@ use disturbances::DisturbanceSet;
 
 use crate::engine::simulate_any;
 use crate::outdir::{OutDir, RUN_FORMAT};
-use crate::output::{RunRecord, Summary, run_dir, trace_csv, write_atomic};
+use crate::output::{ComparisonRun, ComparisonSummary, run_dir, trace_csv, write_atomic};
 use crate::run::{Observer, RunSummary};
 use crate::scenario::{ControllerEntry, Prepared, Scenario};
 use crate::trace::{Trace, TraceRecorder};
@@ -21,7 +21,7 @@ use crate::{CODE_VERSION, ScenarioError, figures};
 #[derive(Clone, Debug)]
 pub struct RunResult {
     /// What `summary.json` says of it.
-    pub record: RunRecord,
+    pub record: ComparisonRun,
     /// The outcome, metrics and final state.
     pub summary: RunSummary,
     /// The logged rows, if asked for.
@@ -113,7 +113,7 @@ fn run_one_clocked(
     };
     t_bits.store(sim.t_end_s().to_bits(), Ordering::Relaxed);
     let wall_s = start.elapsed().as_secs_f64();
-    let record = RunRecord::new(
+    let record = ComparisonRun::new(
         &entry.label,
         entry.display_name(),
         entry.law.kind(),
@@ -252,7 +252,7 @@ fn run_all_reporting(
 #[derive(Clone, Debug)]
 pub struct Comparison {
     /// `summary.json`'s content.
-    pub summary: Summary,
+    pub summary: ComparisonSummary,
     /// Files written, in order, at their final place under `out`.
     pub files: Vec<PathBuf>,
 }
@@ -310,7 +310,7 @@ pub fn run_and_write(
         let bytes = trace_csv(r.trace.as_ref().unwrap_or(&Trace::default())).map_err(|e| {
             ScenarioError::Output {
                 path: path.clone(),
-                message: e.to_string(),
+                source: Box::new(e),
             }
         })?;
         write_atomic(&path, &bytes)?;
@@ -325,7 +325,7 @@ pub fn run_and_write(
             .collect();
         files.extend(figures::paper_figures(&staging, &runs)?);
     }
-    let summary = Summary {
+    let summary = ComparisonSummary {
         format: RUN_FORMAT,
         scenario: scenario.name.clone(),
         scenario_hash: hash,
@@ -340,7 +340,7 @@ pub fn run_and_write(
     let path = staging.join("summary.json");
     let mut json = serde_json::to_vec_pretty(&summary).map_err(|e| ScenarioError::Output {
         path: path.clone(),
-        message: e.to_string(),
+        source: Box::new(e),
     })?;
     json.push(b'\n');
     write_atomic(&path, &json)?;

@@ -416,12 +416,13 @@ pub enum ScenarioError {
     #[error(transparent)]
     Plot(#[from] plots::PlotError),
     /// Serialising an output failed.
-    #[error("writing {path}: {message}")]
+    #[error("writing {path}: {source}")]
     Output {
         /// The file.
         path: PathBuf,
-        /// What failed.
-        message: String,
+        /// What failed (a CSV or JSON serialiser's error).
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
 }
 

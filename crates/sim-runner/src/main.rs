@@ -143,7 +143,7 @@ fn main() -> ExitCode {
             match run_and_write(&s, &scenario, &p, &out, &opts) {
                 Ok(c) => {
                     if !quiet {
-                        print!("{}", output::table(&c.summary.runs));
+                        print!("{}", output::comparison_table(&c.summary.runs));
                         println!(
                             "{} runs in {:.3} s wall; wrote {} files under {}",
                             c.summary.runs.len(),

@@ -32,7 +32,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ScenarioError> {
 
 /// One controller's results, as in `summary.json`'s `runs` array.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct RunRecord {
+pub struct ComparisonRun {
     /// The scenario's label.
     pub label: String,
     /// Legend name.
@@ -75,7 +75,7 @@ pub struct RunRecord {
     pub paper_convergence_s: Option<f64>,
 }
 
-impl RunRecord {
+impl ComparisonRun {
     /// Builds the record of one run.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
@@ -93,7 +93,7 @@ impl RunRecord {
             Outcome::Completed => (None, None),
             Outcome::Diverged { t_s, why } => (Some(*t_s), Some(why.clone())),
         };
-        RunRecord {
+        ComparisonRun {
             label: label.to_string(),
             display: display.to_string(),
             controller,
@@ -120,7 +120,7 @@ impl RunRecord {
 
 /// `summary.json` of `airship-sim run`.
 #[derive(Clone, Debug, Serialize)]
-pub struct Summary {
+pub struct ComparisonSummary {
     /// [`RUN_FORMAT`](crate::outdir::RUN_FORMAT): marks the folder as a run's outputs.
     pub format: &'static str,
     /// Scenario name.
@@ -138,7 +138,7 @@ pub struct Summary {
     /// Position tolerance of the convergence time, m.
     pub position_tol_m: f64,
     /// One record per controller, in scenario order.
-    pub runs: Vec<RunRecord>,
+    pub runs: Vec<ComparisonRun>,
     /// Wall-clock time of the whole comparison, s.
     pub wall_s: f64,
 }
@@ -159,7 +159,7 @@ pub fn trace_csv(trace: &Trace) -> Result<Vec<u8>, csv::Error> {
 }
 
 /// The comparison table printed by `airship-sim run`.
-pub fn table(runs: &[RunRecord]) -> String {
+pub fn comparison_table(runs: &[ComparisonRun]) -> String {
     let fmt_t = |t: Option<f64>| t.map_or("never".to_string(), |t| format!("{t:.3}"));
     let mut out = String::new();
     out.push_str(&format!(

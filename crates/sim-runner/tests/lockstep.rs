@@ -1,7 +1,7 @@
 //! Lock-step runs give each sample the bits a single run gives it.
 
 use airship_model::{Airship, Dynamics, F64x, State, Vec6};
-use controllers::{AnyController, ControlOutput, Controller, Ntsmc, RefSample, TsNtsmc};
+use controllers::{AnyController, ControlOutput, Controller, LinearSmc, Ntsmc, RefSample, TsNtsmc};
 use sim_runner::{Isa, Observer, RunSummary, Same, Scenario, simulate, simulate_lockstep};
 
 use crate::root;
@@ -176,4 +176,98 @@ fn the_ntsmc_in_lock_step_gives_the_bits_of_single_runs() {
         outcomes.contains(&"completed") && outcomes.contains(&"diverged"),
         "both kinds of lane: {outcomes:?}"
     );
+}
+
+#[test]
+fn the_linear_smc_in_lock_step_gives_the_bits_of_single_runs() {
+    // The baseline law added to the paper's scenario, with and without a
+    // boundary layer (phi = 0 is the pure sign, the other branch of sat).
+    for phi in [0.05, 0.0] {
+        let runs = compare_law(
+            0,
+            20.0,
+            |s| {
+                let mut law = controllers::LinearSmcParams::example();
+                law.phi = [phi; 6];
+                s.controllers.push(sim_runner::ControllerEntry {
+                    label: "linear".into(),
+                    display: None,
+                    law: controllers::ControllerConfig::LinearSmc(law),
+                    paper_convergence_s: None,
+                });
+            },
+            |c| match c {
+                AnyController::LinearSmc(l) => Some((*l, LinearSmc::<F64x<4>>::lanes(l))),
+                _ => None,
+            },
+        );
+        assert!(
+            runs.iter().all(|r| r.outcome.name() == "completed"),
+            "{runs:?}"
+        );
+    }
+}
+
+/// A Monte Carlo group through the runner's batch API gives each sample
+/// what `simulate_any` gives it alone, for every law of the helix scenario
+/// (linear SMC included) and per-sample gusts (lanes with their own
+/// disturbances), on both instruction sets.
+#[test]
+fn fly_samples_gives_each_sample_its_single_run() {
+    let mut scenario = Scenario::load(&root().join("scenarios/helix_gusts.ron")).unwrap();
+    scenario.sim.t_end_s = 5.0;
+    let p = scenario.prepare().unwrap();
+    let plants: Vec<Airship> = (0..5)
+        .map(|k| {
+            Airship::new(
+                scenario
+                    .dispersion
+                    .sample_params(&scenario.airship, 3, k)
+                    .unwrap(),
+            )
+            .unwrap()
+        })
+        .collect();
+    let models: Vec<Vec<disturbances::DisturbanceModel>> = (0..5)
+        .map(|k| {
+            scenario
+                .disturbances
+                .iter()
+                .map(|d| d.for_sample(k))
+                .collect()
+        })
+        .collect();
+    let dists: Vec<disturbances::DisturbanceSet> = models
+        .iter()
+        .map(|m| disturbances::DisturbanceSet::from_models(m).unwrap())
+        .collect();
+    let samples: Vec<sim_runner::Sample<'_>> = (0..5)
+        .map(|k| sim_runner::Sample {
+            plant: &plants[k],
+            disturbances: &dists[k],
+            models: &models[k],
+        })
+        .collect();
+    for isa in [Isa::detect(), Isa::baseline()] {
+        for law in &p.controllers {
+            let flown = sim_runner::fly_samples(&p, law, &samples, isa, Recorder::default);
+            assert_eq!(flown.len(), 5);
+            for (k, (summary, rec)) in flown.iter().enumerate() {
+                let mut alone_law = *law;
+                let mut alone_rec = Recorder::default();
+                let alone = sim_runner::simulate_any(
+                    &plants[k],
+                    &mut alone_law,
+                    &p.reference,
+                    &dists[k],
+                    p.initial,
+                    &p.sim,
+                    &p.metrics,
+                    &mut alone_rec,
+                );
+                assert!(same_bits(&alone, summary), "{isa} sample {k}");
+                assert_eq!(&alone_rec, rec, "{isa} sample {k}");
+            }
+        }
+    }
 }
