@@ -178,3 +178,40 @@ fn the_only_unsafe_is_the_avx2_dispatch() {
         "{sites:?}"
     );
 }
+
+/// Only sim-runner composes a closed loop: montecarlo asks it to fly
+/// samples (`fly_samples`) and never builds a loop, a lane plant or a lane
+/// law itself (docs/architecture.md).
+#[test]
+fn montecarlo_composes_no_closed_loop() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut files = Vec::new();
+    rust_files(&root.join("crates/montecarlo/src"), &mut files);
+    let forbidden = [
+        "simulate(",
+        "simulate_any(",
+        "simulate_lockstep(",
+        "fly(",
+        "::lanes(",
+        "Dynamics::",
+        "Controller<",
+        "Plant<",
+        "time_parts(",
+    ];
+    let mut hits = Vec::new();
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        for (i, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            for w in forbidden {
+                if code.contains(w) {
+                    hits.push(format!("{}:{}: {w}", f.display(), i + 1));
+                }
+            }
+        }
+    }
+    assert!(hits.is_empty(), "montecarlo composes a loop: {hits:#?}");
+    // And it does fly its samples through the runner.
+    let sample = std::fs::read_to_string(root.join("crates/montecarlo/src/sample.rs")).unwrap();
+    assert!(sample.contains("fly_samples("));
+}

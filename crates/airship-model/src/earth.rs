@@ -146,9 +146,13 @@ impl<T: Real> Dynamics<T> {
         kin: &Kinematics<T>,
         eta_ddot: &Vec6<T>,
     ) -> Vec6<T> {
-        let jd = kin.jdot_nu(&state.nu);
-        let rel: Vec6<T> = std::array::from_fn(|i| eta_ddot[i] - jd[i]);
-        let a = kin.body_velocity(&rel);
+        // V_dot = J^-1 (eta_ddot - J_dot V), block by block without forming
+        // J_dot V's top block: R^T (p_ddot - R (w x v)) = R^T p_ddot - w x v.
+        let (v, w) = split(&state.nu);
+        let (p_ddot, angles_ddot) = split(eta_ddot);
+        let v_dot = kin.r.tr_mul_vec(p_ddot) - w.cross(v);
+        let w_dot = kin.t_inv.mul_vec(angles_ddot - kin.tdot_w(w));
+        let a = join(v_dot, w_dot);
         let c = self.coriolis(&state.nu);
         let d = self.damping(&state.nu);
         let g = self.restoring(kin);

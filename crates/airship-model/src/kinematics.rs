@@ -170,7 +170,13 @@ impl<T: Real> Kinematics<T> {
     #[inline(always)]
     pub fn jdot_nu(&self, nu: &Vec6<T>) -> Vec6<T> {
         let (v, w) = split(nu);
-        let top = self.r.mul_vec(w.cross(v));
+        join(self.r.mul_vec(w.cross(v)), self.tdot_w(w))
+    }
+
+    /// `T_dot w`, the rotational block of [`Kinematics::jdot_nu`]: the
+    /// analytic time derivative of `T` along the Euler rates `T w`.
+    #[inline(always)]
+    pub fn tdot_w(&self, w: Vec3<T>) -> Vec3<T> {
         let Kinematics {
             sr, cr, tp, inv_cp, ..
         } = *self;
@@ -185,7 +191,6 @@ impl<T: Real> Kinematics<T> {
         let t12 = -cr * roll_dot;
         let t21 = (cr * roll_dot + sr * tp * pitch_dot) * inv_cp;
         let t22 = (-sr * roll_dot + cr * tp * pitch_dot) * inv_cp;
-        let bottom = Vec3([t01 * q + t02 * r, t11 * q + t12 * r, t21 * q + t22 * r]);
-        join(top, bottom)
+        Vec3([t01 * q + t02 * r, t11 * q + t12 * r, t21 * q + t22 * r])
     }
 }

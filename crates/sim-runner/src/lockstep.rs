@@ -174,22 +174,22 @@ pub fn fly_samples<O: Observer>(
     for group in samples.chunks(isa.lanes()) {
         let flown = match (law, isa.lanes()) {
             (AnyController::TsNtsmc(l), 4) => {
-                group4(prepared, &mut TsNtsmc::lanes(l), group, isa, &observer)
+                group_of::<4, _, _>(prepared, &mut TsNtsmc::lanes(l), group, isa, &observer)
             }
             (AnyController::TsNtsmc(l), _) => {
-                group2(prepared, &mut TsNtsmc::lanes(l), group, isa, &observer)
+                group_of::<2, _, _>(prepared, &mut TsNtsmc::lanes(l), group, isa, &observer)
             }
             (AnyController::Ntsmc(l), 4) => {
-                group4(prepared, &mut Ntsmc::lanes(l), group, isa, &observer)
+                group_of::<4, _, _>(prepared, &mut Ntsmc::lanes(l), group, isa, &observer)
             }
             (AnyController::Ntsmc(l), _) => {
-                group2(prepared, &mut Ntsmc::lanes(l), group, isa, &observer)
+                group_of::<2, _, _>(prepared, &mut Ntsmc::lanes(l), group, isa, &observer)
             }
             (AnyController::LinearSmc(l), 4) => {
-                group4(prepared, &mut LinearSmc::lanes(l), group, isa, &observer)
+                group_of::<4, _, _>(prepared, &mut LinearSmc::lanes(l), group, isa, &observer)
             }
             (AnyController::LinearSmc(l), _) => {
-                group2(prepared, &mut LinearSmc::lanes(l), group, isa, &observer)
+                group_of::<2, _, _>(prepared, &mut LinearSmc::lanes(l), group, isa, &observer)
             }
             _ => None,
         };
@@ -213,26 +213,6 @@ pub fn fly_samples<O: Observer>(
         }
     }
     out
-}
-
-fn group4<C: Controller<F64x<4>>, O: Observer>(
-    prepared: &Prepared,
-    law: &mut C,
-    group: &[Sample<'_>],
-    isa: Isa,
-    observer: &impl Fn() -> O,
-) -> Option<Vec<(RunSummary, O)>> {
-    group_of::<4, C, O>(prepared, law, group, isa, observer)
-}
-
-fn group2<C: Controller<F64x<2>>, O: Observer>(
-    prepared: &Prepared,
-    law: &mut C,
-    group: &[Sample<'_>],
-    isa: Isa,
-    observer: &impl Fn() -> O,
-) -> Option<Vec<(RunSummary, O)>> {
-    group_of::<2, C, O>(prepared, law, group, isa, observer)
 }
 
 /// One lock-step group of up to `N` samples (`None`: not a fixed-step
