@@ -60,6 +60,7 @@ fn dependencies_point_one_way() {
         ("sliding-manifolds", &["lanes"][..]),
         ("plots", &[][..]),
         ("disturbances", &["airship-model"][..]),
+        ("actuators", &["airship-model"][..]),
         ("controllers", &["airship-model", "sliding-manifolds"][..]),
         (
             "sim-runner",
@@ -67,6 +68,7 @@ fn dependencies_point_one_way() {
                 "airship-model",
                 "sliding-manifolds",
                 "disturbances",
+                "actuators",
                 "controllers",
                 "plots",
             ][..],

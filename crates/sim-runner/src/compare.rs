@@ -9,7 +9,7 @@ use airship_model::{Airship, State, Vec6};
 use controllers::{AnyController, ControlOutput, Controller, RefSample};
 use disturbances::DisturbanceSet;
 
-use crate::engine::simulate_any;
+use crate::engine::simulate_any_actuated;
 use crate::outdir::{OutDir, RUN_FORMAT};
 use crate::output::{ComparisonRun, ComparisonSummary, run_dir, trace_csv, write_atomic};
 use crate::run::{Observer, RunSummary};
@@ -113,7 +113,7 @@ fn run_one_clocked(
     };
     t_bits.store(sim.t_end_s().to_bits(), Ordering::Relaxed);
     let wall_s = start.elapsed().as_secs_f64();
-    let record = ComparisonRun::new(
+    let mut record = ComparisonRun::new(
         &entry.label,
         entry.display_name(),
         entry.law.kind(),
@@ -124,6 +124,7 @@ fn run_one_clocked(
         entry.law.specified_time_s(),
         entry.paper_convergence_s,
     );
+    record.actuators = summary.actuators.clone();
     RunResult {
         record,
         summary,
@@ -131,7 +132,7 @@ fn run_one_clocked(
     }
 }
 
-/// [`simulate_any`] with a prepared scenario's reference, initial state and settings.
+/// [`simulate_any_actuated`] with a prepared scenario's reference, initial state and settings.
 fn simulate_prepared<O: Observer>(
     prepared: &Prepared,
     law: &mut AnyController,
@@ -139,9 +140,10 @@ fn simulate_prepared<O: Observer>(
     disturbances: &DisturbanceSet,
     observer: &mut O,
 ) -> RunSummary {
-    simulate_any(
+    simulate_any_actuated(
         plant,
         law,
+        prepared.actuators.as_ref(),
         &prepared.reference,
         disturbances,
         prepared.initial,

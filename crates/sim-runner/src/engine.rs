@@ -14,6 +14,7 @@
 //! own step sizes per run and so flies one run at a time, with the same
 //! stage evaluation and state check.
 
+use actuators::{Actuator, ActuatorAcc, Channels, Ideal, LagState};
 use airship_model::{Kinematics, Mask, Plant, Real, State, Vec6};
 use controllers::{AnyController, ControlOutput, Controller, RefSample, Reference};
 use disturbances::{Disturbance, TimeParts};
@@ -87,56 +88,87 @@ impl<T: Real, D: Disturbance> LaneDisturbance<T> for PerLane<'_, D> {
 }
 
 /// One evaluation of the closed loop at a stage, every lane.
-#[derive(Clone, Copy)]
-pub(crate) struct Stage<T: Real> {
+pub(crate) struct Stage<T: Real, A: Actuator<T> = Ideal> {
     pub(crate) xdot: State<T>,
     pub(crate) out: ControlOutput<T>,
+    /// The law's demanded wrench `tau_c`.
     pub(crate) tau: Vec6<T>,
+    /// The actuators' command for it (held with the law's output).
+    pub(crate) cmd: A::Command,
+    /// The achieved wrench `tau_a`, which the plant receives.
+    pub(crate) tau_a: Vec6<T>,
+    /// The actuator state this stage used, and its derivative.
+    pub(crate) lag: A::Lag,
+    pub(crate) lag_dot: A::Lag,
     /// Per lane, the kinematics were admissible ([`Kinematics::new`] would
     /// accept them): a lane that is not is diverged, whatever the rest.
     pub(crate) ok: T::Mask,
 }
 
+impl<T: Real, A: Actuator<T>> Clone for Stage<T, A> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<T: Real, A: Actuator<T>> Copy for Stage<T, A> {}
+
 /// The stage at `t`, `x`: kinematics once, shared by the law, the
 /// disturbance and the plant. With `held`, the law is not called and its
-/// output and body wrench are applied (zero-order hold). `parts` is the
-/// disturbance's time-only split at `t`, when it has one.
+/// output, body wrench and actuator command are applied (zero-order
+/// hold). The actuators turn the law's wrench into the achieved one from
+/// their state `lag` (`None`: settled on this stage's command, the start
+/// of a run). `parts` is the disturbance's time-only split at `t`, when it
+/// has one.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn eval<T, P, C, D>(
+pub(crate) fn eval<T, P, C, A, D>(
     plant: &P,
     law: &mut C,
+    act: &mut A,
     dist: &D,
     t: f64,
     x: &State<T>,
     r: &RefSample,
-    held: Option<&Stage<T>>,
+    held: Option<&Stage<T, A>>,
+    lag: Option<&A::Lag>,
     parts: Option<&TimeParts<T>>,
-) -> Stage<T>
+) -> Stage<T, A>
 where
     T: Real,
     P: Plant<T> + ?Sized,
     C: Controller<T> + ?Sized,
+    A: Actuator<T>,
     D: LaneDisturbance<T> + ?Sized,
 {
     let kin = Kinematics::evaluate(&x.eta);
     let ok = kin.admissible(&x.eta);
-    let (out, tau) = match held {
-        Some(h) => (h.out, h.tau),
+    let (out, tau, cmd) = match held {
+        Some(h) => (h.out, h.tau, h.cmd),
         None => {
             let out = law.control(t, x, &kin, r);
-            (out, kin.tau_from_u(&out.u))
+            let tau = kin.tau_from_u(&out.u);
+            (out, tau, act.command(&tau))
         }
     };
+    let lag = match lag {
+        Some(l) => *l,
+        None => act.settle(&cmd),
+    };
+    let (tau_a, lag_dot) = act.respond(&cmd, &lag);
     let d = match parts {
         Some(p) => p.apply(&kin),
         None => dist.wrench(t, x, &kin),
     };
-    let total: Vec6<T> = std::array::from_fn(|i| tau[i] + d[i]);
+    let total: Vec6<T> = std::array::from_fn(|i| tau_a[i] + d[i]);
     Stage {
         xdot: plant.derivative(x, &kin, &total),
         out,
         tau,
+        cmd,
+        tau_a,
+        lag,
+        lag_dot,
         ok,
     }
 }
@@ -273,6 +305,7 @@ pub(crate) fn diverged(
         metrics: acc.finish_diverged(t_last),
         steps,
         final_state: x,
+        actuators: None,
     }
 }
 
@@ -290,6 +323,8 @@ fn lane_output<T: Real>(out: &ControlOutput<T>, l: usize) -> ControlOutput {
 /// summary.
 struct Lanes {
     accs: Vec<Option<MetricsAcc>>,
+    /// Each live lane's actuator record, when the actuators have channels.
+    act_accs: Vec<Option<ActuatorAcc>>,
     done: Vec<Option<RunSummary>>,
     live: usize,
     /// Lanes retired during the current step, to park at `x0`.
@@ -297,9 +332,12 @@ struct Lanes {
 }
 
 impl Lanes {
-    fn new(n: usize, cfg: &MetricsConfig) -> Self {
+    fn new(n: usize, cfg: &MetricsConfig, actuated: bool) -> Self {
         Lanes {
             accs: (0..n).map(|_| Some(MetricsAcc::new(cfg, 0.0))).collect(),
+            act_accs: (0..n)
+                .map(|_| actuated.then(ActuatorAcc::default))
+                .collect(),
             done: vec![None; n],
             live: n,
             retired: Vec::with_capacity(n),
@@ -312,18 +350,33 @@ impl Lanes {
     }
 
     /// Ends lane `l` with the summary `f` makes of its metrics, the control
-    /// integrals of `ctl` up to now.
-    fn retire<T: Real>(
+    /// integrals of `ctl` up to now, and the actuators' record over the
+    /// `recorded_s` seconds of its accepted steps.
+    fn retire<T: Real, A: Actuator<T>>(
         &mut self,
         l: usize,
         ctl: &ControlAcc<T>,
+        act: &A,
+        recorded_s: f64,
         f: impl FnOnce(MetricsAcc) -> RunSummary,
     ) {
         let mut acc = self.accs[l].take().expect("a live lane has its metrics");
         acc.ctl = ctl.lane(l);
-        self.done[l] = Some(f(acc));
+        let mut summary = f(acc);
+        summary.actuators = self.act_report(l, act, recorded_s);
+        self.done[l] = Some(summary);
         self.live -= 1;
         self.retired.push(l);
+    }
+
+    fn act_report<T: Real, A: Actuator<T>>(
+        &mut self,
+        l: usize,
+        act: &A,
+        recorded_s: f64,
+    ) -> Option<actuators::ActuatorReport> {
+        let acc = self.act_accs[l].take()?;
+        act.channels().map(|ch| acc.finish(ch, recorded_s))
     }
 }
 
@@ -339,11 +392,15 @@ impl Lanes {
 /// whose state fails [`state_ok`] retires with its outcome and the metrics
 /// of its accepted steps; the others fly on. A retired lane is parked at
 /// `x0` so that NaN arithmetic cannot slow the others down.
+///
+/// The law's wrench goes through `act` ([`Ideal`] for the paper's
+/// unlimited actuators), whose state is integrated with the plant's.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub fn fly<T, P, C, R, D, O>(
+pub fn fly<T, P, C, A, R, D, O>(
     plant: &P,
     law: &mut C,
+    act: &mut A,
     reference: &R,
     dist: &D,
     x0: State,
@@ -355,6 +412,7 @@ where
     T: Real,
     P: Plant<T> + ?Sized,
     C: Controller<T> + ?Sized,
+    A: Actuator<T>,
     R: Reference + ?Sized,
     D: LaneDisturbance<T> + ?Sized,
     O: Observer,
@@ -381,11 +439,13 @@ where
         );
     }
     let continuous = hold_every == 1;
-    let mut lanes = Lanes::new(n, metrics);
+    let mut lanes = Lanes::new(n, metrics, act.channels().is_some());
     let mut ctl = ControlAcc::<T>::new();
     let mut x = State::<T>::splat(&x0);
+    // The actuators' state: settled on the first command (step 0's stage 1).
+    let mut a: Option<A::Lag> = None;
     let mut d_now = dist.time_parts(0.0);
-    let mut held: Option<Stage<T>> = None;
+    let mut held: Option<Stage<T, A>> = None;
     for k in 0..sim.n_steps {
         let t = k as f64 * dt;
         let t_mid = (k as f64 + 0.5) * dt;
@@ -394,7 +454,19 @@ where
         let d_next = dist.time_parts(t_next);
         let fresh = continuous || k % hold_every == 0;
         let hold1 = if fresh { None } else { held.as_ref() };
-        let s1 = eval(plant, law, dist, t, &x, &r, hold1, d_now.as_ref());
+        let s1 = eval(
+            plant,
+            law,
+            act,
+            dist,
+            t,
+            &x,
+            &r,
+            hold1,
+            a.as_ref(),
+            d_now.as_ref(),
+        );
+        let a0 = s1.lag;
         // Stage 1: a lane fails on its kinematics or a non-finite u.
         let mut u_sum = T::zero();
         for u in &s1.out.u {
@@ -411,7 +483,9 @@ where
                 } else {
                     kinematics_error(&x, l)
                 };
-                lanes.retire(l, &ctl, |acc| diverged(t, why, acc, k, x.lane(l), &r, t));
+                lanes.retire(l, &ctl, act, t, |acc| {
+                    diverged(t, why, acc, k, x.lane(l), &r, t)
+                });
             }
             if lanes.live == 0 {
                 break;
@@ -432,18 +506,45 @@ where
         let rm = reference.sample(t_mid);
         let r_next = reference.sample(t_next);
         let x2 = x.add_scaled(0.5 * dt, &s1.xdot);
-        let s2 = eval(plant, law, dist, t_mid, &x2, &rm, hold, d_mid.as_ref());
+        let a2 = a0.add_scaled(0.5 * dt, &s1.lag_dot);
+        let s2 = eval(
+            plant,
+            law,
+            act,
+            dist,
+            t_mid,
+            &x2,
+            &rm,
+            hold,
+            Some(&a2),
+            d_mid.as_ref(),
+        );
         let x3 = x.add_scaled(0.5 * dt, &s2.xdot);
-        let s3 = eval(plant, law, dist, t_mid, &x3, &rm, hold, d_mid.as_ref());
+        let a3 = a0.add_scaled(0.5 * dt, &s2.lag_dot);
+        let s3 = eval(
+            plant,
+            law,
+            act,
+            dist,
+            t_mid,
+            &x3,
+            &rm,
+            hold,
+            Some(&a3),
+            d_mid.as_ref(),
+        );
         let x4 = x.add_scaled(dt, &s3.xdot);
+        let a4 = a0.add_scaled(dt, &s3.lag_dot);
         let s4 = eval(
             plant,
             law,
+            act,
             dist,
             t_next,
             &x4,
             &r_next,
             hold,
+            Some(&a4),
             d_next.as_ref(),
         );
         let stages_ok = s2.ok & s3.ok & s4.ok;
@@ -458,7 +559,9 @@ where
                     .find(|(s, _)| !s.ok.lane(l))
                     .map(|(_, xs)| kinematics_error(xs, l))
                     .unwrap_or_default();
-                lanes.retire(l, &ctl, |acc| diverged(t, why, acc, k, x.lane(l), &r, t));
+                lanes.retire(l, &ctl, act, t, |acc| {
+                    diverged(t, why, acc, k, x.lane(l), &r, t)
+                });
             }
         }
         let x_next = rk4_combine(&x, dt, &s1.xdot, &s2.xdot, &s3.xdot, &s4.xdot);
@@ -472,7 +575,7 @@ where
                     continue;
                 }
                 let why = explain(&x_next.lane(l), &r_next, &sim.bounds).unwrap_or_default();
-                lanes.retire(l, &ctl, |acc| {
+                lanes.retire(l, &ctl, act, t, |acc| {
                     diverged(t_next, why, acc, k, x.lane(l), &r, t)
                 });
             }
@@ -488,6 +591,21 @@ where
                 acc.error(t, &error(&x.lane(l), &r), dt);
             }
         }
+        if let Some(ch) = act.channels() {
+            // The actuators at the step start, held for the step.
+            let mut y = [T::zero(); actuators::MAX_CHANNELS];
+            for (j, yj) in y.iter_mut().enumerate().take(ch.len()) {
+                *yj = act.output(&s1.cmd, &a0, j);
+            }
+            for l in 0..n {
+                if let Some(aa) = lanes.act_accs[l].as_mut() {
+                    let tau_c: Vec6 = s1.tau.map(|v| v.lane(l));
+                    let tau_a: Vec6 = s1.tau_a.map(|v| v.lane(l));
+                    let yl: [f64; actuators::MAX_CHANNELS] = y.map(|v| v.lane(l));
+                    aa.record(ch, dt, &tau_c, &tau_a, &yl[..ch.len()]);
+                }
+            }
+        }
         let w = dt / 6.0;
         for (st, wi) in [(&s1, w), (&s2, 2.0 * w), (&s3, 2.0 * w), (&s4, w)] {
             ctl.control(&st.out.u, &st.tau, wi);
@@ -501,6 +619,7 @@ where
             }
         }
         x = x_next;
+        a = Some(a0.rk4(dt, [&s1.lag_dot, &s2.lag_dot, &s3.lag_dot, &s4.lag_dot]));
         r = r_next;
         d_now = d_next;
         for l in lanes.retired.drain(..) {
@@ -513,7 +632,18 @@ where
         // would have evaluated it (a new sample, or the held output).
         let fresh = continuous || sim.n_steps.is_multiple_of(hold_every);
         let hold = if fresh { None } else { held.as_ref() };
-        let last = eval(plant, law, dist, t_end, &x, &r, hold, d_now.as_ref());
+        let last = eval(
+            plant,
+            law,
+            act,
+            dist,
+            t_end,
+            &x,
+            &r,
+            hold,
+            a.as_ref(),
+            d_now.as_ref(),
+        );
         for l in 0..n {
             let Some(mut acc) = lanes.accs[l].take() else {
                 continue;
@@ -527,11 +657,13 @@ where
                 observers[l].sample(t_end, &xl, &r, &out, &tau, sim.log_every > 0);
             }
             acc.ctl = ctl.lane(l);
+            let actuators = lanes.act_report(l, act, t_end);
             lanes.done[l] = Some(RunSummary {
                 outcome: Outcome::Completed,
                 metrics: acc.finish(t_end),
                 steps: sim.n_steps,
                 final_state: xl,
+                actuators,
             });
         }
     }
@@ -622,7 +754,7 @@ where
         return diverged(0.0, why, acc, 0, x, &r, 0.0);
     }
     // First-same-as-last: k1 of a step is the last stage of the previous one.
-    let mut k1 = eval(plant, law, dist, t, &x, &r, None, None);
+    let mut k1 = eval(plant, law, &mut Ideal, dist, t, &x, &r, None, None, None);
     if !k1.ok {
         return diverged(t, kinematics_error(&x, 0), acc, 0, x, &r, t);
     }
@@ -660,7 +792,18 @@ where
                 }
             }
             let ts = t + C[s] * h_try;
-            let st = eval(plant, law, dist, ts, &xs, &reference.sample(ts), None, None);
+            let st = eval(
+                plant,
+                law,
+                &mut Ideal,
+                dist,
+                ts,
+                &xs,
+                &reference.sample(ts),
+                None,
+                None,
+                None,
+            );
             if !st.ok {
                 failed = Some(kinematics_error(&xs, 0));
                 break;
@@ -727,6 +870,7 @@ where
         metrics: acc.finish(t_end),
         steps,
         final_state: x,
+        actuators: None,
     }
 }
 
@@ -736,7 +880,9 @@ where
 ///
 /// Generic over every part, so the hot path is monomorphised. The law is
 /// reset first. Returns the outcome and the metrics; `observer` sees every
-/// step, and the final state of a completed run.
+/// step, and the final state of a completed run. The actuators are the
+/// paper's ([`Ideal`]); [`simulate_actuated`] puts others between the law
+/// and the plant.
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<P, C, R, D, O>(
     plant: &P,
@@ -751,6 +897,43 @@ pub fn simulate<P, C, R, D, O>(
 where
     P: Plant + ?Sized,
     C: Controller + ?Sized,
+    R: Reference + ?Sized,
+    D: Disturbance + ?Sized,
+    O: Observer,
+{
+    simulate_actuated(
+        plant,
+        law,
+        &mut Ideal,
+        reference,
+        disturbance,
+        x0,
+        sim,
+        metrics,
+        observer,
+    )
+}
+
+/// [`simulate`] with the actuators `act` between the law and the plant
+/// (a fixed-step integrator integrates their state; Dormand-Prince flies
+/// ideal actuators only, which [`Scenario::prepare`](crate::Scenario::prepare)
+/// enforces).
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_actuated<P, C, A, R, D, O>(
+    plant: &P,
+    law: &mut C,
+    act: &mut A,
+    reference: &R,
+    disturbance: &D,
+    x0: State,
+    sim: &SimSettings,
+    metrics: &MetricsConfig,
+    observer: &mut O,
+) -> RunSummary
+where
+    P: Plant + ?Sized,
+    C: Controller + ?Sized,
+    A: Actuator<f64>,
     R: Reference + ?Sized,
     D: Disturbance + ?Sized,
     O: Observer,
@@ -774,9 +957,10 @@ where
             [rtol, atol, max_dt_s, min_dt_s],
         ),
         _ => {
-            let runs = fly::<f64, _, _, _, _, _>(
+            let runs = fly::<f64, _, _, _, _, _, _>(
                 plant,
                 law,
+                act,
                 reference,
                 &dist,
                 x0,
@@ -810,19 +994,43 @@ where
     D: Disturbance + ?Sized,
     O: Observer,
 {
-    match law {
-        AnyController::Ntsmc(l) => {
-            simulate(plant, l, reference, disturbance, x0, sim, metrics, observer)
-        }
-        AnyController::TsNtsmc(l) => {
-            simulate(plant, l, reference, disturbance, x0, sim, metrics, observer)
-        }
-        AnyController::LinearSmc(l) => {
-            simulate(plant, l, reference, disturbance, x0, sim, metrics, observer)
-        }
-        other => simulate(
+    simulate_any_actuated(
+        plant,
+        law,
+        None,
+        reference,
+        disturbance,
+        x0,
+        sim,
+        metrics,
+        observer,
+    )
+}
+
+/// [`simulate_any`] with a scenario's built actuators (`None`: ideal).
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_any_actuated<P, R, D, O>(
+    plant: &P,
+    law: &mut AnyController,
+    actuators: Option<&Channels>,
+    reference: &R,
+    disturbance: &D,
+    x0: State,
+    sim: &SimSettings,
+    metrics: &MetricsConfig,
+    observer: &mut O,
+) -> RunSummary
+where
+    P: Plant + ?Sized,
+    R: Reference + ?Sized,
+    D: Disturbance + ?Sized,
+    O: Observer,
+{
+    match actuators {
+        None => any_law(
             plant,
-            other,
+            law,
+            &mut Ideal,
             reference,
             disturbance,
             x0,
@@ -830,5 +1038,53 @@ where
             metrics,
             observer,
         ),
+        Some(ch) => {
+            let mut ch = ch.clone();
+            any_law(
+                plant,
+                law,
+                &mut ch,
+                reference,
+                disturbance,
+                x0,
+                sim,
+                metrics,
+                observer,
+            )
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn any_law<P, A, R, D, O>(
+    plant: &P,
+    law: &mut AnyController,
+    act: &mut A,
+    reference: &R,
+    disturbance: &D,
+    x0: State,
+    sim: &SimSettings,
+    metrics: &MetricsConfig,
+    observer: &mut O,
+) -> RunSummary
+where
+    P: Plant + ?Sized,
+    A: Actuator<f64>,
+    R: Reference + ?Sized,
+    D: Disturbance + ?Sized,
+    O: Observer,
+{
+    let (x, s, m, o) = (x0, sim, metrics, observer);
+    match law {
+        AnyController::Ntsmc(l) => {
+            simulate_actuated(plant, l, act, reference, disturbance, x, s, m, o)
+        }
+        AnyController::TsNtsmc(l) => {
+            simulate_actuated(plant, l, act, reference, disturbance, x, s, m, o)
+        }
+        AnyController::LinearSmc(l) => {
+            simulate_actuated(plant, l, act, reference, disturbance, x, s, m, o)
+        }
+        other => simulate_actuated(plant, other, act, reference, disturbance, x, s, m, o),
     }
 }

@@ -38,9 +38,14 @@ pub mod scenario;
 pub mod trace;
 
 pub use compare::{Comparison, RunResult, WriteOptions, run_all, run_and_write, run_one};
-pub use engine::{LaneDisturbance, PerLane, Same, fly, simulate, simulate_any};
+pub use engine::{
+    LaneDisturbance, PerLane, Same, fly, simulate, simulate_actuated, simulate_any,
+    simulate_any_actuated,
+};
 pub use error::{FieldPath, ScenarioError, ValueText, shorten};
-pub use lockstep::{ISA_ENV, Isa, Sample, fly_samples, simulate_lockstep};
+pub use lockstep::{
+    ISA_ENV, Isa, Sample, fly_samples, simulate_lockstep, simulate_lockstep_actuated,
+};
 pub use reference::{PathReference, ReferenceConfig, Term};
 pub use run::{
     Bounds, IntegratorConfig, Metrics, MetricsConfig, Observer, Outcome, RunSummary, SimSettings,

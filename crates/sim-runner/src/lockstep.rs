@@ -13,12 +13,13 @@
 //! the groups the instruction set ([`Isa`]) flies best; the runner composes
 //! each closed loop.
 
+use actuators::{Actuator, Ideal};
 use airship_model::{Airship, Dynamics, F64x, Plant, State};
 use controllers::{AnyController, Controller, LinearSmc, Ntsmc, Reference, TsNtsmc};
 use disturbances::{DisturbanceModel, DisturbanceSet};
 
 use crate::engine::{LaneDisturbance, PerLane, Same, fly};
-use crate::{MetricsConfig, Observer, Prepared, RunSummary, SimSettings, simulate_any};
+use crate::{MetricsConfig, Observer, Prepared, RunSummary, SimSettings, simulate_any_actuated};
 
 /// Set to `baseline` to keep lock-step groups off AVX2 ([`Isa::detect`]):
 /// to compare the two copies of the loop, which must agree bit for bit.
@@ -84,8 +85,9 @@ impl std::fmt::Display for Isa {
 
 /// Flies `N` samples of one law from the same initial state `x0`: lane `l`
 /// on lane `l` of `plant` and `dist`, observed by `observers[l]`; what
-/// [`fly`] does, compiled for AVX2 when `isa` says so. `None` for an
-/// integrator other than fixed-step RK4 (with or without a hold).
+/// [`fly`] does, compiled for AVX2 when `isa` says so, with ideal
+/// actuators. `None` for an integrator other than fixed-step RK4 (with or
+/// without a hold).
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_lockstep<const N: usize, P, C, R, D, O>(
     isa: Isa,
@@ -105,26 +107,19 @@ where
     D: LaneDisturbance<F64x<N>>,
     O: Observer,
 {
-    #[cfg(target_arch = "x86_64")]
-    if isa.0 == IsaKind::Avx2 {
-        // The one `unsafe` of the workspace (xtask's tidy test keeps it so).
-        // SAFETY: `lockstep_avx2` only enables AVX2, and an `Isa` says AVX2
-        // only when `Isa::detect` found it on this CPU.
-        #[allow(unsafe_code)]
-        return unsafe { lockstep_avx2(plant, law, reference, dist, x0, sim, metrics, observers) };
-    }
-    let _ = isa;
-    fly(plant, law, reference, dist, x0, sim, metrics, observers)
+    simulate_lockstep_actuated(
+        isa, plant, law, &mut Ideal, reference, dist, x0, sim, metrics, observers,
+    )
 }
 
-/// [`fly`] compiled for AVX2: the same IEEE operations (Rust never fuses a
-/// multiply and an add), in registers of 4 lanes.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+/// [`simulate_lockstep`] with the actuators `act` (each lane allocates
+/// its own wrench).
 #[allow(clippy::too_many_arguments)]
-fn lockstep_avx2<const N: usize, P, C, R, D, O>(
+pub fn simulate_lockstep_actuated<const N: usize, P, C, A, R, D, O>(
+    isa: Isa,
     plant: &P,
     law: &mut C,
+    act: &mut A,
     reference: &R,
     dist: &D,
     x0: State,
@@ -135,11 +130,56 @@ fn lockstep_avx2<const N: usize, P, C, R, D, O>(
 where
     P: Plant<F64x<N>>,
     C: Controller<F64x<N>>,
+    A: Actuator<F64x<N>>,
     R: Reference,
     D: LaneDisturbance<F64x<N>>,
     O: Observer,
 {
-    fly(plant, law, reference, dist, x0, sim, metrics, observers)
+    #[cfg(target_arch = "x86_64")]
+    if isa.0 == IsaKind::Avx2 {
+        // The one `unsafe` of the workspace (xtask's tidy test keeps it so).
+        // SAFETY: `lockstep_avx2` only enables AVX2, and an `Isa` says AVX2
+        // only when `Isa::detect` found it on this CPU.
+        #[allow(unsafe_code)]
+        return unsafe {
+            lockstep_avx2(
+                plant, law, act, reference, dist, x0, sim, metrics, observers,
+            )
+        };
+    }
+    let _ = isa;
+    fly(
+        plant, law, act, reference, dist, x0, sim, metrics, observers,
+    )
+}
+
+/// [`fly`] compiled for AVX2: the same IEEE operations (Rust never fuses a
+/// multiply and an add), in registers of 4 lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn lockstep_avx2<const N: usize, P, C, A, R, D, O>(
+    plant: &P,
+    law: &mut C,
+    act: &mut A,
+    reference: &R,
+    dist: &D,
+    x0: State,
+    sim: &SimSettings,
+    metrics: &MetricsConfig,
+    observers: &mut [O],
+) -> Option<Vec<RunSummary>>
+where
+    P: Plant<F64x<N>>,
+    C: Controller<F64x<N>>,
+    A: Actuator<F64x<N>>,
+    R: Reference,
+    D: LaneDisturbance<F64x<N>>,
+    O: Observer,
+{
+    fly(
+        plant, law, act, reference, dist, x0, sim, metrics, observers,
+    )
 }
 
 /// One sample of a batch: the airship it is and what disturbs it.
@@ -198,9 +238,10 @@ pub fn fly_samples<O: Observer>(
             None => out.extend(group.iter().map(|s| {
                 let mut law = *law;
                 let mut obs = observer();
-                let summary = simulate_any(
+                let summary = simulate_any_actuated(
                     s.plant,
                     &mut law,
+                    prepared.actuators.as_ref(),
                     &prepared.reference,
                     s.disturbances,
                     prepared.initial,
@@ -233,31 +274,30 @@ fn group_of<const N: usize, C: Controller<F64x<N>>, O: Observer>(
     // The disturbances' time parts once for the group when every sample
     // has the same models (no per-sample gust seed), else lane by lane.
     let shared = group.iter().all(|s| s.models == group[0].models);
-    let summaries = if shared {
-        simulate_lockstep(
-            isa,
-            &plant,
-            law,
-            &prepared.reference,
-            &Same(group[0].disturbances),
-            prepared.initial,
-            &prepared.sim,
-            &prepared.metrics,
-            &mut observers,
-        )?
-    } else {
-        let dists: [&DisturbanceSet; N] = std::array::from_fn(|l| lane(l).disturbances);
-        simulate_lockstep(
-            isa,
-            &plant,
-            law,
-            &prepared.reference,
-            &PerLane(&dists),
-            prepared.initial,
-            &prepared.sim,
-            &prepared.metrics,
-            &mut observers,
-        )?
+    let dists: [&DisturbanceSet; N] = std::array::from_fn(|l| lane(l).disturbances);
+    let (r, x0, sim, m) = (
+        &prepared.reference,
+        prepared.initial,
+        &prepared.sim,
+        &prepared.metrics,
+    );
+    let obs = &mut observers;
+    let summaries = match &prepared.actuators {
+        None if shared => {
+            let d = &Same(group[0].disturbances);
+            simulate_lockstep_actuated(isa, &plant, law, &mut Ideal, r, d, x0, sim, m, obs)?
+        }
+        None => {
+            let d = &PerLane(&dists);
+            simulate_lockstep_actuated(isa, &plant, law, &mut Ideal, r, d, x0, sim, m, obs)?
+        }
+        // Lane by lane even when shared (the same bits): one instantiation
+        // of the loop fewer to compile.
+        Some(ch) => {
+            let d = &PerLane(&dists);
+            let act = &mut ch.clone();
+            simulate_lockstep_actuated(isa, &plant, law, act, r, d, x0, sim, m, obs)?
+        }
     };
     Some(
         summaries

@@ -73,6 +73,10 @@ pub struct ComparisonRun {
     pub specified_time_s: Option<f64>,
     /// The paper's convergence time for this controller, s, if the scenario gives it.
     pub paper_convergence_s: Option<f64>,
+    /// What the actuators did: demanded and achieved peaks, residual, each
+    /// channel's range and time at its limits (absent with ideal actuators).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actuators: Option<actuators::ActuatorReport>,
 }
 
 impl ComparisonRun {
@@ -114,6 +118,7 @@ impl ComparisonRun {
             wall_s,
             specified_time_s,
             paper_convergence_s,
+            actuators: None,
         }
     }
 }
@@ -182,6 +187,50 @@ pub fn comparison_table(runs: &[ComparisonRun]) -> String {
             diff,
             r.specified_time_s.map_or("-".into(), |p| format!("{p:.1}")),
             r.guard_activations,
+        ));
+    }
+    for r in runs {
+        if let Some(a) = &r.actuators {
+            out.push_str(&actuator_lines(&r.display, a));
+        }
+    }
+    out
+}
+
+/// What a run's actuators did, in words: per axis the peak the law
+/// demanded against the peak achieved, the channels that sat at a limit,
+/// the residual and the axes the layout cannot act on.
+pub fn actuator_lines(display: &str, a: &actuators::ActuatorReport) -> String {
+    let (dem, ach) = (a.peak_demanded.to_array(), a.peak_achieved.to_array());
+    let mut out = format!("{display}: actuators\n");
+    out.push_str("  axis          demanded peak   achieved peak\n");
+    for (i, name) in actuators::AXES.iter().enumerate() {
+        let flag = if dem[i] > ach[i] * (1.0 + 1e-9) + 1e-12 {
+            "  short of the demand"
+        } else {
+            ""
+        };
+        out.push_str(&format!(
+            "  {name:<12} {:>14.4} {:>15.4}{flag}\n",
+            dem[i], ach[i]
+        ));
+    }
+    for c in &a.channels {
+        if c.time_at_max_s > 0.0 || c.time_at_min_s > 0.0 {
+            out.push_str(&format!(
+                "  {} at its limit {:.3} s (max {}) and {:.3} s (min {})\n",
+                c.name, c.time_at_max_s, c.max, c.time_at_min_s, c.min
+            ));
+        }
+    }
+    out.push_str(&format!(
+        "  allocation residual ||W (tau_c - tau_a)||: peak {:.4}, mean {:.4}\n",
+        a.peak_residual, a.mean_residual
+    ));
+    if !a.unreachable_axes.is_empty() {
+        out.push_str(&format!(
+            "  the layout cannot act on: {}\n",
+            a.unreachable_axes.join(", ")
         ));
     }
     out

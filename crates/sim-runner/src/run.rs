@@ -263,6 +263,8 @@ pub struct RunSummary {
     pub steps: u64,
     /// The last finite state.
     pub final_state: State,
+    /// What the actuators did (`None` with ideal actuators).
+    pub actuators: Option<actuators::ActuatorReport>,
 }
 
 /// Sees the run at every step start (fixed step) or accepted step

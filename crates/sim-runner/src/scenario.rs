@@ -5,6 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use actuators::{ActuatorConfig, ActuatorError};
 use airship_model::{Airship, AirshipParams, ParamId, Perturbation, State};
 use controllers::{AnyController, ControllerConfig};
 use disturbances::{Dispersion, DisturbanceModel, DisturbanceSet};
@@ -179,6 +180,10 @@ pub struct Scenario {
     /// Body wrenches added to the control (default none).
     #[serde(default)]
     pub disturbances: Vec<DisturbanceModel>,
+    /// The actuators between the laws and the plant (default `Ideal`,
+    /// the paper's unlimited wrench).
+    #[serde(default, skip_serializing_if = "ActuatorConfig::is_ideal")]
+    pub actuators: ActuatorConfig,
     /// Parameter uncertainty for Monte Carlo (default uniform ±15 % on Table 1).
     #[serde(default)]
     pub dispersion: Dispersion,
@@ -481,6 +486,21 @@ impl Scenario {
             set.push_built(built);
         }
         let sim = self.sim_settings_with(limits)?;
+        let actuators = self.actuators.build(sim.dt_s).map_err(|e| match e {
+            ActuatorError::Invalid {
+                field,
+                value,
+                reason,
+            } => ScenarioError::invalid(root.key("actuators").key(&field), value, reason),
+            other => ScenarioError::invalid(root.key("actuators"), "?", other.to_string()),
+        })?;
+        if actuators.is_some() && !sim.integrator.is_fixed_step() {
+            return Err(ScenarioError::invalid(
+                root.key("sim").key("integrator"),
+                "DormandPrince",
+                "actuators other than Ideal need a fixed-step integrator (Rk4 or ZohRk4), which integrates their state",
+            ));
+        }
         self.metrics.validate(&root.key("metrics"))?;
         if self.controllers.is_empty() {
             return Err(ScenarioError::invalid(
@@ -532,6 +552,7 @@ impl Scenario {
             sim,
             metrics: self.metrics,
             controllers,
+            actuators,
         })
     }
 
@@ -705,6 +726,8 @@ pub struct Prepared {
     pub metrics: MetricsConfig,
     /// One built law per scenario controller, in order.
     pub controllers: Vec<AnyController>,
+    /// The actuators between the laws and the plant (`None`: ideal).
+    pub actuators: Option<actuators::Channels>,
 }
 
 /// The NTSMC reaching gain that reproduces the paper's 338.12 s (SPEC 4.1):
@@ -730,6 +753,7 @@ impl Scenario {
                 .into(),
             airship: AirshipParams::paper(),
             plant: PlantConfig::Nominal,
+            actuators: ActuatorConfig::Ideal,
             initial: InitialState {
                 pose: Pose {
                     x_m: 50.0,

@@ -301,3 +301,67 @@ fn a_failed_run_keeps_earlier_results() {
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
 }
+
+/// The paper's scenario on a thruster layout written as the README shows
+/// it (implicit `Some`): the run says, per controller, that the demand
+/// was not met, and `summary.json` carries the actuators' record.
+#[test]
+fn run_with_thrusters_reports_what_the_actuators_did() {
+    let dir = crate::temp_dir("thrusters");
+    let text = std::fs::read_to_string(paper_scenario())
+        .unwrap()
+        .replace("t_end_s: 400.0", "t_end_s: 5.0")
+        .replace(
+            "    sim: (t_end_s",
+            r#"    actuators: Thrusters(
+        thrusters: [
+            (name: "port", position_m: (0.0, -1.0, 0.0), direction: (1.0, 0.0, 0.0), min_n: 0.0, max_n: 4.0, lag_s: 0.1),
+            (name: "starboard", position_m: (0.0, 1.0, 0.0), direction: (1.0, 0.0, 0.0), min_n: 0.0, max_n: 4.0, lag_s: 0.1),
+            (name: "bow", position_m: (2.0, 0.0, 0.0), direction: (0.0, 1.0, 0.0), min_n: -2.0, max_n: 2.0),
+            (name: "stern", position_m: (-2.0, 0.0, 0.0), direction: (0.0, 1.0, 0.0), min_n: -2.0, max_n: 2.0),
+            (name: "fore_lift", position_m: (1.5, 0.0, 0.0), direction: (0.0, 0.0, 1.0), min_n: -2.0, max_n: 2.0),
+            (name: "aft_lift", position_m: (-1.5, 0.0, 0.0), direction: (0.0, 0.0, 1.0), min_n: -2.0, max_n: 2.0),
+        ],
+        axis_weights: (x_n: 1.0, y_n: 1.0, z_n: 1.0, roll_n_m: 0.0, pitch_n_m: 1.0, yaw_n_m: 1.0),
+    ),
+    sim: (t_end_s"#,
+        );
+    let scenario = dir.join("thrusters.ron");
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.join("out");
+    let o = airship_sim(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(stdout.contains("short of the demand"), "{stdout}");
+    assert!(
+        stdout.contains("the layout cannot act on: roll_n_m"),
+        "{stdout}"
+    );
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for run in summary["runs"].as_array().unwrap() {
+        let a = &run["actuators"];
+        let channels = a["channels"].as_array().unwrap();
+        assert_eq!(channels.len(), 6, "{a}");
+        for c in channels {
+            let (lo, hi) = (c["min"].as_f64().unwrap(), c["max"].as_f64().unwrap());
+            assert!(
+                c["least"].as_f64().unwrap() >= lo && c["greatest"].as_f64().unwrap() <= hi,
+                "{c}"
+            );
+        }
+        assert!(
+            a["peak_demanded"]["yaw_n_m"].as_f64().unwrap()
+                > a["peak_achieved"]["yaw_n_m"].as_f64().unwrap()
+        );
+    }
+}

@@ -8,7 +8,7 @@ use crate::root;
 
 /// Keeps every logged sample: time, state, u and the body wrench.
 #[derive(Default, PartialEq, Debug)]
-struct Recorder(Vec<(f64, State, Vec6, Vec6)>);
+pub(crate) struct Recorder(Vec<(f64, State, Vec6, Vec6)>);
 
 impl Observer for Recorder {
     fn sample(

@@ -1,5 +1,6 @@
 //! Integration tests of sim-runner (one binary, modules by theme).
 
+mod actuators;
 mod cli;
 mod golden;
 mod hardening;

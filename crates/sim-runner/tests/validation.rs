@@ -454,6 +454,146 @@ fn table() -> Vec<Row> {
         "heading: Fixed(NaN)",
     ));
 
+    // ---- actuators lib.rs `ActuatorConfig::build` ------------------------
+    const BOX: &str = "x_n: 5.0, y_n: 5.0, z_n: 5.0, roll_n_m: 1.0, pitch_n_m: 2.0, yaw_n_m: 2.0";
+    let with_actuators = |section: String| {
+        rep(
+            "    sim: (t_end_s",
+            format!("    actuators: {section},\n    sim: (t_end_s"),
+        )
+    };
+    for (i, axis) in ["x_n", "y_n", "z_n", "roll_n_m", "pitch_n_m", "yaw_n_m"]
+        .iter()
+        .enumerate()
+    {
+        for (bad, what) in [("0.0", "zero"), ("-1.0", "negative"), ("NaN", "nan")] {
+            let max = BOX
+                .split(", ")
+                .enumerate()
+                .map(|(j, kv)| {
+                    if j == i {
+                        format!("{axis}: {bad}")
+                    } else {
+                        kv.to_string()
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(",\n        ");
+            add(inv(
+                format!("actuators_box_max_{axis}_{what}"),
+                Paper,
+                with_actuators(format!("WrenchBox(max: (\n        {max}))")),
+                format!("actuators.WrenchBox.max.{axis}"),
+                format!("{axis}: {bad}"),
+            ));
+        }
+    }
+    add(inv(
+        "actuators_box_lag",
+        Paper,
+        with_actuators(format!(
+            "WrenchBox(max: ({BOX}),\n        lag_s: Some(-0.1))"
+        )),
+        "actuators.WrenchBox.lag_s",
+        "lag_s: Some(-0.1)",
+    ));
+    add(inv(
+        "actuators_box_slew",
+        Paper,
+        with_actuators(format!(
+            "WrenchBox(max: ({BOX}),\n        slew_per_s: (x_n: 1.0, y_n: 1.0, z_n: 1.0, roll_n_m: 1.0, pitch_n_m: 1.0,\n        yaw_n_m: 0.0))"
+        )),
+        "actuators.WrenchBox.slew_per_s.yaw_n_m",
+        "yaw_n_m: 0.0",
+    ));
+    add(inv(
+        "actuators_thrusters_empty",
+        Paper,
+        with_actuators("Thrusters(\n        thrusters: [])".into()),
+        "actuators.Thrusters.thrusters",
+        "thrusters: []",
+    ));
+    const T_OK: &str =
+        "(position_m: (1.0, 0.0, 0.0), direction: (0.0, 1.0, 0.0), min_n: 0.0, max_n: 2.0)";
+    const W_OK: &str =
+        "axis_weights: (x_n: 0.0, y_n: 1.0, z_n: 0.0, roll_n_m: 0.0, pitch_n_m: 0.0, yaw_n_m: 1.0)";
+    for (name, thruster, field, line) in [
+        (
+            "direction",
+            "(position_m: (0.0, 0.0, 0.0),\n        direction: (0.0, 0.5, 0.0), min_n: 0.0, max_n: 1.0)",
+            "direction",
+            "direction: (0.0, 0.5, 0.0)",
+        ),
+        (
+            "direction_nan",
+            "(position_m: (0.0, 0.0, 0.0),\n        direction: (NaN, 1.0, 0.0), min_n: 0.0, max_n: 1.0)",
+            "direction",
+            "direction: (NaN, 1.0, 0.0)",
+        ),
+        (
+            "range",
+            "(position_m: (0.0, 0.0, 0.0), direction: (0.0, 1.0, 0.0), min_n: 1.0,\n        max_n: 1.0)",
+            "max_n",
+            "max_n: 1.0",
+        ),
+        (
+            "position",
+            "(\n        position_m: (inf, 0.0, 0.0), direction: (0.0, 1.0, 0.0), min_n: 0.0, max_n: 1.0)",
+            "position_m",
+            "position_m: (inf",
+        ),
+        (
+            "lag",
+            "(position_m: (0.0, 0.0, 0.0), direction: (0.0, 1.0, 0.0), min_n: 0.0, max_n: 1.0,\n        lag_s: Some(0.0))",
+            "lag_s",
+            "lag_s: Some(0.0)",
+        ),
+    ] {
+        add(inv(
+            format!("actuators_thruster_{name}"),
+            Paper,
+            with_actuators(format!(
+                "Thrusters(thrusters: [{T_OK}, {thruster}],\n        {W_OK})"
+            )),
+            format!("actuators.Thrusters.thrusters[1].{field}"),
+            line,
+        ));
+    }
+    add(inv(
+        "actuators_thrusters_unreachable_axis",
+        Paper,
+        with_actuators(format!(
+            "Thrusters(thrusters: [{T_OK}],\n        axis_weights: (x_n: 1.0, y_n: 1.0, z_n: 0.0, roll_n_m: 0.0, pitch_n_m: 0.0, yaw_n_m: 1.0))"
+        )),
+        "actuators.Thrusters.axis_weights.x_n",
+        "axis_weights: (x_n: 1.0",
+    ));
+    add(inv(
+        "actuators_thrusters_regularisation",
+        Paper,
+        with_actuators(format!(
+            "Thrusters(thrusters: [{T_OK}], {W_OK},\n        regularisation: -1.0)"
+        )),
+        "actuators.Thrusters.regularisation",
+        "regularisation: -1.0",
+    ));
+    add(inv(
+        "actuators_need_fixed_step",
+        Paper,
+        Edit::With(|t| {
+            t.replace(
+                "    sim: (t_end_s",
+                "    actuators: WrenchBox(max: (x_n: 5.0, y_n: 5.0, z_n: 5.0, roll_n_m: 1.0, pitch_n_m: 2.0, yaw_n_m: 2.0)),\n    sim: (t_end_s",
+            )
+            .replace(
+                "integrator: Rk4",
+                "integrator: DormandPrince(rtol: 1e-6, atol: 1e-9, max_dt_s: 0.1, min_dt_s: 1e-9)",
+            )
+        }),
+        "sim.integrator",
+        "integrator: DormandPrince",
+    ));
+
     // ---- disturbances model.rs `DisturbanceModel::validate` --------------
     add(inv(
         "dist_sinusoid_amplitude",
