@@ -32,8 +32,9 @@ enum Side {
 }
 
 /// The most active-set changes of one solve: each adds or frees one bound,
-/// and a strictly convex QP never returns to a working set, so `3 n` is
-/// far more than it needs (it needs about `n` from a cold start).
+/// and a strictly convex QP never returns to a working set. With at most
+/// 16 variables a solve needs about `n` from a cold start; 64 is a guard
+/// (the property test asserts it is never reached).
 const MAX_ITER: usize = 64;
 
 impl BoxLsq {

@@ -544,6 +544,10 @@ pub trait Actuator<T: Real> {
     fn settle(&self, cmd: &Self::Command) -> Self::Lag;
     /// The achieved wrench and the state's derivative under `cmd`.
     fn respond(&self, cmd: &Self::Command, lag: &Self::Lag) -> (Vec6<T>, Self::Lag);
+    /// Forgets what earlier runs left (an allocation's warm start), so a
+    /// run gives the same bits whatever ran before it. The runner calls it
+    /// at the start of every run, with the law's `reset`.
+    fn reset(&mut self) {}
     /// The built channels, for reports (`None` when ideal).
     fn channels(&self) -> Option<&Channels> {
         None
@@ -608,6 +612,10 @@ impl<T: Real> Actuator<T> for Channels {
         let mut tau = [T::zero(); 6];
         self.wrench_into(&y, &mut tau);
         (tau, Lags(dy))
+    }
+
+    fn reset(&mut self) {
+        self.warm = [[0.0; MAX_CHANNELS]; MAX_LANES];
     }
 
     fn channels(&self) -> Option<&Channels> {

@@ -384,7 +384,8 @@ impl Lanes {
 /// `dt_s` (the law at every stage, or held for `control_dt_s` with
 /// [`IntegratorConfig::ZohRk4`]): one run for `T = f64`, `T::LANES`
 /// samples in lock-step otherwise, lane `l` on lane `l` of `plant` and
-/// `dist`, seen by `observers[l]`. The law is reset first. Returns one
+/// `dist`, seen by `observers[l]`. The law and the actuators are reset
+/// first. Returns one
 /// summary per lane; `None` for [`IntegratorConfig::DormandPrince`], whose
 /// step sizes are a run's own (see [`simulate`](crate::simulate)).
 ///
@@ -428,6 +429,7 @@ where
     assert!(n <= MAX_LANES, "at most {MAX_LANES} lanes");
     assert_eq!(observers.len(), n, "one observer per lane");
     law.reset();
+    act.reset();
     let dt = sim.dt_s;
     let mut r = reference.sample(0.0);
     if let Some(why) = explain(&x0, &r, &sim.bounds) {

@@ -2,7 +2,7 @@
 //! run's actuator report, lock-step groups equal to single runs, and the
 //! paper's scenario with ideal actuators unchanged.
 
-use actuators::{ActuatorConfig, Wrench};
+use actuators::ActuatorConfig;
 use airship_model::Airship;
 use sim_runner::{Isa, Prepared, RunSummary, Scenario, simulate_any_actuated};
 
@@ -35,12 +35,6 @@ const BOX: &str =
     "WrenchBox(max: (x_n: 60, y_n: 40, z_n: 40, roll_n_m: 5, pitch_n_m: 20, yaw_n_m: 30))";
 const BOX_MAX: [f64; 6] = [60.0, 40.0, 40.0, 5.0, 20.0, 30.0];
 
-/// The wrench the plant receives, as an observer cannot see it: the
-/// achieved wrench is recorded by the report at every step start.
-fn arr(w: &Wrench) -> [f64; 6] {
-    w.to_array()
-}
-
 /// `Ideal` written out is the default: the same summary, no report.
 #[test]
 fn ideal_is_the_default_and_changes_nothing() {
@@ -48,6 +42,7 @@ fn ideal_is_the_default_and_changes_nothing() {
     let mut s = Scenario::paper();
     s.sim.t_end_s = 20.0;
     let default = s.prepare().unwrap();
+    assert_eq!(ActuatorConfig::default(), ActuatorConfig::Ideal);
     assert!(written.actuators.is_none() && default.actuators.is_none());
     for i in 0..default.controllers.len() {
         let a = run(&written, i, &written.plant);
@@ -69,7 +64,7 @@ fn a_saturated_box_is_never_exceeded() {
     for i in 0..p.controllers.len() {
         let s = run(&p, i, &p.plant);
         let rep = s.actuators.as_ref().expect("a report");
-        let (dem, ach) = (arr(&rep.peak_demanded), arr(&rep.peak_achieved));
+        let (dem, ach) = (rep.peak_demanded.to_array(), rep.peak_achieved.to_array());
         let mut saturated = false;
         for a in 0..6 {
             assert!(
@@ -103,7 +98,7 @@ fn lagged_slewed_box_stays_within_limits() {
     let s = run(&p, 1, &p.plant);
     let rep = s.actuators.as_ref().unwrap();
     for a in 0..6 {
-        assert!(arr(&rep.peak_achieved)[a] <= BOX_MAX[a]);
+        assert!(rep.peak_achieved.to_array()[a] <= BOX_MAX[a]);
     }
 }
 
@@ -128,7 +123,7 @@ fn thrusters_stay_in_range() {
         assert!(ch.least >= ch.min && ch.greatest <= ch.max, "{ch:?}");
     }
     assert_eq!(
-        arr(&rep.peak_achieved)[3],
+        rep.peak_achieved.to_array()[3],
         0.0,
         "no roll moment without a roll arm"
     );
@@ -177,5 +172,38 @@ fn lockstep_with_actuators_equals_single_runs() {
             }
         }
     }
-    assert_eq!(ActuatorConfig::default(), ActuatorConfig::Ideal);
+}
+
+/// One `Channels` flown twice by hand gives the same bits both times: the
+/// loop resets its allocation's warm start with the law.
+#[test]
+fn a_reused_layout_starts_each_run_afresh() {
+    let cfg = r#"Thrusters(thrusters: [
+        (position_m: (0, -1, 0), direction: (1, 0, 0), min_n: -3, max_n: 3),
+        (position_m: (0, 1, 0), direction: (1, 0, 0), min_n: -3, max_n: 3),
+        (position_m: (2, 0, 0), direction: (0, 1, 0), min_n: -2, max_n: 2),
+        (position_m: (-2, 0, 0), direction: (0, 1, 0), min_n: -2, max_n: 2),
+        (position_m: (1.5, 0, 0), direction: (0, 0, 1), min_n: -2, max_n: 2),
+        (position_m: (-1.5, 0, 0), direction: (0, 0, 1), min_n: -2, max_n: 2),
+    ], axis_weights: (x_n: 1, y_n: 1, z_n: 1, roll_n_m: 0, pitch_n_m: 1, yaw_n_m: 1))"#;
+    let (_, p) = paper(3.0, cfg);
+    let mut ch = p.actuators.clone().unwrap();
+    let fly = |ch: &mut actuators::Channels| {
+        let mut law = p.controllers[1];
+        sim_runner::simulate_actuated(
+            &p.plant,
+            &mut law,
+            ch,
+            &p.reference,
+            &p.disturbances,
+            p.initial,
+            &p.sim,
+            &p.metrics,
+            &mut (),
+        )
+    };
+    let first = fly(&mut ch);
+    let second = fly(&mut ch);
+    assert_eq!(format!("{first:?}"), format!("{second:?}"));
+    assert_eq!(format!("{first:?}"), format!("{:?}", run(&p, 1, &p.plant)));
 }
