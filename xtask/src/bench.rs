@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use montecarlo::{BatchConfig, Progress};
-use sim_runner::{Scenario, run_all, simulate_any};
+use sim_runner::{Scenario, run_all, simulate_prepared};
 
 fn best_of<T>(repeats: usize, mut f: impl FnMut() -> Result<T>) -> Result<(f64, T)> {
     let mut best = f64::INFINITY;
@@ -40,14 +40,11 @@ pub fn run(scenario_file: &Path, samples: u64, repeats: usize, out: &Path) -> Re
     for (entry, law) in scenario.controllers.iter().zip(&prepared.controllers) {
         let (wall, _) = best_of(repeats, || {
             let mut law = *law;
-            Ok(simulate_any(
-                &prepared.plant,
+            Ok(simulate_prepared(
+                &prepared,
                 &mut law,
-                &prepared.reference,
+                &prepared.plant,
                 &prepared.disturbances,
-                prepared.initial,
-                &prepared.sim,
-                &prepared.metrics,
                 &mut (),
             ))
         })?;

@@ -520,12 +520,12 @@ pub struct Lags<T>(pub [T; MAX_CHANNELS]);
 impl<T: Real> LagState<T> for Lags<T> {
     #[inline(always)]
     fn add_scaled(&self, h: f64, d: &Self) -> Self {
-        Lags(std::array::from_fn(|j| self.0[j] + d.0[j] * h))
+        Lags(airship_model::array_from_fn(|j| self.0[j] + d.0[j] * h))
     }
     #[inline(always)]
     fn rk4(&self, h: f64, [k1, k2, k3, k4]: [&Self; 4]) -> Self {
         let w = h / 6.0;
-        Lags(std::array::from_fn(|j| {
+        Lags(airship_model::array_from_fn(|j| {
             self.0[j] + (k1.0[j] + (k2.0[j] + k3.0[j]) * 2.0 + k4.0[j]) * w
         }))
     }
@@ -589,7 +589,7 @@ impl<T: Real> Actuator<T> for Channels {
             let t: Vec6 = tau_c.map(|v| v.lane(l));
             *s = self.setpoints(&t, l);
         }
-        Lags(std::array::from_fn(|j| T::from_fn(|l| sp[l][j])))
+        Lags(airship_model::array_from_fn(|j| T::from_fn(|l| sp[l][j])))
     }
 
     #[inline(always)]

@@ -138,10 +138,10 @@ impl<T: Real> Dynamics<T> {
     pub fn from_lanes(airship: impl Fn(usize) -> Airship) -> Self {
         let lanes: Vec<Dynamics> = (0..T::LANES).map(|i| airship(i).dynamics).collect();
         let v3 = |f: &dyn Fn(&Dynamics) -> Vec3| {
-            Vec3(std::array::from_fn(|k| T::from_fn(|i| f(&lanes[i]).0[k])))
+            Vec3(lanes::array_from_fn(|k| T::from_fn(|i| f(&lanes[i]).0[k])))
         };
         let v6 = |f: &dyn Fn(&Dynamics) -> Vec6| {
-            std::array::from_fn(|k| T::from_fn(|i| f(&lanes[i])[k]))
+            lanes::array_from_fn(|k| T::from_fn(|i| f(&lanes[i])[k]))
         };
         Dynamics {
             m1: v3(&|d| d.m1),
@@ -232,7 +232,7 @@ impl<T: Real> Dynamics<T> {
         let d = self.damping(&state.nu);
         let g = self.restoring(kin);
         let minv = join(self.m1_inv, self.m2_inv);
-        std::array::from_fn(|i| minv[i] * (tau[i] - c[i] - d[i] - g[i]))
+        lanes::array_from_fn(|i| minv[i] * (tau[i] - c[i] - d[i] - g[i]))
     }
 }
 

@@ -157,7 +157,7 @@ impl<T: Real> Dynamics<T> {
         let d = self.damping(&state.nu);
         let g = self.restoring(kin);
         let m = self.mass_diag();
-        let tau: Vec6<T> = std::array::from_fn(|i| m[i] * a[i] + c[i] + d[i] + g[i]);
+        let tau: Vec6<T> = lanes::array_from_fn(|i| m[i] * a[i] + c[i] + d[i] + g[i]);
         kin.u_from_tau(&tau)
     }
 }

@@ -58,7 +58,7 @@ pub use dynamics::{Airship, Dynamics, State};
 pub use earth::EarthTerms;
 pub use error::ModelError;
 pub use kinematics::{Kinematics, PITCH_SINGULAR_TOL_RAD};
-pub use lanes::{F64x, Mask, Real};
+pub use lanes::{F64x, Mask, Real, array_from_fn};
 pub use linalg::{Mat3, Vec3, Vec6};
 pub use params::{AirshipParams, Damping, G0_M_S2, ParamId, Perturbation};
 pub use plant::Plant;

@@ -81,7 +81,7 @@ pub fn tracking_error<T: Real>(
     r: &RefSample,
 ) -> (Vec6<T>, Vec6<T>) {
     let eta_dot = kin.eta_dot(&state.nu);
-    let e = std::array::from_fn(|i| state.eta[i] - r.eta_d[i]);
-    let e_dot = std::array::from_fn(|i| eta_dot[i] - r.eta_d_dot[i]);
+    let e = airship_model::array_from_fn(|i| state.eta[i] - r.eta_d[i]);
+    let e_dot = airship_model::array_from_fn(|i| eta_dot[i] - r.eta_d_dot[i]);
     (e, e_dot)
 }

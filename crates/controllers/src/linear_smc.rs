@@ -108,7 +108,7 @@ impl<T: Real> Controller<T> for LinearSmc<T> {
         let (e, e_dot) = tracking_error(state, kin, r);
         let s = self.manifold.s(&e, &e_dot);
         let lambda = self.manifold.lambda();
-        let a_des: Vec6<T> = std::array::from_fn(|i| {
+        let a_des: Vec6<T> = airship_model::array_from_fn(|i| {
             T::splat(r.eta_d_ddot[i])
                 - e_dot[i] * lambda[i]
                 - sat_lanes(s[i], self.phi[i]) * self.k[i]

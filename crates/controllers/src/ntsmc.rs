@@ -143,7 +143,7 @@ impl<T: Real> Controller<T> for Ntsmc<T> {
         let (mi_pos, mi_att) = self.nominal_dynamics.m_eta_inv_blocks(kin);
         let c = self.manifold.c();
         // k_i = c_i |e_dot_i|^(a/b - 1): Phi = diag(k) M_eta^-1.
-        let k: Vec6<T> = std::array::from_fn(|i| ns.ds_de_dot[i] * self.b_over_a);
+        let k: Vec6<T> = airship_model::array_from_fn(|i| ns.ds_de_dot[i] * self.b_over_a);
         let ks = Vec3::new(k[0] * ns.s[0], k[1] * ns.s[1], k[2] * ns.s[2]);
         let ks_att = Vec3::new(k[3] * ns.s[3], k[4] * ns.s[4], k[5] * ns.s[5]);
         // M_eta^-1 is symmetric, so h = Phi^T s = M_eta^-1 (k ∘ s).
@@ -159,13 +159,13 @@ impl<T: Real> Controller<T> for Ntsmc<T> {
         }
         let gain = norm(&ns.s) * self.kappa * phi_f2.sqrt() / (hh + self.eps);
         // M_eta a_des + N_eta eta_dot + G_eta, without forming M_eta.
-        let a_des: Vec6<T> = std::array::from_fn(|i| {
+        let a_des: Vec6<T> = airship_model::array_from_fn(|i| {
             T::splat(r.eta_d_ddot[i]) - ns.e_dot_two_minus[i] * (self.b_over_a / c[i])
         });
         let m_a = self
             .nominal_dynamics
             .earth_inverse_dynamics(state, kin, &a_des);
-        let u = std::array::from_fn(|i| m_a[i] - h[i] * gain);
+        let u = airship_model::array_from_fn(|i| m_a[i] - h[i] * gain);
         ControlOutput {
             u,
             s: ns.s,

@@ -83,7 +83,7 @@ impl TsNtsmcParams {
             params: *self,
             manifold,
             switching,
-            ratio: std::array::from_fn(|i| self.lambda1[i] / self.lambda2[i]),
+            ratio: airship_model::array_from_fn(|i| self.lambda1[i] / self.lambda2[i]),
             nominal,
             nominal_dynamics: *nominal.dynamics(),
             start: None,
@@ -180,7 +180,7 @@ impl<T: Real> TsNtsmc<T> {
                 let terms = self.nominal.earth_terms(state, kin);
                 let bias = terms.bias();
                 let a = terms.mul_m_eta_inv(&bias.map(|b| -b));
-                std::array::from_fn(|i| a[i] - r.eta_d_ddot[i])
+                airship_model::array_from_fn(|i| a[i] - r.eta_d_ddot[i])
             }
         };
         // e, e_dot and dde0 are finite for any state Kinematics accepted and
@@ -208,15 +208,15 @@ impl<T: Real> Controller<T> for TsNtsmc<T> {
         let (e, e_dot) = tracking_error(state, kin, r);
         let s = self.manifold.s(&e, &e_dot, &z);
         let l2 = self.manifold.lambda2();
-        let l2s: Vec6<T> = std::array::from_fn(|i| s[i] * l2[i]);
+        let l2s: Vec6<T> = airship_model::array_from_fn(|i| s[i] * l2[i]);
         let sw = self.switching.apply_lanes(&l2s);
-        let a_des: Vec6<T> = std::array::from_fn(|i| {
+        let a_des: Vec6<T> = airship_model::array_from_fn(|i| {
             z.zeta_ddot[i] + r.eta_d_ddot[i] - (e_dot[i] - z.zeta_dot[i]) * self.ratio[i]
         });
         let m_a = self
             .nominal_dynamics
             .earth_inverse_dynamics(state, kin, &a_des);
-        let u = std::array::from_fn(|i| m_a[i] - sw[i] * self.params.gamma);
+        let u = airship_model::array_from_fn(|i| m_a[i] - sw[i] * self.params.gamma);
         ControlOutput {
             u,
             s,

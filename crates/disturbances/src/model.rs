@@ -80,8 +80,8 @@ impl<T: Real> TimeParts<T> {
     pub fn from_lanes(parts: &[TimeParts]) -> Self {
         assert_eq!(parts.len(), T::LANES, "one TimeParts per lane");
         TimeParts {
-            body: std::array::from_fn(|i| T::from_fn(|l| parts[l].body[i])),
-            earth_force_n: Vec3(std::array::from_fn(|i| {
+            body: airship_model::array_from_fn(|i| T::from_fn(|l| parts[l].body[i])),
+            earth_force_n: Vec3(airship_model::array_from_fn(|i| {
                 T::from_fn(|l| parts[l].earth_force_n.0[i])
             })),
         }

@@ -35,6 +35,20 @@
 mod trig;
 mod vector;
 
+/// `[f(0), ..., f(N-1)]` by a plain loop: what the per-step code uses in
+/// place of `std::array::from_fn`, whose machinery LLVM stops inlining once
+/// the caller is a whole RK4 loop. There, a call per element, compiled
+/// outside the loop's AVX2, cost a batch an eighth of its instructions
+/// (callgrind).
+#[inline(always)]
+pub fn array_from_fn<T: Copy + Default, const N: usize>(mut f: impl FnMut(usize) -> T) -> [T; N] {
+    let mut out = [T::default(); N];
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = f(i);
+    }
+    out
+}
+
 pub use trig::{SIN_COS_FAST_RANGE, sin_cos};
 pub use vector::{F64x, MaskX};
 

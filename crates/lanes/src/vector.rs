@@ -19,6 +19,14 @@ pub struct F64x<const N: usize>(pub [f64; N]);
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MaskX<const N: usize>(pub [bool; N]);
 
+use crate::array_from_fn as per_lane;
+
+/// `a.map(f)` by [`per_lane`].
+#[inline(always)]
+fn per_lane_map<T: Copy + Default, const N: usize>(a: [f64; N], f: impl Fn(f64) -> T) -> [T; N] {
+    per_lane(|i| f(a[i]))
+}
+
 impl<const N: usize> Default for F64x<N> {
     #[inline(always)]
     fn default() -> Self {
@@ -32,14 +40,14 @@ macro_rules! binary {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: Self) -> Self {
-                F64x(std::array::from_fn(|i| self.0[i] $op o.0[i]))
+                F64x(per_lane(|i| self.0[i] $op o.0[i]))
             }
         }
         impl<const N: usize> $tr<f64> for F64x<N> {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: f64) -> Self {
-                F64x(std::array::from_fn(|i| self.0[i] $op o))
+                F64x(per_lane(|i| self.0[i] $op o))
             }
         }
         impl<const N: usize> $tra for F64x<N> {
@@ -58,7 +66,7 @@ impl<const N: usize> Div for F64x<N> {
     type Output = Self;
     #[inline(always)]
     fn div(self, o: Self) -> Self {
-        F64x(std::array::from_fn(|i| self.0[i] / o.0[i]))
+        F64x(per_lane(|i| self.0[i] / o.0[i]))
     }
 }
 
@@ -66,7 +74,7 @@ impl<const N: usize> Div<f64> for F64x<N> {
     type Output = Self;
     #[inline(always)]
     fn div(self, o: f64) -> Self {
-        F64x(std::array::from_fn(|i| self.0[i] / o))
+        F64x(per_lane(|i| self.0[i] / o))
     }
 }
 
@@ -74,7 +82,7 @@ impl<const N: usize> Neg for F64x<N> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
-        F64x(std::array::from_fn(|i| -self.0[i]))
+        F64x(per_lane(|i| -self.0[i]))
     }
 }
 
@@ -89,7 +97,7 @@ impl<const N: usize> BitAnd for MaskX<N> {
     type Output = Self;
     #[inline(always)]
     fn bitand(self, o: Self) -> Self {
-        MaskX(std::array::from_fn(|i| self.0[i] & o.0[i]))
+        MaskX(per_lane(|i| self.0[i] & o.0[i]))
     }
 }
 
@@ -97,7 +105,7 @@ impl<const N: usize> BitOr for MaskX<N> {
     type Output = Self;
     #[inline(always)]
     fn bitor(self, o: Self) -> Self {
-        MaskX(std::array::from_fn(|i| self.0[i] | o.0[i]))
+        MaskX(per_lane(|i| self.0[i] | o.0[i]))
     }
 }
 
@@ -105,7 +113,7 @@ impl<const N: usize> Not for MaskX<N> {
     type Output = Self;
     #[inline(always)]
     fn not(self) -> Self {
-        MaskX(std::array::from_fn(|i| !self.0[i]))
+        MaskX(per_lane(|i| !self.0[i]))
     }
 }
 
@@ -138,27 +146,27 @@ impl<const N: usize> Real for F64x<N> {
     }
     #[inline(always)]
     fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
-        F64x(std::array::from_fn(f))
+        F64x(per_lane(f))
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        F64x(self.0.map(f64::sqrt))
+        F64x(per_lane_map(self.0, f64::sqrt))
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        F64x(self.0.map(f64::abs))
+        F64x(per_lane_map(self.0, f64::abs))
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
-        F64x(std::array::from_fn(|i| self.0[i].max(o.0[i])))
+        F64x(per_lane(|i| self.0[i].max(o.0[i])))
     }
     #[inline(always)]
     fn min(self, o: Self) -> Self {
-        F64x(std::array::from_fn(|i| self.0[i].min(o.0[i])))
+        F64x(per_lane(|i| self.0[i].min(o.0[i])))
     }
     #[inline(always)]
     fn copysign(self, sign: Self) -> Self {
-        F64x(std::array::from_fn(|i| self.0[i].copysign(sign.0[i])))
+        F64x(per_lane(|i| self.0[i].copysign(sign.0[i])))
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
@@ -167,24 +175,22 @@ impl<const N: usize> Real for F64x<N> {
     }
     #[inline(always)]
     fn lt(self, o: Self) -> MaskX<N> {
-        MaskX(std::array::from_fn(|i| self.0[i] < o.0[i]))
+        MaskX(per_lane(|i| self.0[i] < o.0[i]))
     }
     #[inline(always)]
     fn le(self, o: Self) -> MaskX<N> {
-        MaskX(std::array::from_fn(|i| self.0[i] <= o.0[i]))
+        MaskX(per_lane(|i| self.0[i] <= o.0[i]))
     }
     #[inline(always)]
     fn gt(self, o: Self) -> MaskX<N> {
-        MaskX(std::array::from_fn(|i| self.0[i] > o.0[i]))
+        MaskX(per_lane(|i| self.0[i] > o.0[i]))
     }
     #[inline(always)]
     fn is_finite(self) -> MaskX<N> {
-        MaskX(self.0.map(f64::is_finite))
+        MaskX(per_lane_map(self.0, f64::is_finite))
     }
     #[inline(always)]
     fn select(m: MaskX<N>, a: Self, b: Self) -> Self {
-        F64x(std::array::from_fn(
-            |i| if m.0[i] { a.0[i] } else { b.0[i] },
-        ))
+        F64x(per_lane(|i| if m.0[i] { a.0[i] } else { b.0[i] }))
     }
 }

@@ -132,13 +132,18 @@ fn run_one_clocked(
     }
 }
 
-/// [`simulate_any_actuated`] with a prepared scenario's reference, initial state and settings.
-fn simulate_prepared<O: Observer>(
+/// One run of `law` on `plant` with `disturbances` and a prepared
+/// scenario's actuators, reference, initial state and settings: what
+/// `airship-sim` and a batch's lone samples fly ([`simulate_any_actuated`]).
+///
+/// Not generic: the loop is compiled here once for every caller, with the
+/// observer behind `&mut dyn Observer` (one indirect call a step).
+pub fn simulate_prepared(
     prepared: &Prepared,
     law: &mut AnyController,
     plant: &Airship,
     disturbances: &DisturbanceSet,
-    observer: &mut O,
+    observer: &mut dyn Observer,
 ) -> RunSummary {
     simulate_any_actuated(
         plant,
@@ -149,7 +154,7 @@ fn simulate_prepared<O: Observer>(
         prepared.initial,
         &prepared.sim,
         &prepared.metrics,
-        observer,
+        &mut { observer },
     )
 }
 

@@ -56,7 +56,7 @@ fn per_lane<T: Real>(mut f: impl FnMut(usize) -> Vec6) -> Vec6<T> {
     for (l, wl) in w.iter_mut().enumerate().take(T::LANES) {
         *wl = f(l);
     }
-    std::array::from_fn(|i| T::from_fn(|l| w[l][i]))
+    airship_model::array_from_fn(|i| T::from_fn(|l| w[l][i]))
 }
 
 impl<T: Real, D: Disturbance + ?Sized> LaneDisturbance<T> for Same<'_, D> {
@@ -160,7 +160,7 @@ where
         Some(p) => p.apply(&kin),
         None => dist.wrench(t, x, &kin),
     };
-    let total: Vec6<T> = std::array::from_fn(|i| tau_a[i] + d[i]);
+    let total: Vec6<T> = airship_model::array_from_fn(|i| tau_a[i] + d[i]);
     Stage {
         xdot: plant.derivative(x, &kin, &total),
         out,
@@ -171,6 +171,33 @@ where
         lag_dot,
         ok,
     }
+}
+
+/// [`eval`], not inlined: for the final sample of a run, so that the loop
+/// holds one inlined copy of the stage fewer. (Compiled without the AVX2 of
+/// a lock-step group's loop: the same IEEE operations, the same bits.)
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn eval_out_of_line<T, P, C, A, D>(
+    plant: &P,
+    law: &mut C,
+    act: &mut A,
+    dist: &D,
+    t: f64,
+    x: &State<T>,
+    r: &RefSample,
+    held: Option<&Stage<T, A>>,
+    lag: Option<&A::Lag>,
+    parts: Option<&TimeParts<T>>,
+) -> Stage<T, A>
+where
+    T: Real,
+    P: Plant<T> + ?Sized,
+    C: Controller<T> + ?Sized,
+    A: Actuator<T>,
+    D: LaneDisturbance<T> + ?Sized,
+{
+    eval(plant, law, act, dist, t, x, r, held, lag, parts)
 }
 
 /// `||e_pos||`, summed x, y, z.
@@ -282,7 +309,7 @@ fn rk4_combine<T: Real>(
 /// `e = eta - eta_d`.
 #[inline(always)]
 pub(crate) fn error(x: &State, r: &RefSample) -> Vec6 {
-    std::array::from_fn(|i| x.eta[i] - r.eta_d[i])
+    airship_model::array_from_fn(|i| x.eta[i] - r.eta_d[i])
 }
 
 /// The summary of a run that diverged at `t` (when the bad state or value
@@ -455,19 +482,60 @@ where
         let d_mid = dist.time_parts(t_mid);
         let d_next = dist.time_parts(t_next);
         let fresh = continuous || k % hold_every == 0;
-        let hold1 = if fresh { None } else { held.as_ref() };
-        let s1 = eval(
-            plant,
-            law,
-            act,
-            dist,
-            t,
-            &x,
-            &r,
-            hold1,
-            a.as_ref(),
+        let rm = reference.sample(t_mid);
+        let r_next = reference.sample(t_next);
+        // The four RK4 stages in one loop, so that the stage (the law, the
+        // actuators, the plant: the bulk of the code) is compiled once per
+        // loop rather than four times: LLVM's time grows faster than the
+        // function, and four inlined stages made a batch's build take
+        // minutes per loop. The same operations in the same order.
+        let times = [t, t_mid, t_mid, t_next];
+        let refs = [&r, &rm, &rm, &r_next];
+        let parts = [
             d_now.as_ref(),
-        );
+            d_mid.as_ref(),
+            d_mid.as_ref(),
+            d_next.as_ref(),
+        ];
+        let steps = [0.0, 0.5 * dt, 0.5 * dt, dt];
+        let mut xs = [x; 4];
+        let mut st: [Option<Stage<T, A>>; 4] = [None; 4];
+        for i in 0..4usize {
+            // Stage i > 0 starts from x along the previous stage's slope,
+            // and the actuators from their state at the step start.
+            let lag_i = match (i.checked_sub(1).and_then(|p| st[p].as_ref()), &st[0]) {
+                (Some(prev), Some(first)) => {
+                    xs[i] = x.add_scaled(steps[i], &prev.xdot);
+                    Some(first.lag.add_scaled(steps[i], &prev.lag_dot))
+                }
+                _ => a,
+            };
+            if i == 1 && !continuous && fresh {
+                held = st[0];
+            }
+            let hold = match i {
+                0 if fresh => None,
+                0 => held.as_ref(),
+                _ if continuous => None,
+                _ => held.as_ref(),
+            };
+            st[i] = Some(eval(
+                plant,
+                law,
+                act,
+                dist,
+                times[i],
+                &xs[i],
+                refs[i],
+                hold,
+                lag_i.as_ref(),
+                parts[i],
+            ));
+        }
+        let [Some(s1), Some(s2), Some(s3), Some(s4)] = &st else {
+            unreachable!("every stage was evaluated")
+        };
+        let [_, x2, x3, x4] = &xs;
         let a0 = s1.lag;
         // Stage 1: a lane fails on its kinematics or a non-finite u.
         let mut u_sum = T::zero();
@@ -501,54 +569,6 @@ where
             }
         }
         let mut guard = s1.out.guard_active;
-        if !continuous && fresh {
-            held = Some(s1);
-        }
-        let hold = if continuous { None } else { held.as_ref() };
-        let rm = reference.sample(t_mid);
-        let r_next = reference.sample(t_next);
-        let x2 = x.add_scaled(0.5 * dt, &s1.xdot);
-        let a2 = a0.add_scaled(0.5 * dt, &s1.lag_dot);
-        let s2 = eval(
-            plant,
-            law,
-            act,
-            dist,
-            t_mid,
-            &x2,
-            &rm,
-            hold,
-            Some(&a2),
-            d_mid.as_ref(),
-        );
-        let x3 = x.add_scaled(0.5 * dt, &s2.xdot);
-        let a3 = a0.add_scaled(0.5 * dt, &s2.lag_dot);
-        let s3 = eval(
-            plant,
-            law,
-            act,
-            dist,
-            t_mid,
-            &x3,
-            &rm,
-            hold,
-            Some(&a3),
-            d_mid.as_ref(),
-        );
-        let x4 = x.add_scaled(dt, &s3.xdot);
-        let a4 = a0.add_scaled(dt, &s3.lag_dot);
-        let s4 = eval(
-            plant,
-            law,
-            act,
-            dist,
-            t_next,
-            &x4,
-            &r_next,
-            hold,
-            Some(&a4),
-            d_next.as_ref(),
-        );
         let stages_ok = s2.ok & s3.ok & s4.ok;
         if !stages_ok.all() {
             for l in (0..n).filter(|&l| !stages_ok.lane(l)) {
@@ -634,7 +654,7 @@ where
         // would have evaluated it (a new sample, or the held output).
         let fresh = continuous || sim.n_steps.is_multiple_of(hold_every);
         let hold = if fresh { None } else { held.as_ref() };
-        let last = eval(
+        let last = eval_out_of_line(
             plant,
             law,
             act,

@@ -37,7 +37,9 @@ pub mod run;
 pub mod scenario;
 pub mod trace;
 
-pub use compare::{Comparison, RunResult, WriteOptions, run_all, run_and_write, run_one};
+pub use compare::{
+    Comparison, RunResult, WriteOptions, run_all, run_and_write, run_one, simulate_prepared,
+};
 pub use engine::{
     LaneDisturbance, PerLane, Same, fly, simulate, simulate_actuated, simulate_any,
     simulate_any_actuated,

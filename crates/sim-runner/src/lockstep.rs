@@ -19,7 +19,7 @@ use controllers::{AnyController, Controller, LinearSmc, Ntsmc, Reference, TsNtsm
 use disturbances::{DisturbanceModel, DisturbanceSet};
 
 use crate::engine::{LaneDisturbance, PerLane, Same, fly};
-use crate::{MetricsConfig, Observer, Prepared, RunSummary, SimSettings, simulate_any_actuated};
+use crate::{MetricsConfig, Observer, Prepared, RunSummary, SimSettings, simulate_prepared};
 
 /// Set to `baseline` to keep lock-step groups off AVX2 ([`Isa::detect`]):
 /// to compare the two copies of the loop, which must agree bit for bit.
@@ -137,20 +137,50 @@ where
 {
     #[cfg(target_arch = "x86_64")]
     if isa.0 == IsaKind::Avx2 {
-        // The one `unsafe` of the workspace (xtask's tidy test keeps it so).
-        // SAFETY: `lockstep_avx2` only enables AVX2, and an `Isa` says AVX2
-        // only when `Isa::detect` found it on this CPU.
-        #[allow(unsafe_code)]
-        return unsafe {
-            lockstep_avx2(
-                plant, law, act, reference, dist, x0, sim, metrics, observers,
-            )
-        };
+        return fly_avx2(
+            isa, plant, law, act, reference, dist, x0, sim, metrics, observers,
+        );
     }
     let _ = isa;
     fly(
         plant, law, act, reference, dist, x0, sim, metrics, observers,
     )
+}
+
+/// [`fly`] compiled for AVX2, for an `isa` that says AVX2 (panics
+/// otherwise).
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::too_many_arguments)]
+fn fly_avx2<const N: usize, P, C, A, R, D, O>(
+    isa: Isa,
+    plant: &P,
+    law: &mut C,
+    act: &mut A,
+    reference: &R,
+    dist: &D,
+    x0: State,
+    sim: &SimSettings,
+    metrics: &MetricsConfig,
+    observers: &mut [O],
+) -> Option<Vec<RunSummary>>
+where
+    P: Plant<F64x<N>>,
+    C: Controller<F64x<N>>,
+    A: Actuator<F64x<N>>,
+    R: Reference,
+    D: LaneDisturbance<F64x<N>>,
+    O: Observer,
+{
+    assert_eq!(isa.0, IsaKind::Avx2, "an AVX2 group on a CPU without AVX2");
+    // The one `unsafe` of the workspace (xtask's tidy test keeps it so).
+    // SAFETY: `lockstep_avx2` only enables AVX2, and an `Isa` says AVX2
+    // only when `Isa::detect` found it on this CPU (asserted above).
+    #[allow(unsafe_code)]
+    unsafe {
+        lockstep_avx2(
+            plant, law, act, reference, dist, x0, sim, metrics, observers,
+        )
+    }
 }
 
 /// [`fly`] compiled for AVX2: the same IEEE operations (Rust never fuses a
@@ -199,10 +229,16 @@ pub struct Sample<'a> {
 /// integrator and metrics, and returns each sample's summary with its
 /// observer (made by `observer`), in order.
 ///
-/// Fixed-step runs go in lock-step groups of `isa.lanes()` consecutive
-/// samples (the last padded with copies of its first, whose results are
-/// dropped); Dormand-Prince runs, whose steps are their own, one by one.
-/// Each sample's summary is the bits [`simulate_any`] gives it alone.
+/// Fixed-step runs on AVX2 go in lock-step groups of 4 consecutive samples
+/// (the last padded with copies of its first, whose results are dropped);
+/// Dormand-Prince runs, whose steps are their own, and every run on a CPU
+/// without AVX2 (where 2 lanes gain little), one by one. Each sample's
+/// summary is the bits [`simulate_any`] gives it alone.
+///
+/// Generic only in this thin shell: the loops are compiled once, in this
+/// crate, for observers behind `&mut dyn Observer`, so that a caller's
+/// crate does not compile a dozen copies of the loop for its observer
+/// type (minutes of build each).
 pub fn fly_samples<O: Observer>(
     prepared: &Prepared,
     law: &AnyController,
@@ -210,100 +246,107 @@ pub fn fly_samples<O: Observer>(
     isa: Isa,
     observer: impl Fn() -> O,
 ) -> Vec<(RunSummary, O)> {
+    let mut observers: Vec<O> = samples.iter().map(|_| observer()).collect();
+    let mut dyns: Vec<&mut dyn Observer> = observers
+        .iter_mut()
+        .map(|o| o as &mut dyn Observer)
+        .collect();
+    let summaries = fly_observed(prepared, law, samples, isa, &mut dyns);
+    summaries.into_iter().zip(observers).collect()
+}
+
+/// [`fly_samples`] with one observer per sample, given.
+fn fly_observed(
+    prepared: &Prepared,
+    law: &AnyController,
+    samples: &[Sample<'_>],
+    isa: Isa,
+    observers: &mut [&mut dyn Observer],
+) -> Vec<RunSummary> {
     let mut out = Vec::with_capacity(samples.len());
-    for group in samples.chunks(isa.lanes()) {
-        let flown = match (law, isa.lanes()) {
-            (AnyController::TsNtsmc(l), 4) => {
-                group_of::<4, _, _>(prepared, &mut TsNtsmc::lanes(l), group, isa, &observer)
+    let n = isa.lanes();
+    for (group, obs) in samples.chunks(n).zip(observers.chunks_mut(n)) {
+        let flown = match law {
+            _ if n != 4 => None,
+            AnyController::TsNtsmc(l) => {
+                group_of(prepared, &mut TsNtsmc::lanes(l), group, isa, obs)
             }
-            (AnyController::TsNtsmc(l), _) => {
-                group_of::<2, _, _>(prepared, &mut TsNtsmc::lanes(l), group, isa, &observer)
-            }
-            (AnyController::Ntsmc(l), 4) => {
-                group_of::<4, _, _>(prepared, &mut Ntsmc::lanes(l), group, isa, &observer)
-            }
-            (AnyController::Ntsmc(l), _) => {
-                group_of::<2, _, _>(prepared, &mut Ntsmc::lanes(l), group, isa, &observer)
-            }
-            (AnyController::LinearSmc(l), 4) => {
-                group_of::<4, _, _>(prepared, &mut LinearSmc::lanes(l), group, isa, &observer)
-            }
-            (AnyController::LinearSmc(l), _) => {
-                group_of::<2, _, _>(prepared, &mut LinearSmc::lanes(l), group, isa, &observer)
+            AnyController::Ntsmc(l) => group_of(prepared, &mut Ntsmc::lanes(l), group, isa, obs),
+            AnyController::LinearSmc(l) => {
+                group_of(prepared, &mut LinearSmc::lanes(l), group, isa, obs)
             }
             _ => None,
         };
         match flown {
             Some(v) => out.extend(v),
-            None => out.extend(group.iter().map(|s| {
+            None => out.extend(group.iter().zip(obs.iter_mut()).map(|(s, o)| {
                 let mut law = *law;
-                let mut obs = observer();
-                let summary = simulate_any_actuated(
-                    s.plant,
-                    &mut law,
-                    prepared.actuators.as_ref(),
-                    &prepared.reference,
-                    s.disturbances,
-                    prepared.initial,
-                    &prepared.sim,
-                    &prepared.metrics,
-                    &mut obs,
-                );
-                (summary, obs)
+                simulate_prepared(prepared, &mut law, s.plant, s.disturbances, *o)
             })),
         }
     }
     out
 }
 
-/// One lock-step group of up to `N` samples (`None`: not a fixed-step
-/// integrator, or a lone sample, which flies faster alone).
-fn group_of<const N: usize, C: Controller<F64x<N>>, O: Observer>(
+/// One AVX2 lock-step group of up to 4 samples, observed by `group_obs`
+/// (`None`: not a fixed-step integrator, a lone sample, which flies faster
+/// alone, or not x86-64). The padding lanes are observed by nothing.
+fn group_of<C: Controller<F64x<4>>>(
     prepared: &Prepared,
     law: &mut C,
     group: &[Sample<'_>],
     isa: Isa,
-    observer: &impl Fn() -> O,
-) -> Option<Vec<(RunSummary, O)>> {
+    group_obs: &mut [&mut dyn Observer],
+) -> Option<Vec<RunSummary>> {
     if group.len() < 2 || !prepared.sim.integrator.is_fixed_step() {
         return None;
     }
-    let lane = |l: usize| &group[l.min(group.len() - 1)];
-    let plant = Dynamics::<F64x<N>>::from_lanes(|l| *lane(l).plant);
-    let mut observers: Vec<O> = (0..N).map(|_| observer()).collect();
-    // The disturbances' time parts once for the group when every sample
-    // has the same models (no per-sample gust seed), else lane by lane.
-    let shared = group.iter().all(|s| s.models == group[0].models);
-    let dists: [&DisturbanceSet; N] = std::array::from_fn(|l| lane(l).disturbances);
-    let (r, x0, sim, m) = (
-        &prepared.reference,
-        prepared.initial,
-        &prepared.sim,
-        &prepared.metrics,
-    );
-    let obs = &mut observers;
-    let summaries = match &prepared.actuators {
-        None if shared => {
-            let d = &Same(group[0].disturbances);
-            simulate_lockstep_actuated(isa, &plant, law, &mut Ideal, r, d, x0, sim, m, obs)?
-        }
-        None => {
-            let d = &PerLane(&dists);
-            simulate_lockstep_actuated(isa, &plant, law, &mut Ideal, r, d, x0, sim, m, obs)?
-        }
-        // Lane by lane even when shared (the same bits): one instantiation
-        // of the loop fewer to compile.
-        Some(ch) => {
-            let d = &PerLane(&dists);
-            let act = &mut ch.clone();
-            simulate_lockstep_actuated(isa, &plant, law, act, r, d, x0, sim, m, obs)?
-        }
-    };
-    Some(
-        summaries
-            .into_iter()
-            .zip(observers)
-            .take(group.len())
-            .collect(),
-    )
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (prepared, law, isa, group_obs);
+        return None;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        const N: usize = 4;
+        let lane = |l: usize| &group[l.min(group.len() - 1)];
+        let plant = Dynamics::<F64x<N>>::from_lanes(|l| *lane(l).plant);
+        let mut pads = [(); N];
+        let mut observers: Vec<&mut dyn Observer> = group_obs
+            .iter_mut()
+            .map(|o| &mut **o as &mut dyn Observer)
+            .chain(pads.iter_mut().map(|p| p as &mut dyn Observer))
+            .take(N)
+            .collect();
+        // The disturbances' time parts once for the group when every sample
+        // has the same models (no per-sample gust seed), else lane by lane.
+        let shared = group.iter().all(|s| s.models == group[0].models);
+        let dists: [&DisturbanceSet; N] = std::array::from_fn(|l| lane(l).disturbances);
+        let (r, x0, sim, m) = (
+            &prepared.reference,
+            prepared.initial,
+            &prepared.sim,
+            &prepared.metrics,
+        );
+        let obs = &mut observers[..];
+        let mut summaries = match &prepared.actuators {
+            None if shared => {
+                let d = &Same(group[0].disturbances);
+                fly_avx2(isa, &plant, law, &mut Ideal, r, d, x0, sim, m, obs)?
+            }
+            None => {
+                let d = &PerLane(&dists);
+                fly_avx2(isa, &plant, law, &mut Ideal, r, d, x0, sim, m, obs)?
+            }
+            // Lane by lane even when shared (the same bits): one
+            // instantiation of the loop fewer to compile.
+            Some(ch) => {
+                let d = &PerLane(&dists);
+                let act = &mut ch.clone();
+                fly_avx2(isa, &plant, law, act, r, d, x0, sim, m, obs)?
+            }
+        };
+        summaries.truncate(group.len());
+        Some(summaries)
+    }
 }

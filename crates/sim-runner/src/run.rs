@@ -286,6 +286,23 @@ pub trait Observer {
     );
 }
 
+/// An observer lent to the loop (or behind `&mut dyn Observer`, as
+/// a caller may pass them) observes as itself.
+impl<O: Observer + ?Sized> Observer for &mut O {
+    #[inline(always)]
+    fn sample(
+        &mut self,
+        t_s: f64,
+        x: &State,
+        r: &RefSample,
+        out: &ControlOutput,
+        tau: &Vec6,
+        log: bool,
+    ) {
+        (**self).sample(t_s, x, r, out, tau, log)
+    }
+}
+
 impl Observer for () {
     #[inline(always)]
     fn sample(&mut self, _: f64, _: &State, _: &RefSample, _: &ControlOutput, _: &Vec6, _: bool) {}

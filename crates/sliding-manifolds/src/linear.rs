@@ -27,7 +27,7 @@ impl LinearManifold {
     /// lane vector `T`).
     #[inline]
     pub fn s<T: Real>(&self, e: &[T; 6], e_dot: &[T; 6]) -> [T; 6] {
-        std::array::from_fn(|i| e[i] * self.lambda[i] + e_dot[i])
+        lanes::array_from_fn(|i| e[i] * self.lambda[i] + e_dot[i])
     }
 
     /// The gains `lambda_i`, 1/s.

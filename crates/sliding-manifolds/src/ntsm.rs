@@ -52,7 +52,7 @@ impl NtsmManifold {
     #[inline]
     pub fn s(&self, e: &Vec6, e_dot: &Vec6) -> Vec6 {
         let [pow, _, _] = self.power.powers6(e_dot);
-        std::array::from_fn(|i| e[i] + self.c[i] * pow[i])
+        lanes::array_from_fn(|i| e[i] + self.c[i] * pow[i])
     }
 
     /// The diagonal of `∂s/∂e_dot`, `(a/b) c_i |e_dot_i|^(a/b-1)`: `Phi` of
@@ -62,7 +62,7 @@ impl NtsmManifold {
     pub fn ds_de_dot(&self, e_dot: &Vec6) -> Vec6 {
         let p = self.power.ratio();
         let [_, m, _] = self.power.powers6(e_dot);
-        std::array::from_fn(|i| p * self.c[i] * m[i])
+        lanes::array_from_fn(|i| p * self.c[i] * m[i])
     }
 
     /// `s`, `∂s/∂e_dot` and `e_dot^(2-a/b)` together, one root per axis:
@@ -72,8 +72,8 @@ impl NtsmManifold {
         let p = self.power.ratio();
         let [pow, m, two_minus] = self.power.powers6(e_dot);
         NtsmSample {
-            s: std::array::from_fn(|i| e[i] + pow[i] * self.c[i]),
-            ds_de_dot: std::array::from_fn(|i| m[i] * (p * self.c[i])),
+            s: lanes::array_from_fn(|i| e[i] + pow[i] * self.c[i]),
+            ds_de_dot: lanes::array_from_fn(|i| m[i] * (p * self.c[i])),
             e_dot_two_minus: two_minus,
         }
     }

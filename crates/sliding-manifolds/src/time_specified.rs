@@ -35,7 +35,7 @@ impl TimeSpecifiedManifold {
     /// same time.
     #[inline]
     pub fn s<T: Real>(&self, e: &[T; 6], e_dot: &[T; 6], z: &ZetaSample<T>) -> [T; 6] {
-        std::array::from_fn(|i| {
+        lanes::array_from_fn(|i| {
             (e[i] - z.zeta[i]) * self.lambda1[i] + (e_dot[i] - z.zeta_dot[i]) * self.lambda2[i]
         })
     }
