@@ -22,6 +22,10 @@
 //! `M_eta = J^-T M J^-1`, `N_eta eta_dot = J^-T (C V + D V - M J^-1 J_dot V)`,
 //! `G_eta = J^-T g`. [`EarthTerms`] holds them, built from 3x3 blocks.
 //!
+//! Inverse dynamics are linear in the parameters: [`Regressor`] is
+//! `Y(eta, V, V_dot)` with `tau = Y theta` ([`theta`]), which bounds the
+//! wrench exactly over a box of parameters ([`theta_box`], SPEC 9.2).
+//!
 //! ## Units
 //! SI throughout: kg, m, s, rad, N, N·m. Field names carry their unit.
 //!
@@ -53,6 +57,7 @@ mod kinematics;
 pub mod linalg;
 mod params;
 mod plant;
+pub mod regressor;
 
 pub use dynamics::{Airship, Dynamics, State};
 pub use earth::EarthTerms;
@@ -62,3 +67,4 @@ pub use lanes::{F64x, Mask, Real, array_from_fn};
 pub use linalg::{Mat3, Vec3, Vec6};
 pub use params::{AirshipParams, Damping, G0_M_S2, ParamId, Perturbation};
 pub use plant::Plant;
+pub use regressor::{Interval, Regressor, THETA_LEN, THETA_NAMES, theta, theta_box};

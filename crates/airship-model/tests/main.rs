@@ -3,8 +3,8 @@
 //! against finite differences, `M_eta` structure, and parameter errors.
 
 use airship_model::{
-    Airship, AirshipParams, Damping, Kinematics, ModelError, ParamId, Perturbation, Plant, State,
-    Vec6,
+    Airship, AirshipParams, Damping, Kinematics, ModelError, ParamId, Perturbation, Plant,
+    Regressor, State, THETA_LEN, THETA_NAMES, Vec6, theta, theta_box,
 };
 use proptest::prelude::*;
 
@@ -480,4 +480,88 @@ proptest! {
         // H is a difference of terms as large as |p - p0| |P|: the error scales with them.
         prop_assert!((h1 - h0).norm() <= 1e-8 * h_scale.max(1.0), "H {h0:?} -> {h1:?} (scale {h_scale})");
     }
+}
+
+/// `params_strategy` with random linear and quadratic damping.
+fn damped_params() -> impl Strategy<Value = AirshipParams> {
+    (params_strategy(), vec6(2.0), vec6(0.5)).prop_map(|(mut p, lin, quad)| {
+        p.damping = Damping {
+            linear: lin.map(f64::abs),
+            quadratic: quad.map(f64::abs),
+        };
+        p
+    })
+}
+
+proptest! {
+    // SPEC 9.2: the inverse dynamics are linear in theta.
+    #[test]
+    fn regressor_times_theta_is_the_inverse_dynamics(
+        p in damped_params(),
+        s in state_strategy(),
+        nu_dot in vec6(3.0),
+    ) {
+        let airship = Airship::new(p).unwrap();
+        let kin = Kinematics::new(&s.eta).unwrap();
+        let y = Regressor::new(p.g0_m_s2, &kin, &s.nu, &nu_dot);
+        let tau = y.apply(&theta(&p));
+        let (c, d, g, m) = (
+            airship.coriolis(&s.nu),
+            airship.damping(&s.nu),
+            airship.restoring(&kin),
+            airship.mass_diag(),
+        );
+        for i in 0..6 {
+            let want = m[i] * nu_dot[i] + c[i] + d[i] + g[i];
+            prop_assert!((tau[i] - want).abs() <= 1e-9 * (1.0 + want.abs()), "axis {i}: {} vs {want}", tau[i]);
+        }
+        // And the forward model, given that wrench, accelerates as asked.
+        let back = airship.derivative(&s, &kin, &tau).nu;
+        for i in 0..6 {
+            prop_assert!((back[i] - nu_dot[i]).abs() <= 1e-9 * (1.0 + nu_dot[i].abs()));
+        }
+    }
+
+    // The box of theta holds every airship of the parameter box, and its
+    // range is attained by a corner of the theta box (exact, not padded).
+    #[test]
+    fn regressor_range_holds_every_dispersed_airship_and_is_attained(
+        p in params_strategy(),
+        s in state_strategy(),
+        nu_dot in vec6(3.0),
+        rel in 0.0..0.3f64,
+        d in proptest::collection::vec(-1.0..1.0f64, 14),
+    ) {
+        let kin = Kinematics::new(&s.eta).unwrap();
+        let y = Regressor::new(p.g0_m_s2, &kin, &s.nu, &nu_dot);
+        let bx = theta_box(&p, |_| rel);
+        let range = y.range(&bx);
+        let mut pert = Perturbation::identity();
+        for (id, di) in ParamId::ALL.iter().zip(&d) {
+            pert.set(*id, 1.0 + rel * di);
+        }
+        let truth = p.perturbed(&pert).unwrap();
+        let tau = y.apply(&theta(&truth));
+        for i in 0..6 {
+            let slack = 1e-9 * (1.0 + range[i].max_abs());
+            prop_assert!(tau[i] >= range[i].lo - slack && tau[i] <= range[i].hi + slack,
+                "axis {i}: {} outside [{}, {}]", tau[i], range[i].lo, range[i].hi);
+            let corner: [f64; THETA_LEN] =
+                std::array::from_fn(|j| if y.0[i][j] >= 0.0 { bx[j].hi } else { bx[j].lo });
+            let top = y.apply(&corner)[i];
+            prop_assert!((top - range[i].hi).abs() <= slack, "axis {i}: corner {top} vs {}", range[i].hi);
+        }
+    }
+}
+
+#[test]
+fn theta_names_the_parameters_of_table1() {
+    let t = theta(&AirshipParams::paper());
+    assert_eq!(THETA_NAMES.len(), THETA_LEN);
+    assert_eq!(t[0], 9.5);
+    assert_eq!(t[2], 7.5);
+    // Neutrally buoyant: no net heaviness; the CB 5 cm above the CG.
+    assert_eq!(t[10], 0.0);
+    assert!((t[13] - 9.5 * -0.05).abs() < 1e-15);
+    assert!(t[14..].iter().all(|&x| x == 0.0));
 }

@@ -1,0 +1,254 @@
+//! The regressor form of the body-frame inverse dynamics (SPEC 9.2):
+//! `tau = M V_dot + C(V) V + D(V) V + g(eta) = Y(eta, V, V_dot) theta`,
+//! linear in the inertial, buoyancy and damping parameters `theta`.
+//!
+//! Because `tau` is linear in `theta`, the largest `|tau_i|` over a box of
+//! parameters is a sum of per-column extremes ([`Regressor::range`]): exact
+//! over a box in `theta`, and a bound over a box in the airship's own
+//! parameters where one of them enters two columns (the mass `m` is in
+//! `m`, `(1 - beta) m` and `beta m r_b`).
+
+use crate::linalg::Vec6;
+use crate::{AirshipParams, Kinematics, ParamId};
+
+/// Number of parameters in `theta`.
+pub const THETA_LEN: usize = 26;
+
+/// The entries of `theta`, in order, with their units:
+/// masses (kg), inertias (kg·m²), the net heaviness `(1 - beta) m` (kg),
+/// the buoyancy moments `beta m r_b` (kg·m), then linear and quadratic
+/// damping per body axis.
+pub const THETA_NAMES: [&str; THETA_LEN] = [
+    "m_kg",
+    "m_u_kg",
+    "m_v_kg",
+    "m_w_kg",
+    "i_x_kg_m2",
+    "i_y_kg_m2",
+    "i_z_kg_m2",
+    "i_p_kg_m2",
+    "i_q_kg_m2",
+    "i_r_kg_m2",
+    "heaviness_kg",
+    "buoyancy_moment_x_kg_m",
+    "buoyancy_moment_y_kg_m",
+    "buoyancy_moment_z_kg_m",
+    "damping_linear_u",
+    "damping_linear_v",
+    "damping_linear_w",
+    "damping_linear_p",
+    "damping_linear_q",
+    "damping_linear_r",
+    "damping_quadratic_u",
+    "damping_quadratic_v",
+    "damping_quadratic_w",
+    "damping_quadratic_p",
+    "damping_quadratic_q",
+    "damping_quadratic_r",
+];
+
+const HEAVY: usize = 10;
+const MOMENT: usize = 11;
+const D_LIN: usize = 14;
+const D_QUAD: usize = 20;
+
+/// `theta` of an airship: what [`Regressor::apply`] multiplies.
+pub fn theta(p: &AirshipParams) -> [f64; THETA_LEN] {
+    let b = p.buoyancy_ratio * p.m_kg;
+    let mut t = [0.0; THETA_LEN];
+    t[..10].copy_from_slice(&[
+        p.m_kg,
+        p.m_u_kg,
+        p.m_v_kg,
+        p.m_w_kg,
+        p.i_x_kg_m2,
+        p.i_y_kg_m2,
+        p.i_z_kg_m2,
+        p.i_p_kg_m2,
+        p.i_q_kg_m2,
+        p.i_r_kg_m2,
+    ]);
+    t[HEAVY] = (1.0 - p.buoyancy_ratio) * p.m_kg;
+    t[MOMENT] = b * p.x_c_m;
+    t[MOMENT + 1] = b * p.y_c_m;
+    t[MOMENT + 2] = b * p.z_c_m;
+    t[D_LIN..D_LIN + 6].copy_from_slice(&p.damping.linear);
+    t[D_QUAD..D_QUAD + 6].copy_from_slice(&p.damping.quadratic);
+    t
+}
+
+/// A closed interval `[lo, hi]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Interval {
+    /// Lower end.
+    pub lo: f64,
+    /// Upper end.
+    pub hi: f64,
+}
+
+impl Interval {
+    /// `[x, x]`.
+    pub fn point(x: f64) -> Self {
+        Interval { lo: x, hi: x }
+    }
+
+    /// `x (1 + d)` for every `|d| <= rel`: the range of a parameter
+    /// perturbed multiplicatively (SPEC 5).
+    pub fn relative(x: f64, rel: f64) -> Self {
+        let (a, b) = (x * (1.0 - rel), x * (1.0 + rel));
+        Interval {
+            lo: a.min(b),
+            hi: a.max(b),
+        }
+    }
+
+    /// The range of `a b` for `a`, `b` anywhere in their intervals.
+    pub fn times(self, o: Interval) -> Self {
+        let c = [
+            self.lo * o.lo,
+            self.lo * o.hi,
+            self.hi * o.lo,
+            self.hi * o.hi,
+        ];
+        Interval {
+            lo: c.iter().copied().fold(f64::INFINITY, f64::min),
+            hi: c.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
+
+    /// `1 - self`.
+    fn one_minus(self) -> Self {
+        Interval {
+            lo: 1.0 - self.hi,
+            hi: 1.0 - self.lo,
+        }
+    }
+
+    /// The larger magnitude of its ends: `max |x|` over the interval.
+    pub fn max_abs(self) -> f64 {
+        self.lo.abs().max(self.hi.abs())
+    }
+}
+
+/// The box of `theta` that an airship's parameters span when each
+/// parameter `id` is `p_nom (1 + d)` with `|d| <= rel(id)` (SPEC 5; zero
+/// for a parameter not dispersed). Products of parameters get the range
+/// of the product. Gravity and damping are not dispersed.
+pub fn theta_box(nominal: &AirshipParams, rel: impl Fn(ParamId) -> f64) -> [Interval; THETA_LEN] {
+    let iv = |id: ParamId| Interval::relative(nominal.get(id), rel(id));
+    let nom = theta(nominal);
+    let mut out = nom.map(Interval::point);
+    let direct = [
+        ParamId::M,
+        ParamId::MU,
+        ParamId::MV,
+        ParamId::MW,
+        ParamId::IX,
+        ParamId::IY,
+        ParamId::IZ,
+        ParamId::IP,
+        ParamId::IQ,
+        ParamId::IR,
+    ];
+    for (o, id) in out.iter_mut().zip(direct) {
+        *o = iv(id);
+    }
+    let (m, beta) = (iv(ParamId::M), iv(ParamId::BuoyancyRatio));
+    out[HEAVY] = beta.one_minus().times(m);
+    let bm = beta.times(m);
+    for (k, id) in [ParamId::XC, ParamId::YC, ParamId::ZC]
+        .into_iter()
+        .enumerate()
+    {
+        out[MOMENT + k] = bm.times(iv(id));
+    }
+    out
+}
+
+/// `Y(eta, V, V_dot)`: row `i` gives body axis `i` of the wrench
+/// (`[X, Y, Z, K, M, N]`, N and N·m) as a linear form in `theta`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Regressor(pub [[f64; THETA_LEN]; 6]);
+
+impl Regressor {
+    /// The regressor at attitude `kin`, body velocity `nu` and body
+    /// acceleration `nu_dot`, with gravity `g0_m_s2`.
+    pub fn new(g0_m_s2: f64, kin: &Kinematics, nu: &Vec6, nu_dot: &Vec6) -> Self {
+        let mut y = [[0.0; THETA_LEN]; 6];
+        let [u, v, w, p, q, r] = *nu;
+        // M V_dot: the rigid mass in all three force rows, the added mass
+        // and the inertias on their own axis.
+        for i in 0..3 {
+            y[i][0] += nu_dot[i];
+            y[i][1 + i] += nu_dot[i];
+            y[3 + i][4 + i] += nu_dot[3 + i];
+            y[3 + i][7 + i] += nu_dot[3 + i];
+        }
+        // w x (M1 v), with M1 v = (m1x u, m1y v, m1z w).
+        let (mu, mv, mw) = (1, 2, 3);
+        y[0][0] += q * w - r * v;
+        y[0][mw] += q * w;
+        y[0][mv] -= r * v;
+        y[1][0] += r * u - p * w;
+        y[1][mu] += r * u;
+        y[1][mw] -= p * w;
+        y[2][0] += p * v - q * u;
+        y[2][mv] += p * v;
+        y[2][mu] -= q * u;
+        // v x (M1 v): the rigid mass cancels, the added masses give the
+        // Munk moments.
+        y[3][mw] += v * w;
+        y[3][mv] -= v * w;
+        y[4][mu] += u * w;
+        y[4][mw] -= u * w;
+        y[5][mv] += u * v;
+        y[5][mu] -= u * v;
+        // w x (M2 w), with M2 = (Ix + Ip, Iy + Iq, Iz + Ir).
+        for (row, a, b, val) in [(3, 6, 5, q * r), (4, 4, 6, p * r), (5, 5, 4, p * q)] {
+            // + val (I_a + I_a') - val (I_b + I_b')
+            y[row][a] += val;
+            y[row][a + 3] += val;
+            y[row][b] -= val;
+            y[row][b + 3] -= val;
+        }
+        // Damping.
+        for i in 0..6 {
+            y[i][D_LIN + i] += nu[i];
+            y[i][D_QUAD + i] += nu[i].abs() * nu[i];
+        }
+        // g(eta): W - B = g0 (1 - beta) m at the CG, B at r_b.
+        let Kinematics { sr, cr, sp, cp, .. } = *kin;
+        let g = g0_m_s2;
+        y[0][HEAVY] += g * sp;
+        y[1][HEAVY] -= g * cp * sr;
+        y[2][HEAVY] -= g * cp * cr;
+        let (bx, by, bz) = (MOMENT, MOMENT + 1, MOMENT + 2);
+        y[3][by] += g * cp * cr;
+        y[3][bz] -= g * cp * sr;
+        y[4][bz] -= g * sp;
+        y[4][bx] -= g * cp * cr;
+        y[5][bx] += g * cp * sr;
+        y[5][by] += g * sp;
+        Regressor(y)
+    }
+
+    /// `Y theta`: the wrench of the airship `theta`.
+    pub fn apply(&self, theta: &[f64; THETA_LEN]) -> Vec6 {
+        std::array::from_fn(|i| self.0[i].iter().zip(theta).map(|(a, b)| a * b).sum::<f64>())
+    }
+
+    /// Per axis, the range of `Y theta` over the box `theta_box`: each
+    /// column contributes its own extreme, so the range is exact over the
+    /// box.
+    pub fn range(&self, theta_box: &[Interval; THETA_LEN]) -> [Interval; 6] {
+        std::array::from_fn(|i| {
+            let mut out = Interval::point(0.0);
+            for (a, t) in self.0[i].iter().zip(theta_box) {
+                let (x, z) = (a * t.lo, a * t.hi);
+                out.lo += x.min(z);
+                out.hi += x.max(z);
+            }
+            out
+        })
+    }
+}
