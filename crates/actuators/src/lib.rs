@@ -37,12 +37,14 @@
 
 pub mod alloc;
 mod error;
+pub mod reach;
 
 use airship_model::{Real, Vec6};
 use serde::{Deserialize, Serialize};
 
 pub use alloc::BoxLsq;
 pub use error::ActuatorError;
+pub use reach::{Need, Reach};
 
 /// The most channels (thrusters) a layout may have.
 pub const MAX_CHANNELS: usize = 16;

@@ -369,3 +369,69 @@ fn lanes_allocate_each_lane() {
         }
     }
 }
+
+/// The weighted residual the allocation leaves for `tau`.
+fn residual(ch: &mut actuators::Channels, tau: &[f64; 6]) -> f64 {
+    let f = ch.setpoints(tau, 0);
+    let got = ch.wrench_of(&f[..ch.len()]);
+    let w = ch.weights();
+    (0..6)
+        .map(|a| (w[a] * (got[a] - tau[a])).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(150))]
+
+    // SPEC 9.2: the zonotope check agrees with allocating every corner of
+    // the box: well inside (utilisation < 1) every corner is met exactly,
+    // well outside (> 1) some corner is not.
+    #[test]
+    fn reach_agrees_with_allocating_the_corners(
+        ts in layout(),
+        mid in prop::array::uniform6(-3.0f64..3.0),
+        half in prop::array::uniform6(0.0f64..1.5),
+    ) {
+        let cfg = ActuatorConfig::Thrusters {
+            thrusters: ts,
+            axis_weights: actuators::Wrench::from_array([1.0; 6]),
+            regularisation: 1e-12,
+        };
+        let Ok(Some(mut ch)) = cfg.build(0.001) else {
+            // A layout with an unreachable axis needs that axis weighted 0.
+            return Ok(());
+        };
+        let need = ch.reach().need(&mid, &half);
+        let worst = (0..64u32)
+            .map(|c| {
+                let tau: [f64; 6] = std::array::from_fn(|a| {
+                    if c >> a & 1 == 1 { mid[a] + half[a] } else { mid[a] - half[a] }
+                });
+                residual(&mut ch, &tau)
+            })
+            .fold(0.0, f64::max);
+        if need.utilisation < 0.999 {
+            prop_assert!(worst < 1e-6, "utilisation {} but a corner misses by {worst}", need.utilisation);
+        }
+        if need.utilisation > 1.01 {
+            prop_assert!(worst > 1e-9, "utilisation {} but every corner is met ({worst})", need.utilisation);
+        }
+    }
+}
+
+#[test]
+fn reach_of_a_wrench_box_is_the_ratio_to_its_limits() {
+    let cfg: ActuatorConfig = ron::from_str(
+        "WrenchBox(max: (x_n: 2.0, y_n: 1.0, z_n: 1.0, roll_n_m: 0.5, pitch_n_m: 0.5, yaw_n_m: 4.0))",
+    )
+    .unwrap();
+    let ch = cfg.build(0.001).unwrap().unwrap();
+    let need = ch.reach().need(
+        &[1.0, 0.2, 0.0, 0.0, 0.1, -2.5],
+        &[0.0, 0.0, 0.0, 0.0, 0.0, 0.5],
+    );
+    // yaw: (2.5 + 0.5) / 4 = 0.75 beats x: 1 / 2.
+    assert!((need.utilisation - 0.75).abs() < 1e-12, "{need:?}");
+    assert_eq!(need.axis, 5);
+}

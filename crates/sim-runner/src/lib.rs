@@ -28,6 +28,7 @@
 mod compare;
 pub mod engine;
 mod error;
+pub mod feasibility;
 pub mod figures;
 pub mod lockstep;
 pub mod outdir;
@@ -45,6 +46,7 @@ pub use engine::{
     simulate_any_actuated,
 };
 pub use error::{FieldPath, ScenarioError, ValueText, shorten};
+pub use feasibility::{Feasibility, FeasibilityOptions, feasibility, write_feasibility};
 pub use lockstep::{
     ISA_ENV, Isa, Sample, fly_samples, simulate_lockstep, simulate_lockstep_actuated,
 };

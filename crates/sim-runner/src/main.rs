@@ -7,7 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
-use sim_runner::{Limits, Scenario, ScenarioError, WriteOptions, output, run_and_write};
+use sim_runner::{
+    FeasibilityOptions, Limits, Scenario, ScenarioError, WriteOptions, feasibility, output,
+    run_and_write, write_feasibility,
+};
 
 #[derive(Parser)]
 #[command(
@@ -64,6 +67,36 @@ enum Command {
         #[command(flatten)]
         limits: LimitArgs,
     },
+    /// Which specified times t_s the scenario's actuators can fly, a priori (SPEC 9.2): the
+    /// wrench of the TS-NTSMC's plan for each t_s, nominal and worst case over the dispersion;
+    /// writes feasibility.json and the figure feasibility.svg/.png.
+    Feasibility {
+        /// The scenario file (RON).
+        scenario: PathBuf,
+        /// Output folder (created if missing; feasibility.* replaced).
+        #[arg(long, short)]
+        out: PathBuf,
+        /// Smallest t_s of the grid, s.
+        #[arg(long, value_name = "S", default_value_t = 1.0)]
+        from_s: f64,
+        /// Largest t_s of the grid, s.
+        #[arg(long, value_name = "S", default_value_t = 100.0)]
+        to_s: f64,
+        /// Number of t_s values, evenly spaced.
+        #[arg(long, value_name = "N", default_value_t = 100)]
+        count: usize,
+        /// Sampling step of the plan, s.
+        #[arg(long, value_name = "S", default_value_t = 0.01)]
+        step_s: f64,
+        /// The TS-NTSMC whose gains are used (its label; default: the first).
+        #[arg(long, value_name = "LABEL")]
+        controller: Option<String>,
+        /// Skip the figure.
+        #[arg(long)]
+        no_plots: bool,
+        #[command(flatten)]
+        limits: LimitArgs,
+    },
     /// Validate a scenario file without running it.
     Check {
         /// The scenario file (RON).
@@ -113,6 +146,64 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
+        Command::Feasibility {
+            scenario,
+            out,
+            from_s,
+            to_s,
+            count,
+            step_s,
+            controller,
+            no_plots,
+            limits,
+        } => {
+            if !(from_s.is_finite() && to_s.is_finite() && from_s > 0.0 && to_s >= from_s) {
+                eprintln!("error: --from-s {from_s} --to-s {to_s}: need 0 < from <= to");
+                return ExitCode::from(2);
+            }
+            let (s, p) = match load(&scenario, &limits.limits()) {
+                Ok(v) => v,
+                Err(code) => return code,
+            };
+            let opts = FeasibilityOptions {
+                t_s: FeasibilityOptions::grid(from_s, to_s, count),
+                step_s,
+                controller,
+            };
+            let started = std::time::Instant::now();
+            let f = match feasibility(&s, &p, &opts) {
+                Ok(f) => f,
+                Err(e) => return fail(&e),
+            };
+            let wall = started.elapsed().as_secs_f64();
+            let written = if no_plots {
+                std::fs::create_dir_all(&out)
+                    .map_err(|source| ScenarioError::Io {
+                        path: out.clone(),
+                        source,
+                    })
+                    .and_then(|_| {
+                        let json = out.join("feasibility.json");
+                        let text = serde_json::to_string_pretty(&f).expect("plain data");
+                        output::write_atomic(&json, text.as_bytes()).map(|_| vec![json])
+                    })
+            } else {
+                write_feasibility(&f, &out)
+            };
+            match written {
+                Ok(files) => {
+                    print!("{}", output::feasibility_table(&f));
+                    println!(
+                        "{} t_s checked in {wall:.3} s; wrote {} files under {}",
+                        f.cases.len(),
+                        files.len(),
+                        out.display()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => fail(&e),
+            }
+        }
         Command::Run {
             scenario,
             out,

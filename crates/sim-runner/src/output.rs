@@ -271,3 +271,98 @@ pub fn remove_stale_temporaries(dir: &Path) -> Result<Vec<PathBuf>, ScenarioErro
     }
     Ok(removed)
 }
+
+/// The feasibility sweep in a few lines: the first instant, the
+/// reference, a short table of `t_s` (at most a dozen rows, evenly
+/// picked), and the verdict.
+pub fn feasibility_table(f: &crate::Feasibility) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let fmt6 = |v: &[f64; 6]| {
+        v.iter()
+            .map(|x| format!("{x:.3}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let _ = writeln!(
+        s,
+        "feasibility of t_s for {} on `{}` ({}, axes {}), plan sampled every {} s over {} s",
+        f.controller,
+        f.scenario,
+        f.actuators,
+        f.axes.join(" "),
+        f.step_s,
+        f.horizon_s
+    );
+    let _ = writeln!(
+        s,
+        "t = 0: wrench {} (worst |tau| {}){}",
+        fmt6(&f.initial.wrench_nominal),
+        fmt6(&f.initial.wrench_worst),
+        match f.initial.utilisation_worst {
+            Some(u) => format!(", {u:.3} of the reach"),
+            None => String::new(),
+        }
+    );
+    if let Some(b) = f
+        .reference_binding
+        .as_ref()
+        .filter(|_| f.actuators != "ideal")
+    {
+        let _ = writeln!(
+            s,
+            "tracking the reference alone: {:.3} of the reach at most (on {} at t = {:.2} s)",
+            b.utilisation, b.axis, b.time_s
+        );
+    }
+    let _ = writeln!(
+        s,
+        "{:>8}  {:>9}  {:>9}  {:>8}  {:>10}  {:<52}  binds",
+        "t_s (s)",
+        "use nom",
+        "use worst",
+        "feas nom",
+        "feas worst",
+        "worst-case peak + margin: x y z (N) roll pitch yaw (N·m)"
+    );
+    let n = f.cases.len();
+    let rows = 12.min(n);
+    let mut picked: Vec<usize> = (0..rows)
+        .map(|i| {
+            if rows > 1 {
+                i * (n - 1) / (rows - 1)
+            } else {
+                0
+            }
+        })
+        .collect();
+    picked.dedup();
+    for i in picked {
+        let c = &f.cases[i];
+        let u = |x: Option<f64>| x.map_or("-".to_string(), |u| format!("{u:.3}"));
+        let _ = writeln!(
+            s,
+            "{:>8.2}  {:>9}  {:>9}  {:>8}  {:>10}  {:<52}  {}",
+            c.t_s,
+            u(c.utilisation_nominal),
+            u(c.utilisation_worst),
+            c.feasible_nominal,
+            c.feasible_worst,
+            c.peak_worst
+                .iter()
+                .zip(&c.margin)
+                .map(|(p, m)| format!("{:.1}", p + m))
+                .collect::<Vec<_>>()
+                .join(" "),
+            c.binding
+                .as_ref()
+                .filter(|_| f.actuators != "ideal" || !c.feasible_worst)
+                .map_or(String::new(), |b| format!(
+                    "{} at {:.2} s",
+                    b.axis, b.time_s
+                ))
+        );
+    }
+    let _ = writeln!(s, "{}", f.verdict);
+    s
+}

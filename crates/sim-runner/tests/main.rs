@@ -2,6 +2,7 @@
 
 mod actuators;
 mod cli;
+mod feasibility;
 mod golden;
 mod hardening;
 mod lockstep;

@@ -1,0 +1,652 @@
+//! Which specified times `t_s` the airship's actuators can fly, a priori
+//! (SPEC 9.2), without simulating.
+//!
+//! On the nominal plant with `s(0) = 0` the TS-NTSMC keeps `e = zeta(t)`:
+//! the airship flies the plan `eta_p = eta_d + zeta`, known in closed form
+//! for any `t_s`. The wrench that flies it is the inverse dynamics along
+//! it, `tau_p = Y(eta_p, V_p, V_dot_p) theta` (the regressor form), so its
+//! range over the dispersion box is exact per instant
+//! ([`airship_model::Regressor::range`]). The switching term adds at most
+//! `gamma ||J e_i||` on body axis `i` (the margin). A `t_s` is feasible
+//! when, at every sampled instant of the whole horizon (after `t_s`
+//! included: tracking `eta_d` itself costs wrench), the box of wrenches
+//! `tau_p ± margin` (nominal) or `range ± margin` (worst case) lies inside
+//! what the actuators can hold ([`actuators::Reach`]; a utilisation of at
+//! most 1).
+//!
+//! After `t_s` the plan is the reference whatever `t_s`, so the reference's
+//! own needs are computed once and every `t_s` only samples `[0, t_s]`.
+
+use std::path::{Path, PathBuf};
+
+use actuators::{AXES, Reach};
+use airship_model::{Interval, Kinematics, Regressor, State, THETA_LEN, Vec6, theta, theta_box};
+use controllers::{Controller, ControllerConfig, RefSample, Reference, TsNtsmcParams};
+use serde::Serialize;
+use sliding_manifolds::ZetaSample;
+
+use crate::error::{FieldPath, ScenarioError};
+use crate::scenario::{Prepared, Scenario};
+
+/// What to sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FeasibilityOptions {
+    /// The specified times to check, s (each `> 0`).
+    pub t_s: Vec<f64>,
+    /// Sampling step of the plan, s (`> 0`). The plan is smooth (a quintic
+    /// on the reference), so 0.01 s resolves its peaks to well under 0.1 %.
+    pub step_s: f64,
+    /// The TS-NTSMC whose gains are used (its label); `None`: the
+    /// scenario's first TS-NTSMC.
+    pub controller: Option<String>,
+}
+
+impl FeasibilityOptions {
+    /// `count` values of `t_s` evenly from `from_s` to `to_s`.
+    pub fn grid(from_s: f64, to_s: f64, count: usize) -> Vec<f64> {
+        match count {
+            0 => Vec::new(),
+            1 => vec![from_s],
+            n => (0..n)
+                .map(|i| from_s + (to_s - from_s) * i as f64 / (n - 1) as f64)
+                .collect(),
+        }
+    }
+}
+
+/// Where a need binds: an axis at an instant.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Binding {
+    /// The body axis (`X Y Z K M N`) the binding facet leans on.
+    pub axis: &'static str,
+    /// Time since the start, s.
+    pub time_s: f64,
+    /// The utilisation there (above 1: out of reach).
+    pub utilisation: f64,
+}
+
+/// One specified time, checked.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TsCheck {
+    /// The specified time, s.
+    pub t_s: f64,
+    /// Per body axis, the largest `|tau_p|` of the nominal airship along
+    /// the plan, N or N·m.
+    pub peak_nominal: Vec6,
+    /// Per body axis, the largest `|tau_p|` over the dispersion box.
+    pub peak_worst: Vec6,
+    /// Per body axis, the instant of `peak_worst`, s.
+    pub peak_worst_time_s: Vec6,
+    /// Per body axis, the largest switching margin `gamma ||J e_i||`.
+    pub margin: Vec6,
+    /// The largest utilisation of the actuators, nominal airship plus
+    /// margin (`None` with ideal actuators).
+    pub utilisation_nominal: Option<f64>,
+    /// The same over the dispersion box.
+    pub utilisation_worst: Option<f64>,
+    /// Within reach for the nominal airship.
+    pub feasible_nominal: bool,
+    /// Within reach for every airship of the box.
+    pub feasible_worst: bool,
+    /// Where the worst case binds most.
+    pub binding: Option<Binding>,
+}
+
+/// The first instant's need, the same for every `t_s` (`zeta(0) = e(0)`:
+/// the plan starts from the initial state).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct InitialNeed {
+    /// The nominal wrench at t = 0, N and N·m.
+    pub wrench_nominal: Vec6,
+    /// Per axis, the largest `|tau|` at t = 0 over the box.
+    pub wrench_worst: Vec6,
+    /// The utilisation at t = 0, worst case with margin.
+    pub utilisation_worst: Option<f64>,
+    /// Whether the initial state itself is out of the actuators' reach
+    /// (then no `t_s` can be flown).
+    pub out_of_reach: bool,
+}
+
+/// The answer: `feasibility.json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Feasibility {
+    /// The scenario's name.
+    pub scenario: String,
+    /// The TS-NTSMC whose gains were used.
+    pub controller: String,
+    /// The actuators: `ideal`, `wrench_box` or `thrusters`.
+    pub actuators: &'static str,
+    /// The axes the actuators act on.
+    pub axes: Vec<&'static str>,
+    /// A wrench box's limits per axis (`None` for ideal actuators and
+    /// thrusters, whose reach is not a box).
+    pub limits: Option<Vec6>,
+    /// The relative half-width of each dispersed parameter.
+    pub dispersion: Vec<(String, f64)>,
+    /// The plan's sampling step and horizon, s.
+    pub step_s: f64,
+    /// Horizon, s.
+    pub horizon_s: f64,
+    /// The switching gain the margin comes from.
+    pub gamma: f64,
+    /// At t = 0.
+    pub initial: InitialNeed,
+    /// Tracking the reference itself (the plan after `t_s`), from the
+    /// largest `t_s` to the horizon: its worst utilisation and where.
+    pub reference_binding: Option<Binding>,
+    /// One entry per `t_s`, in the order given.
+    pub cases: Vec<TsCheck>,
+    /// The smallest feasible `t_s` of the grid, nominal airship.
+    pub smallest_feasible_nominal_s: Option<f64>,
+    /// The smallest feasible `t_s` of the grid, every airship of the box.
+    pub smallest_feasible_worst_s: Option<f64>,
+    /// A sentence for people.
+    pub verdict: String,
+}
+
+/// What one instant of a plan needs.
+#[derive(Clone, Copy, Debug)]
+struct Instant {
+    nominal: Vec6,
+    range: [Interval; 6],
+    margin: Vec6,
+    /// (nominal, worst) utilisation and the worst's axis.
+    use_nominal: f64,
+    use_worst: f64,
+    axis: usize,
+}
+
+struct Planner<'a> {
+    g0: f64,
+    theta: [f64; THETA_LEN],
+    theta_box: [Interval; THETA_LEN],
+    gamma: f64,
+    reach: Option<&'a Reach>,
+}
+
+impl Planner<'_> {
+    /// The need at the plan point `eta_d + zeta` (`None`: the plan passes
+    /// the pitch singularity).
+    fn at(&self, r: &RefSample, z: &ZetaSample) -> Option<Instant> {
+        let eta: Vec6 = std::array::from_fn(|i| r.eta_d[i] + z.zeta[i]);
+        let eta_dot: Vec6 = std::array::from_fn(|i| r.eta_d_dot[i] + z.zeta_dot[i]);
+        let eta_ddot: Vec6 = std::array::from_fn(|i| r.eta_d_ddot[i] + z.zeta_ddot[i]);
+        let kin = Kinematics::new(&eta).ok()?;
+        let nu = kin.body_velocity(&eta_dot);
+        let jdot_nu = kin.jdot_nu(&nu);
+        let nu_dot = kin.body_velocity(&std::array::from_fn(|i| eta_ddot[i] - jdot_nu[i]));
+        let y = Regressor::new(self.g0, &kin, &nu, &nu_dot);
+        let nominal = y.apply(&self.theta);
+        let range = y.range(&self.theta_box);
+        // |(J^T u)_i| <= ||J e_i|| ||u||, ||u|| <= gamma: R's columns are
+        // unit, T's are not.
+        let t = kin.t;
+        let margin: Vec6 = std::array::from_fn(|i| {
+            if i < 3 {
+                self.gamma
+            } else {
+                let c = i - 3;
+                self.gamma * (0..3).map(|k| t.0[k][c] * t.0[k][c]).sum::<f64>().sqrt()
+            }
+        });
+        let (mut use_nominal, mut use_worst, mut axis) = (0.0, 0.0, 0);
+        if let Some(reach) = self.reach {
+            let n = reach.need(&nominal, &margin);
+            use_nominal = n.utilisation;
+            let mid: Vec6 = std::array::from_fn(|i| 0.5 * (range[i].lo + range[i].hi));
+            let half: Vec6 = std::array::from_fn(|i| 0.5 * (range[i].hi - range[i].lo) + margin[i]);
+            let w = reach.need(&mid, &half);
+            use_worst = w.utilisation;
+            axis = w.axis;
+        }
+        Some(Instant {
+            nominal,
+            range,
+            margin,
+            use_nominal,
+            use_worst,
+            axis,
+        })
+    }
+}
+
+/// Running maxima over a stretch of a plan.
+#[derive(Clone, Copy, Debug)]
+struct Peaks {
+    nominal: Vec6,
+    worst: Vec6,
+    worst_t: Vec6,
+    margin: Vec6,
+    use_nominal: f64,
+    use_worst: f64,
+    binding: Option<(usize, f64, f64)>,
+    singular_at: Option<f64>,
+}
+
+impl Peaks {
+    fn new() -> Self {
+        Peaks {
+            nominal: [0.0; 6],
+            worst: [0.0; 6],
+            worst_t: [0.0; 6],
+            margin: [0.0; 6],
+            use_nominal: 0.0,
+            use_worst: 0.0,
+            binding: None,
+            singular_at: None,
+        }
+    }
+
+    fn add(&mut self, t: f64, p: Option<Instant>) {
+        let Some(p) = p else {
+            self.singular_at.get_or_insert(t);
+            return;
+        };
+        for i in 0..6 {
+            self.nominal[i] = self.nominal[i].max(p.nominal[i].abs());
+            let w = p.range[i].max_abs();
+            if w > self.worst[i] {
+                self.worst[i] = w;
+                self.worst_t[i] = t;
+            }
+            self.margin[i] = self.margin[i].max(p.margin[i]);
+        }
+        self.use_nominal = self.use_nominal.max(p.use_nominal);
+        self.use_worst = self.use_worst.max(p.use_worst);
+        if self.binding.is_none_or(|(_, _, u)| p.use_worst > u) {
+            self.binding = Some((p.axis, t, p.use_worst));
+        }
+    }
+
+    fn merge(&mut self, o: &Peaks) {
+        for i in 0..6 {
+            self.nominal[i] = self.nominal[i].max(o.nominal[i]);
+            if o.worst[i] > self.worst[i] {
+                self.worst[i] = o.worst[i];
+                self.worst_t[i] = o.worst_t[i];
+            }
+            self.margin[i] = self.margin[i].max(o.margin[i]);
+        }
+        self.use_nominal = self.use_nominal.max(o.use_nominal);
+        self.use_worst = self.use_worst.max(o.use_worst);
+        if let Some(b) = o.binding
+            && self.binding.is_none_or(|(_, _, u)| b.2 > u)
+        {
+            self.binding = Some(b);
+        }
+        if self.singular_at.is_none() {
+            self.singular_at = o.singular_at;
+        }
+    }
+}
+
+fn bad(field: &str, value: impl crate::error::ValueText, reason: &str) -> ScenarioError {
+    ScenarioError::invalid(FieldPath::root().key(field), value, reason)
+}
+
+/// Checks `opts.t_s` for the scenario's TS-NTSMC (SPEC 9.2).
+pub fn feasibility(
+    scenario: &Scenario,
+    prepared: &Prepared,
+    opts: &FeasibilityOptions,
+) -> Result<Feasibility, ScenarioError> {
+    if opts.t_s.is_empty() {
+        return Err(bad("t_s", "[]", "give at least one t_s"));
+    }
+    for &t in &opts.t_s {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(bad("t_s", t, "every t_s must be finite and > 0"));
+        }
+    }
+    if !(opts.step_s.is_finite() && opts.step_s > 0.0) {
+        return Err(bad("step_s", opts.step_s, "must be finite and > 0"));
+    }
+    let ts_laws: Vec<(&str, &TsNtsmcParams)> = scenario
+        .controllers
+        .iter()
+        .filter_map(|c| match &c.law {
+            ControllerConfig::TsNtsmc(p) => Some((c.label.as_str(), p)),
+            _ => None,
+        })
+        .collect();
+    let (label, base) = match &opts.controller {
+        None => *ts_laws.first().ok_or_else(|| {
+            bad(
+                "controllers",
+                "none",
+                "the scenario has no TsNtsmc controller",
+            )
+        })?,
+        Some(l) => *ts_laws.iter().find(|(x, _)| x == l).ok_or_else(|| {
+            bad(
+                "controller",
+                l.as_str(),
+                "no TsNtsmc controller has this label",
+            )
+        })?,
+    };
+    let horizon_s = prepared.sim.t_end_s();
+    let n_steps = (horizon_s / opts.step_s).round().max(1.0) as u64;
+    let step = horizon_s / n_steps as f64;
+    let nominal = prepared.nominal;
+    let params = *nominal.params();
+    let rel = scenario.dispersion.distribution.max_abs();
+    let dispersed = &scenario.dispersion.params;
+    let reach = prepared.actuators.as_ref().map(|c| c.reach());
+    let planner = Planner {
+        g0: params.g0_m_s2,
+        theta: theta(&params),
+        theta_box: theta_box(
+            &params,
+            |id| if dispersed.contains(&id) { rel } else { 0.0 },
+        ),
+        gamma: base.gamma,
+        reach: reach.as_ref(),
+    };
+    let x0: State = prepared.initial;
+    let reference = &prepared.reference;
+    // The plan for one t_s: the law's own quintic, frozen as a run would.
+    let zeta_of = |t_s: f64| -> Result<_, ScenarioError> {
+        let mut law = TsNtsmcParams { t_s, ..*base }
+            .build(nominal)
+            .map_err(|e| bad("t_s", t_s, &e.to_string()))?;
+        let kin = Kinematics::new(&x0.eta).map_err(|e| bad("initial", "eta", &e.to_string()))?;
+        law.control(0.0, &x0, &kin, &reference.sample(0.0));
+        Ok(law)
+    };
+    let t_max = opts.t_s.iter().copied().fold(0.0, f64::max).min(horizon_s);
+    let k_max = ((t_max / step).ceil() as u64).min(n_steps);
+    // The reference alone from t_max on, and per step before it (suffix
+    // maxima), so each t_s samples only [0, t_s].
+    let mut tail = Peaks::new();
+    for k in k_max..=n_steps {
+        let t = k as f64 * step;
+        tail.add(t, planner.at(&reference.sample(t), &ZetaSample::ZERO));
+    }
+    let reference_binding = tail.binding.map(|(axis, time_s, utilisation)| Binding {
+        axis: AXES[axis],
+        time_s,
+        utilisation,
+    });
+    let mut suffix: Vec<Peaks> = vec![Peaks::new(); k_max as usize + 1];
+    let mut acc = tail;
+    for k in (0..=k_max).rev() {
+        let t = k as f64 * step;
+        if k < k_max {
+            acc.add(t, planner.at(&reference.sample(t), &ZetaSample::ZERO));
+        }
+        suffix[k as usize] = acc;
+    }
+    let limited = reach.is_some();
+    let mut cases = Vec::with_capacity(opts.t_s.len());
+    for &t_s in &opts.t_s {
+        let law = zeta_of(t_s)?;
+        let k_s = ((t_s / step).floor() as u64).min(n_steps);
+        let mut p = Peaks::new();
+        for k in 0..=k_s {
+            let t = k as f64 * step;
+            p.add(t, planner.at(&reference.sample(t), &law.zeta_at(t)));
+        }
+        // t_s itself (zeta = 0 there), then the reference.
+        p.add(t_s, planner.at(&reference.sample(t_s), &law.zeta_at(t_s)));
+        if k_s < k_max {
+            p.merge(&suffix[k_s as usize + 1]);
+        } else if k_s < n_steps {
+            let mut rest = Peaks::new();
+            for k in k_s + 1..=n_steps {
+                let t = k as f64 * step;
+                rest.add(t, planner.at(&reference.sample(t), &ZetaSample::ZERO));
+            }
+            p.merge(&rest);
+        }
+        let regular = p.singular_at.is_none();
+        cases.push(TsCheck {
+            t_s,
+            peak_nominal: p.nominal,
+            peak_worst: p.worst,
+            peak_worst_time_s: p.worst_t,
+            margin: p.margin,
+            utilisation_nominal: limited.then_some(p.use_nominal),
+            utilisation_worst: limited.then_some(p.use_worst),
+            feasible_nominal: regular && p.use_nominal <= 1.0,
+            feasible_worst: regular && p.use_worst <= 1.0,
+            binding: if limited {
+                p.binding.map(|(axis, time_s, utilisation)| Binding {
+                    axis: AXES[axis],
+                    time_s,
+                    utilisation,
+                })
+            } else {
+                p.singular_at.map(|time_s| Binding {
+                    axis: "pitch",
+                    time_s,
+                    utilisation: f64::INFINITY,
+                })
+            },
+        });
+    }
+    let first = planner
+        .at(&reference.sample(0.0), &zeta_of(opts.t_s[0])?.zeta_at(0.0))
+        .ok_or_else(|| {
+            bad(
+                "initial",
+                "pitch",
+                "the initial state is at the pitch singularity",
+            )
+        })?;
+    let initial = InitialNeed {
+        wrench_nominal: first.nominal,
+        wrench_worst: first.range.map(|r| r.max_abs()),
+        utilisation_worst: limited.then_some(first.use_worst),
+        out_of_reach: limited && first.use_worst > 1.0,
+    };
+    let smallest = |f: fn(&TsCheck) -> bool| {
+        cases
+            .iter()
+            .filter(|c| f(c))
+            .map(|c| c.t_s)
+            .fold(None, |a: Option<f64>, t| Some(a.map_or(t, |a| a.min(t))))
+    };
+    let smallest_feasible_nominal_s = smallest(|c| c.feasible_nominal);
+    let smallest_feasible_worst_s = smallest(|c| c.feasible_worst);
+    let kind = match &prepared.actuators {
+        None => "ideal",
+        Some(c) if c.is_thrusters() => "thrusters",
+        Some(_) => "wrench_box",
+    };
+    let limits = prepared
+        .actuators
+        .as_ref()
+        .filter(|c| !c.is_thrusters())
+        .map(|c| std::array::from_fn(|a| c.range(a).1));
+    let verdict = verdict(
+        limited,
+        &initial,
+        reference_binding.as_ref(),
+        smallest_feasible_nominal_s,
+        smallest_feasible_worst_s,
+        &cases,
+    );
+    Ok(Feasibility {
+        scenario: scenario.name.clone(),
+        controller: label.to_string(),
+        actuators: kind,
+        axes: reach.as_ref().map_or_else(|| AXES.to_vec(), |r| r.axes()),
+        limits,
+        dispersion: dispersed
+            .iter()
+            .map(|id| (format!("{id:?}"), rel))
+            .collect(),
+        step_s: step,
+        horizon_s,
+        gamma: base.gamma,
+        initial,
+        reference_binding,
+        cases,
+        smallest_feasible_nominal_s,
+        smallest_feasible_worst_s,
+        verdict,
+    })
+}
+
+fn verdict(
+    limited: bool,
+    initial: &InitialNeed,
+    reference: Option<&Binding>,
+    nominal: Option<f64>,
+    worst: Option<f64>,
+    cases: &[TsCheck],
+) -> String {
+    if !limited {
+        return "ideal actuators: every t_s is feasible; the peaks say what real ones would need"
+            .into();
+    }
+    match (worst, nominal) {
+        (Some(w), _) => format!(
+            "t_s >= {w} s is within the actuators' reach for every airship of the dispersion box (the grid's smallest such value)"
+        ),
+        (None, Some(n)) => format!(
+            "t_s >= {n} s is within reach for the nominal airship only; no t_s of the grid is for every airship of the box"
+        ),
+        (None, None) => {
+            if initial.out_of_reach {
+                format!(
+                    "no t_s can be flown: the initial state itself needs {:.3} of the actuators' reach",
+                    initial.utilisation_worst.unwrap_or(f64::NAN)
+                )
+            } else if let Some(b) = reference.filter(|b| b.utilisation > 1.0) {
+                format!(
+                    "no t_s can be flown: tracking the reference itself needs {:.3} of the reach on {} at t = {:.2} s",
+                    b.utilisation, b.axis, b.time_s
+                )
+            } else {
+                let b = cases
+                    .iter()
+                    .filter_map(|c| c.binding.as_ref())
+                    .min_by(|a, b| a.utilisation.total_cmp(&b.utilisation));
+                match b {
+                    Some(b) => format!(
+                        "no t_s of the grid can be flown; the best binds on {} at t = {:.2} s ({:.3} of the reach)",
+                        b.axis, b.time_s, b.utilisation
+                    ),
+                    None => "no t_s of the grid can be flown".into(),
+                }
+            }
+        }
+    }
+}
+
+/// `feasibility.json` and the figure `feasibility` (SVG and PNG) in `out`:
+/// per axis, the required peak against `t_s`, nominal and worst case with
+/// the margin, and a box's limits; the utilisation against `t_s` for
+/// limited actuators.
+pub fn write_feasibility(f: &Feasibility, out: &Path) -> Result<Vec<PathBuf>, ScenarioError> {
+    use plots::{Color, Figure, Panel, Series, render_figure};
+    let io = |path: &Path, source| ScenarioError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
+    let json = out.join("feasibility.json");
+    let text = serde_json::to_string_pretty(f).expect("plain data serialises");
+    crate::output::write_atomic(&json, text.as_bytes())?;
+    let ts: Vec<f64> = f.cases.iter().map(|c| c.t_s).collect();
+    let mut fig = Figure::new(
+        format!("Feasibility of t_s: {} ({})", f.controller, f.actuators),
+        3,
+        1500,
+        if f.utilisation_any() { 1200 } else { 800 },
+    );
+    let units = ["N", "N", "N", "N·m", "N·m", "N·m"];
+    for a in 0..6 {
+        let mut p = Panel::new(
+            format!("axis {}", AXES[a]),
+            "t_s (s)",
+            format!("peak |tau_{}| ({})", AXES[a], units[a]),
+        )
+        .with_series(
+            Series::new(
+                "nominal + margin",
+                ts.clone(),
+                f.cases
+                    .iter()
+                    .map(|c| c.peak_nominal[a] + c.margin[a])
+                    .collect(),
+            )
+            .solid()
+            .color(Color(31, 84, 200)),
+        )
+        .with_series(
+            Series::new(
+                "worst case + margin",
+                ts.clone(),
+                f.cases
+                    .iter()
+                    .map(|c| c.peak_worst[a] + c.margin[a])
+                    .collect(),
+            )
+            .dashed()
+            .color(Color(200, 30, 30)),
+        );
+        // Peaks fall like t_s^-2 from the grid's smallest t_s: show the
+        // range around the limits and the grid's upper nine tenths.
+        let worst: Vec<f64> = f
+            .cases
+            .iter()
+            .map(|c| c.peak_worst[a] + c.margin[a])
+            .collect();
+        let mut sorted = worst.clone();
+        sorted.sort_by(f64::total_cmp);
+        let typical = sorted.get(sorted.len() * 9 / 10).copied().unwrap_or(1.0);
+        let top = f.limits.map_or(0.0, |l| 1.5 * l[a]).max(1.2 * typical);
+        if top.is_finite() && top > 0.0 {
+            p = p.y_range(0.0, top);
+        }
+        if let Some(l) = f.limits {
+            p = p.with_series(
+                Series::new("limit", ts.clone(), vec![l[a]; ts.len()])
+                    .dotted()
+                    .color(Color(40, 40, 40)),
+            );
+        }
+        fig = fig.with_panel(p);
+    }
+    if f.utilisation_any() {
+        let u = |g: fn(&TsCheck) -> Option<f64>| -> Vec<f64> {
+            f.cases
+                .iter()
+                .map(|c| g(c).unwrap_or(f64::NAN).min(1e3))
+                .collect()
+        };
+        fig = fig.with_panel(
+            Panel::new(
+                "utilisation of the actuators' reach",
+                "t_s (s)",
+                "needed / available (1 = the limit)",
+            )
+            .with_series(
+                Series::new("nominal", ts.clone(), u(|c| c.utilisation_nominal))
+                    .color(Color(31, 84, 200)),
+            )
+            .with_series(
+                Series::new("worst case", ts.clone(), u(|c| c.utilisation_worst))
+                    .dashed()
+                    .color(Color(200, 30, 30)),
+            )
+            .with_series(
+                Series::new("limit", ts.clone(), vec![1.0; ts.len()])
+                    .dotted()
+                    .color(Color(40, 40, 40)),
+            ),
+        );
+    }
+    let mut files = vec![json];
+    files.extend(render_figure(&fig, &out.join("feasibility"))?);
+    Ok(files)
+}
+
+impl Feasibility {
+    fn utilisation_any(&self) -> bool {
+        self.cases.iter().any(|c| c.utilisation_worst.is_some())
+    }
+}

@@ -1,0 +1,206 @@
+//! Feasibility of t_s a priori (SPEC 9.2): the plan's wrench against a
+//! simulated nominal run, the first instant, a wrench box that binds on
+//! yaw, an initial state out of reach, bad input, and the CLI.
+
+use sim_runner::{FeasibilityOptions, Prepared, Scenario, feasibility, simulate_prepared};
+
+fn paper(t_end_s: f64, actuators: &str) -> (Scenario, Prepared) {
+    let mut s = Scenario::paper();
+    s.sim.t_end_s = t_end_s;
+    s.actuators = ron::from_str(actuators).unwrap();
+    let p = s.prepare().unwrap();
+    (s, p)
+}
+
+fn opts(t_s: Vec<f64>) -> FeasibilityOptions {
+    FeasibilityOptions {
+        t_s,
+        step_s: 0.01,
+        controller: None,
+    }
+}
+
+/// The plan's wrench is what the TS-NTSMC asks of the nominal airship:
+/// its peaks match a simulated run's on every axis the plan dominates.
+/// (The run adds the switching term and answers the 0.2 N disturbance; its
+/// chattering also drives the feedback term, so on axes the plan barely
+/// uses, roll here, the run's peak passes the margin: 16 N·m against 10.)
+#[test]
+fn plan_wrench_matches_a_simulated_nominal_run() {
+    let (s, p) = paper(25.0, "Ideal");
+    let f = feasibility(&s, &p, &opts(vec![20.0])).unwrap();
+    let c = &f.cases[0];
+    let mut law = p.controllers[1];
+    let run = simulate_prepared(&p, &mut law, &p.plant, &p.disturbances, &mut ());
+    let sim = run.metrics.peak_tau;
+    // The figure: 403 N·m of yaw at t_s = 20 s.
+    assert!(
+        (c.peak_nominal[5] - 403.0).abs() < 2.0,
+        "{}",
+        c.peak_nominal[5]
+    );
+    for a in 0..6 {
+        let (plan, margin) = (c.peak_nominal[a], c.margin[a]);
+        if plan > 5.0 * margin {
+            assert!(
+                (sim[a] - plan).abs() <= margin + 0.01 * plan,
+                "axis {a}: simulated {} vs plan {plan}",
+                sim[a]
+            );
+        }
+    }
+    // The worst case holds the nominal and is wider where mass enters.
+    assert!(
+        c.peak_worst
+            .iter()
+            .zip(&c.peak_nominal)
+            .all(|(w, n)| w >= n)
+    );
+    assert!(c.peak_worst[5] > 1.1 * c.peak_nominal[5]);
+}
+
+/// At t = 0 the plan is the initial state: the Munk moment of the 15 m/s
+/// surge with 2.5 m/s sway, whatever t_s.
+#[test]
+fn the_first_instant_is_the_munk_moment() {
+    let (s, p) = paper(30.0, "Ideal");
+    let a = feasibility(&s, &p, &opts(vec![10.0])).unwrap();
+    let b = feasibility(&s, &p, &opts(vec![25.0])).unwrap();
+    // (m_v - m_u) u v = (7.5 - 1.2) 15 2.5.
+    // (the initial angles and rates add a little.)
+    assert!(
+        (a.initial.wrench_nominal[5] - 6.3 * 15.0 * 2.5).abs() < 0.5,
+        "{:?}",
+        a.initial
+    );
+    assert_eq!(a.initial, b.initial);
+    assert!(a.verdict.starts_with("ideal actuators"));
+}
+
+/// A box with 350 N·m of yaw: t_s = 20 s asks 403 (+ margin), t_s = 30 s
+/// 259 nominal and 313 worst case: the smallest feasible t_s lies between,
+/// and yaw binds.
+#[test]
+fn a_wrench_box_binds_on_yaw_between_20_and_30_s() {
+    let (s, p) = paper(
+        60.0,
+        "WrenchBox(max: (x_n: 500, y_n: 500, z_n: 500, roll_n_m: 500, pitch_n_m: 500, yaw_n_m: 350))",
+    );
+    let grid = FeasibilityOptions::grid(10.0, 40.0, 31);
+    let f = feasibility(&s, &p, &opts(grid)).unwrap();
+    let worst = f.smallest_feasible_worst_s.expect("some t_s is feasible");
+    let nominal = f.smallest_feasible_nominal_s.expect("some t_s is feasible");
+    assert!(nominal <= worst, "{nominal} {worst}");
+    assert!((20.0..=30.0).contains(&worst), "{worst}");
+    let at20 = f.cases.iter().find(|c| c.t_s == 20.0).unwrap();
+    assert!(!at20.feasible_nominal && !at20.feasible_worst);
+    assert_eq!(at20.binding.as_ref().unwrap().axis, "yaw_n_m");
+    // Utilisation is the yaw peak over the limit (yaw binds everywhere here).
+    let u = at20.utilisation_worst.unwrap();
+    // (the margin grows by 2e-3 N·m with pitch, at another instant.)
+    assert!(
+        (u - (at20.peak_worst[5] + at20.margin[5]) / 350.0).abs() < 1e-4,
+        "{u}"
+    );
+    assert!(f.verdict.contains(&format!("{worst}")), "{}", f.verdict);
+    assert_eq!(f.limits.unwrap()[5], 350.0);
+}
+
+/// 200 N·m of yaw cannot hold the first instant's 236 N·m: no t_s helps,
+/// and the answer says it is the initial state.
+#[test]
+fn an_initial_state_out_of_reach_is_named() {
+    let (s, p) = paper(
+        30.0,
+        "WrenchBox(max: (x_n: 500, y_n: 500, z_n: 500, roll_n_m: 500, pitch_n_m: 500, yaw_n_m: 200))",
+    );
+    let f = feasibility(&s, &p, &opts(FeasibilityOptions::grid(5.0, 30.0, 6))).unwrap();
+    assert!(f.initial.out_of_reach);
+    assert_eq!(f.smallest_feasible_worst_s, None);
+    assert_eq!(f.smallest_feasible_nominal_s, None);
+    assert!(f.verdict.contains("initial state"), "{}", f.verdict);
+}
+
+#[test]
+fn bad_feasibility_input_names_the_field() {
+    let (s, p) = paper(10.0, "Ideal");
+    for (t_s, step, field) in [
+        (vec![0.0], 0.01, "t_s"),
+        (vec![f64::NAN], 0.01, "t_s"),
+        (vec![], 0.01, "t_s"),
+        (vec![5.0], 0.0, "step_s"),
+    ] {
+        let e = feasibility(
+            &s,
+            &p,
+            &FeasibilityOptions {
+                t_s,
+                step_s: step,
+                controller: None,
+            },
+        )
+        .unwrap_err();
+        assert_eq!(e.field(), Some(field), "{e}");
+    }
+    let e = feasibility(
+        &s,
+        &p,
+        &FeasibilityOptions {
+            t_s: vec![5.0],
+            step_s: 0.01,
+            controller: Some("ntsmc".into()),
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("TsNtsmc"), "{e}");
+}
+
+#[test]
+fn cli_feasibility_writes_json_and_figures() {
+    let dir = crate::temp_dir("feasibility");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_airship-sim"))
+        .args([
+            "feasibility",
+            "scenarios/paper.ron",
+            "--count",
+            "5",
+            "--from-s",
+            "10",
+            "--to-s",
+            "30",
+            "--out",
+        ])
+        .arg(&dir)
+        .current_dir(crate::root())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("ideal actuators"), "{stdout}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("feasibility.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["cases"].as_array().unwrap().len(), 5);
+    assert_eq!(json["cases"][0]["t_s"], 10.0);
+    for f in ["feasibility.svg", "feasibility.png"] {
+        assert!(dir.join(f).metadata().unwrap().len() > 1000, "{f}");
+    }
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_airship-sim"))
+        .args([
+            "feasibility",
+            "scenarios/paper.ron",
+            "--from-s",
+            "-1",
+            "--out",
+        ])
+        .arg(&dir)
+        .current_dir(crate::root())
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
