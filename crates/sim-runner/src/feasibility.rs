@@ -618,6 +618,10 @@ pub fn write_feasibility(f: &Feasibility, out: &Path) -> Result<Vec<PathBuf>, Sc
                 .map(|c| g(c).unwrap_or(f64::NAN).min(1e3))
                 .collect()
         };
+        let mut worst = u(|c| c.utilisation_worst);
+        worst.sort_by(f64::total_cmp);
+        let typical = worst.get(worst.len() * 9 / 10).copied().unwrap_or(1.0);
+        let top = (1.2 * typical).clamp(2.0, 1e3);
         fig = fig.with_panel(
             Panel::new(
                 "utilisation of the actuators' reach",
@@ -637,7 +641,8 @@ pub fn write_feasibility(f: &Feasibility, out: &Path) -> Result<Vec<PathBuf>, Sc
                 Series::new("limit", ts.clone(), vec![1.0; ts.len()])
                     .dotted()
                     .color(Color(40, 40, 40)),
-            ),
+            )
+            .y_range(0.0, top),
         );
     }
     let mut files = vec![json];

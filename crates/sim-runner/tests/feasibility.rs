@@ -204,3 +204,21 @@ fn cli_feasibility_writes_json_and_figures() {
     assert_eq!(bad.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The shipped limited scenario is the paper's with a wrench box, and its
+/// answer is the one its comment gives: the start is out of reach.
+#[test]
+fn the_shipped_limited_paper_scenario_cannot_be_flown() {
+    let path = crate::root().join("scenarios/paper-limited.ron");
+    let s = Scenario::load(&path).unwrap();
+    let mut paper = Scenario::paper();
+    paper.name = s.name.clone();
+    paper.description = s.description.clone();
+    paper.actuators = s.actuators.clone();
+    assert_eq!(s, paper, "only the name and the actuators differ");
+    let p = s.prepare().unwrap();
+    let f = feasibility(&s, &p, &opts(vec![20.0, 60.0])).unwrap();
+    assert!(f.initial.out_of_reach);
+    assert!((f.initial.utilisation_worst.unwrap() - 2.952).abs() < 1e-3);
+    assert_eq!(f.smallest_feasible_worst_s, None);
+}
