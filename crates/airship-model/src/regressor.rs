@@ -138,19 +138,9 @@ pub fn theta_box(nominal: &AirshipParams, rel: impl Fn(ParamId) -> f64) -> [Inte
     let iv = |id: ParamId| Interval::relative(nominal.get(id), rel(id));
     let nom = theta(nominal);
     let mut out = nom.map(Interval::point);
-    let direct = [
-        ParamId::M,
-        ParamId::MU,
-        ParamId::MV,
-        ParamId::MW,
-        ParamId::IX,
-        ParamId::IY,
-        ParamId::IZ,
-        ParamId::IP,
-        ParamId::IQ,
-        ParamId::IR,
-    ];
-    for (o, id) in out.iter_mut().zip(direct) {
+    // Table 1's masses and inertias are theta's first ten entries.
+    let direct = &ParamId::TABLE1[..10];
+    for (o, &id) in out.iter_mut().zip(direct) {
         *o = iv(id);
     }
     let (m, beta) = (iv(ParamId::M), iv(ParamId::BuoyancyRatio));

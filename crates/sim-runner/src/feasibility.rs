@@ -121,8 +121,9 @@ pub struct Feasibility {
     /// A wrench box's limits per axis (`None` for ideal actuators and
     /// thrusters, whose reach is not a box).
     pub limits: Option<Vec6>,
-    /// The relative half-width of each dispersed parameter.
-    pub dispersion: Vec<(String, f64)>,
+    /// The relative half-width of each dispersed parameter, by its
+    /// scenario name (`["m_kg", 0.15]`).
+    pub dispersion: Vec<(airship_model::ParamId, f64)>,
     /// The plan's sampling step and horizon, s.
     pub step_s: f64,
     /// Horizon, s.
@@ -473,10 +474,7 @@ pub fn feasibility(
         actuators: kind,
         axes: reach.as_ref().map_or_else(|| AXES.to_vec(), |r| r.axes()),
         limits,
-        dispersion: dispersed
-            .iter()
-            .map(|id| (format!("{id:?}"), rel))
-            .collect(),
+        dispersion: dispersed.iter().map(|&id| (id, rel)).collect(),
         step_s: step,
         horizon_s,
         gamma: base.gamma,

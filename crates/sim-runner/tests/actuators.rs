@@ -23,7 +23,8 @@ fn run(p: &Prepared, i: usize, plant: &Airship) -> RunSummary {
     )
 }
 
-fn paper(t_end_s: f64, actuators: &str) -> (Scenario, Prepared) {
+/// The paper's scenario over `t_end_s` with the actuators `actuators` (RON).
+pub(crate) fn paper(t_end_s: f64, actuators: &str) -> (Scenario, Prepared) {
     let mut s = Scenario::paper();
     s.sim.t_end_s = t_end_s;
     s.actuators = ron::from_str(actuators).unwrap();

@@ -2,15 +2,9 @@
 //! simulated nominal run, the first instant, a wrench box that binds on
 //! yaw, an initial state out of reach, bad input, and the CLI.
 
-use sim_runner::{FeasibilityOptions, Prepared, Scenario, feasibility, simulate_prepared};
+use sim_runner::{FeasibilityOptions, Scenario, feasibility, simulate_prepared};
 
-fn paper(t_end_s: f64, actuators: &str) -> (Scenario, Prepared) {
-    let mut s = Scenario::paper();
-    s.sim.t_end_s = t_end_s;
-    s.actuators = ron::from_str(actuators).unwrap();
-    let p = s.prepare().unwrap();
-    (s, p)
-}
+use crate::actuators::paper;
 
 fn opts(t_s: Vec<f64>) -> FeasibilityOptions {
     FeasibilityOptions {
@@ -186,6 +180,9 @@ fn cli_feasibility_writes_json_and_figures() {
             .unwrap();
     assert_eq!(json["cases"].as_array().unwrap().len(), 5);
     assert_eq!(json["cases"][0]["t_s"], 10.0);
+    // Parameters by their scenario names, so jq and pandas read them.
+    assert_eq!(json["dispersion"][0][0], "m_kg");
+    assert_eq!(json["dispersion"][0][1], 0.15);
     for f in ["feasibility.svg", "feasibility.png"] {
         assert!(dir.join(f).metadata().unwrap().len() > 1000, "{f}");
     }
