@@ -359,25 +359,26 @@ pub fn feasibility(
     let k_max = ((t_max / step).ceil() as u64).min(n_steps);
     // The reference alone from t_max on, and per step before it (suffix
     // maxima), so each t_s samples only [0, t_s].
-    let mut tail = Peaks::new();
-    for k in k_max..=n_steps {
+    // suffix[k]: the reference alone over steps k..=n_steps, for k up to
+    // k_max + 1 (every t_s <= t_max resumes at some k_s + 1 <= k_max + 1).
+    let mut acc = Peaks::new();
+    for k in k_max + 1..=n_steps {
         let t = k as f64 * step;
-        tail.add(t, planner.at(&reference.sample(t), &ZetaSample::ZERO));
+        acc.add(t, planner.at(&reference.sample(t), &ZetaSample::ZERO));
     }
-    let reference_binding = tail.binding.map(|(axis, time_s, utilisation)| Binding {
-        axis: AXES[axis],
-        time_s,
-        utilisation,
-    });
-    let mut suffix: Vec<Peaks> = vec![Peaks::new(); k_max as usize + 1];
-    let mut acc = tail;
+    let mut suffix: Vec<Peaks> = vec![acc; k_max as usize + 2];
     for k in (0..=k_max).rev() {
         let t = k as f64 * step;
-        if k < k_max {
-            acc.add(t, planner.at(&reference.sample(t), &ZetaSample::ZERO));
-        }
+        acc.add(t, planner.at(&reference.sample(t), &ZetaSample::ZERO));
         suffix[k as usize] = acc;
     }
+    let reference_binding = suffix[k_max as usize]
+        .binding
+        .map(|(axis, time_s, utilisation)| Binding {
+            axis: AXES[axis],
+            time_s,
+            utilisation,
+        });
     let limited = reach.is_some();
     let mut cases = Vec::with_capacity(opts.t_s.len());
     for &t_s in &opts.t_s {
@@ -390,16 +391,8 @@ pub fn feasibility(
         }
         // t_s itself (zeta = 0 there), then the reference.
         p.add(t_s, planner.at(&reference.sample(t_s), &law.zeta_at(t_s)));
-        if k_s < k_max {
-            p.merge(&suffix[k_s as usize + 1]);
-        } else if k_s < n_steps {
-            let mut rest = Peaks::new();
-            for k in k_s + 1..=n_steps {
-                let t = k as f64 * step;
-                rest.add(t, planner.at(&reference.sample(t), &ZetaSample::ZERO));
-            }
-            p.merge(&rest);
-        }
+        // k_s <= k_max: t_s <= t_max.
+        p.merge(&suffix[k_s as usize + 1]);
         let regular = p.singular_at.is_none();
         cases.push(TsCheck {
             t_s,
@@ -534,11 +527,15 @@ fn verdict(
     }
 }
 
-/// `feasibility.json` and the figure `feasibility` (SVG and PNG) in `out`:
+/// `feasibility.json` and (with `figures`) the figure `feasibility` (SVG and PNG) in `out`:
 /// per axis, the required peak against `t_s`, nominal and worst case with
 /// the margin, and a box's limits; the utilisation against `t_s` for
 /// limited actuators.
-pub fn write_feasibility(f: &Feasibility, out: &Path) -> Result<Vec<PathBuf>, ScenarioError> {
+pub fn write_feasibility(
+    f: &Feasibility,
+    out: &Path,
+    figures: bool,
+) -> Result<Vec<PathBuf>, ScenarioError> {
     use plots::{Color, Figure, Panel, Series, render_figure};
     let io = |path: &Path, source| ScenarioError::Io {
         path: path.to_path_buf(),
@@ -548,6 +545,9 @@ pub fn write_feasibility(f: &Feasibility, out: &Path) -> Result<Vec<PathBuf>, Sc
     let json = out.join("feasibility.json");
     let text = serde_json::to_string_pretty(f).expect("plain data serialises");
     crate::output::write_atomic(&json, text.as_bytes())?;
+    if !figures {
+        return Ok(vec![json]);
+    }
     let ts: Vec<f64> = f.cases.iter().map(|c| c.t_s).collect();
     let mut fig = Figure::new(
         format!("Feasibility of t_s: {} ({})", f.controller, f.actuators),

@@ -176,20 +176,7 @@ fn main() -> ExitCode {
                 Err(e) => return fail(&e),
             };
             let wall = started.elapsed().as_secs_f64();
-            let written = if no_plots {
-                std::fs::create_dir_all(&out)
-                    .map_err(|source| ScenarioError::Io {
-                        path: out.clone(),
-                        source,
-                    })
-                    .and_then(|_| {
-                        let json = out.join("feasibility.json");
-                        let text = serde_json::to_string_pretty(&f).expect("plain data");
-                        output::write_atomic(&json, text.as_bytes()).map(|_| vec![json])
-                    })
-            } else {
-                write_feasibility(&f, &out)
-            };
+            let written = write_feasibility(&f, &out, !no_plots);
             match written {
                 Ok(files) => {
                     print!("{}", output::feasibility_table(&f));
