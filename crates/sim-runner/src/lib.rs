@@ -50,7 +50,9 @@ pub use feasibility::{Feasibility, FeasibilityOptions, feasibility, write_feasib
 pub use lockstep::{
     ISA_ENV, Isa, Sample, fly_samples, simulate_lockstep, simulate_lockstep_actuated,
 };
-pub use reference::{PathReference, ReferenceConfig, Term};
+pub use reference::{
+    AxisHeading, MIN_TANGENT_SPEED_M_S, PathReference, ReferenceConfig, TangentPath, Term,
+};
 pub use run::{
     Bounds, IntegratorConfig, Metrics, MetricsConfig, Observer, Outcome, RunSummary, SimSettings,
 };

@@ -46,6 +46,24 @@ impl Term {
         }
     }
 
+    /// Value and its first three derivatives (the third for a heading
+    /// along the path, whose second derivative needs it).
+    #[inline(always)]
+    fn eval3(&self, t: f64) -> [f64; 4] {
+        match *self {
+            Term::Constant(c) => [c, 0.0, 0.0, 0.0],
+            Term::Ramp { rate } => [rate * t, rate, 0.0, 0.0],
+            Term::Sine {
+                amplitude: a,
+                omega_rad_s: w,
+                phase_rad,
+            } => {
+                let (s, c) = airship_model::Real::sin_cos(w * t + phase_rad);
+                [a * s, a * w * c, -a * w * w * s, -a * w * w * w * c]
+            }
+        }
+    }
+
     fn validate(&self, path: &FieldPath) -> Result<(), ScenarioError> {
         let finite = |name: &str, v: f64| {
             if v.is_finite() {
@@ -161,6 +179,42 @@ impl Helix {
     }
 }
 
+/// How a per-axis reference sets its yaw.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum AxisHeading {
+    /// Yaw is the sum of the `yaw` terms (the paper holds it at 0.02 rad).
+    #[default]
+    Terms,
+    /// Yaw follows the horizontal path tangent, `atan2(y_dot, x_dot)`
+    /// unwrapped, as a real airship points its nose along its path instead
+    /// of crabbing sideways against the Munk moment. The `yaw` terms must be
+    /// empty, and the horizontal speed must stay at or above
+    /// [`MIN_TANGENT_SPEED_M_S`] over the horizon.
+    Tangent,
+}
+
+impl AxisHeading {
+    fn is_terms(&self) -> bool {
+        *self == AxisHeading::Terms
+    }
+}
+
+/// The least horizontal speed, m/s, at which a path tangent gives a heading:
+/// below it the heading rate `(x' y'' - y' x'') / (x'^2 + y'^2)` grows as
+/// the inverse of the speed, and no airship follows it.
+pub const MIN_TANGENT_SPEED_M_S: f64 = 0.05;
+
+/// Step, s, of the table that unwraps a tangent heading: between two
+/// entries the heading must turn by less than half a turn for the branch to
+/// be right, which a speed of [`MIN_TANGENT_SPEED_M_S`] and any path an
+/// airship can fly satisfy by far.
+const UNWRAP_STEP_S: f64 = 0.05;
+
+/// Time past the horizon, s, that the unwrap table still covers (the run's
+/// last RK4 stages sample at `t_end + dt`).
+const UNWRAP_MARGIN_S: f64 = 1.0;
+
 /// A reference trajectory as written in a scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
@@ -186,6 +240,9 @@ pub enum ReferenceConfig {
         /// Yaw, rad.
         #[serde(default)]
         yaw: Vec<Term>,
+        /// `Terms` (default): yaw from `yaw`; `Tangent`: along the path.
+        #[serde(default, skip_serializing_if = "AxisHeading::is_terms")]
+        heading: AxisHeading,
     },
     /// A horizontal circle traversed at a constant rate while climbing or
     /// descending, e.g. `Helix(centre_m: (0.0, 0.0), radius_m: 60.0, ...)`.
@@ -210,6 +267,7 @@ impl ReferenceConfig {
             roll: vec![],
             pitch: vec![],
             yaw: vec![Term::Constant(0.02)],
+            heading: AxisHeading::Terms,
         }
     }
 
@@ -223,7 +281,15 @@ impl ReferenceConfig {
                 roll,
                 pitch,
                 yaw,
+                heading,
             } => {
+                if *heading == AxisHeading::Tangent && !yaw.is_empty() {
+                    return Err(ScenarioError::invalid(
+                        path.key("PerAxis").key("heading"),
+                        "Tangent",
+                        "sets the yaw from the path: leave out the yaw terms",
+                    ));
+                }
                 for (name, terms) in [
                     ("x", x),
                     ("y", y),
@@ -242,8 +308,9 @@ impl ReferenceConfig {
         }
     }
 
-    /// Builds the evaluable trajectory.
-    pub fn build(&self) -> PathReference {
+    /// Builds the evaluable trajectory for a run of `horizon_s` seconds (a
+    /// tangent heading is unwrapped over it; see [`AxisHeading::Tangent`]).
+    pub fn build(&self, horizon_s: f64, path: &FieldPath) -> Result<PathReference, ScenarioError> {
         match self {
             ReferenceConfig::PerAxis {
                 x,
@@ -252,10 +319,124 @@ impl ReferenceConfig {
                 roll,
                 pitch,
                 yaw,
-            } => PathReference::PerAxis([x, y, z, roll, pitch, yaw].map(|v| v.clone())),
-            ReferenceConfig::Helix(h) => PathReference::Helix(*h),
+                heading,
+            } => {
+                let axes = [x, y, z, roll, pitch, yaw].map(|v| v.clone());
+                match heading {
+                    AxisHeading::Terms => Ok(PathReference::PerAxis(axes)),
+                    AxisHeading::Tangent => TangentPath::new(axes, horizon_s)
+                        .map(PathReference::PerAxisTangent)
+                        .map_err(|(t, speed)| {
+                            ScenarioError::invalid(
+                                path.key("PerAxis").key("heading"),
+                                "Tangent",
+                                format!(
+                                    "the horizontal speed falls to {speed:.3e} m/s at t = {t:.2} s, below {MIN_TANGENT_SPEED_M_S} m/s: the path has no tangent to point the nose along there"
+                                ),
+                            )
+                        }),
+                }
+            }
+            ReferenceConfig::Helix(h) => Ok(PathReference::Helix(*h)),
         }
     }
+}
+
+/// A per-axis path whose yaw follows its horizontal tangent.
+///
+/// With `x', x'', x'''` the derivatives of the north position (likewise `y`)
+/// and `v^2 = x'^2 + y'^2`: `psi = atan2(y', x')` unwrapped,
+/// `psi' = n / v^2` with `n = x' y'' - y' x''`, and
+/// `psi'' = (n' v^2 - n (v^2)') / v^4` with `n' = x' y''' - y' x'''` and
+/// `(v^2)' = 2 (x' x'' + y' y'')`. The branch of `atan2` comes from a table
+/// sampled at build time, so that a sample stays a pure function of `t`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TangentPath {
+    axes: [Vec<Term>; 6],
+    /// Unwrapped heading at `j * UNWRAP_STEP_S`, rad.
+    unwrapped: std::sync::Arc<[f64]>,
+}
+
+impl TangentPath {
+    /// Unwraps the heading over `[0, horizon_s + 1 s]`; on a speed below
+    /// [`MIN_TANGENT_SPEED_M_S`] returns the first such `(t, speed)`.
+    fn new(axes: [Vec<Term>; 6], horizon_s: f64) -> Result<Self, (f64, f64)> {
+        let mut path = TangentPath {
+            axes,
+            unwrapped: std::sync::Arc::from([]),
+        };
+        let n = ((horizon_s.max(0.0) + UNWRAP_MARGIN_S) / UNWRAP_STEP_S).ceil() as usize + 1;
+        let mut table = Vec::with_capacity(n);
+        let mut prev = 0.0;
+        for j in 0..n {
+            // The speed is checked at each entry and half-way before it.
+            for t in [(j as f64 - 0.5) * UNWRAP_STEP_S, j as f64 * UNWRAP_STEP_S] {
+                if t < 0.0 {
+                    continue;
+                }
+                let speed = path.horizontal(0, t)[1].hypot(path.horizontal(1, t)[1]);
+                if !(speed >= MIN_TANGENT_SPEED_M_S) {
+                    return Err((t, speed));
+                }
+            }
+            let t = j as f64 * UNWRAP_STEP_S;
+            let raw = path.horizontal(1, t)[1].atan2(path.horizontal(0, t)[1]);
+            let psi = if j == 0 {
+                raw
+            } else {
+                nearest_branch(raw, prev)
+            };
+            table.push(psi);
+            prev = psi;
+        }
+        path.unwrapped = table.into();
+        Ok(path)
+    }
+
+    /// Sum of axis `i`'s terms and of their first three derivatives.
+    #[inline(always)]
+    fn horizontal(&self, i: usize, t: f64) -> [f64; 4] {
+        let mut acc = [0.0; 4];
+        for term in &self.axes[i] {
+            for (a, v) in acc.iter_mut().zip(term.eval3(t)) {
+                *a += v;
+            }
+        }
+        acc
+    }
+
+    #[inline]
+    fn sample(&self, t: f64) -> RefSample {
+        let mut r = RefSample::default();
+        for (i, terms) in self.axes.iter().enumerate().take(5).skip(2) {
+            for term in terms {
+                let (v, d, dd) = term.eval(t);
+                r.eta_d[i] += v;
+                r.eta_d_dot[i] += d;
+                r.eta_d_ddot[i] += dd;
+            }
+        }
+        let [x, xd, xdd, xddd] = self.horizontal(0, t);
+        let [y, yd, ydd, yddd] = self.horizontal(1, t);
+        (r.eta_d[0], r.eta_d_dot[0], r.eta_d_ddot[0]) = (x, xd, xdd);
+        (r.eta_d[1], r.eta_d_dot[1], r.eta_d_ddot[1]) = (y, yd, ydd);
+        let j = ((t.max(0.0) / UNWRAP_STEP_S).round() as usize).min(self.unwrapped.len() - 1);
+        let v2 = xd * xd + yd * yd;
+        let n = xd * ydd - yd * xdd;
+        let n_dot = xd * yddd - yd * xddd;
+        let v2_dot = 2.0 * (xd * xdd + yd * ydd);
+        r.eta_d[5] = nearest_branch(yd.atan2(xd), self.unwrapped[j]);
+        r.eta_d_dot[5] = n / v2;
+        r.eta_d_ddot[5] = (n_dot * v2 - n * v2_dot) / (v2 * v2);
+        r
+    }
+}
+
+/// `raw + 2 pi k` nearest to `near`.
+#[inline]
+fn nearest_branch(raw: f64, near: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    raw + tau * ((near - raw) / tau).round()
 }
 
 /// An evaluable reference, built from a [`ReferenceConfig`].
@@ -264,6 +445,8 @@ impl ReferenceConfig {
 pub enum PathReference {
     /// Per-axis sums of terms, `eta` order.
     PerAxis([Vec<Term>; 6]),
+    /// Per-axis sums of terms, yaw along the path ([`AxisHeading::Tangent`]).
+    PerAxisTangent(TangentPath),
     /// See [`Helix`].
     Helix(Helix),
 }
@@ -283,6 +466,7 @@ impl Reference for PathReference {
                     }
                 }
             }
+            PathReference::PerAxisTangent(p) => return p.sample(t),
             PathReference::Helix(h) => return h.sample(t),
         }
         r

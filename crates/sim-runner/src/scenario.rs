@@ -501,6 +501,9 @@ impl Scenario {
                 "actuators other than Ideal need a fixed-step integrator (Rk4 or ZohRk4), which integrates their state",
             ));
         }
+        let reference = self
+            .reference
+            .build(sim.t_end_s(), &root.key("reference"))?;
         self.metrics.validate(&root.key("metrics"))?;
         if self.controllers.is_empty() {
             return Err(ScenarioError::invalid(
@@ -547,7 +550,7 @@ impl Scenario {
             nominal,
             plant,
             initial: x0,
-            reference: self.reference.build(),
+            reference,
             disturbances: set,
             sim,
             metrics: self.metrics,

@@ -3,7 +3,10 @@
 
 use controllers::{ControllerConfig, LinearSmcParams, Reference, TsNtsmcParams};
 use proptest::prelude::*;
-use sim_runner::{IntegratorConfig, Outcome, ReferenceConfig, Scenario, Term, run_all};
+use sim_runner::FieldPath;
+use sim_runner::{
+    AxisHeading, IntegratorConfig, Outcome, ReferenceConfig, Scenario, Term, run_all,
+};
 
 fn short_paper(t_end_s: f64) -> Scenario {
     let mut s = Scenario::paper();
@@ -181,7 +184,7 @@ proptest! {
         amp in -200.0..200.0f64, w in 0.001..0.5f64, ph in -3.0..3.0f64, c in -10.0..10.0f64,
         rate in -2.0..2.0f64, t in 0.0..400.0f64, radius in 1.0..100.0f64, hw in -0.2..0.2f64,
     ) {
-        prop_assume!(hw.abs() > 1e-3);
+        prop_assume!(hw.abs() > 1e-3 && 0.5 * radius * hw.abs() > 2.0 * sim_runner::MIN_TANGENT_SPEED_M_S);
         let refs = [
             ReferenceConfig::PerAxis {
                 x: vec![Term::Sine { amplitude: amp, omega_rad_s: w, phase_rad: ph }, Term::Constant(c)],
@@ -190,8 +193,10 @@ proptest! {
                 roll: vec![],
                 pitch: vec![Term::Sine { amplitude: 0.1, omega_rad_s: 2.0 * w, phase_rad: 0.0 }],
                 yaw: vec![Term::Ramp { rate: 0.01 }],
+                heading: AxisHeading::Terms,
             }
-            .build(),
+            .build(400.0, &FieldPath::root())
+            .unwrap(),
             ReferenceConfig::Helix(sim_runner::reference::Helix {
                 centre_m: [c, -c],
                 radius_m: radius,
@@ -200,7 +205,21 @@ proptest! {
                 z_rate_m_s: rate,
                 heading: Default::default(),
             })
-            .build(),
+            .build(400.0, &FieldPath::root())
+            .unwrap(),
+            // An ellipse with its nose along the path: the yaw's second
+            // derivative comes from the third derivatives of x and y.
+            ReferenceConfig::PerAxis {
+                x: vec![Term::Sine { amplitude: radius, omega_rad_s: hw, phase_rad: ph + std::f64::consts::FRAC_PI_2 }],
+                y: vec![Term::Sine { amplitude: 0.5 * radius, omega_rad_s: hw, phase_rad: ph }, Term::Constant(c)],
+                z: vec![Term::Constant(c)],
+                roll: vec![],
+                pitch: vec![],
+                yaw: vec![],
+                heading: AxisHeading::Tangent,
+            }
+            .build(400.0, &FieldPath::root())
+            .unwrap(),
         ];
         let h = 1e-4;
         for r in &refs {
@@ -212,11 +231,14 @@ proptest! {
                 prop_assert!((dd - z.eta_d_ddot[i]).abs() <= 1e-6 * (1.0 + z.eta_d_ddot[i].abs()));
             }
         }
-        // The helix heading follows the horizontal velocity.
-        let s = refs[1].sample(t);
-        let heading = s.eta_d_dot[1].atan2(s.eta_d_dot[0]);
-        let diff = (s.eta_d[5] - heading).rem_euclid(std::f64::consts::TAU);
-        prop_assert!(diff < 1e-9 || (std::f64::consts::TAU - diff) < 1e-9);
+        // The helix heading and the tangent heading follow the horizontal
+        // velocity.
+        for r in &refs[1..] {
+            let s = r.sample(t);
+            let heading = s.eta_d_dot[1].atan2(s.eta_d_dot[0]);
+            let diff = (s.eta_d[5] - heading).rem_euclid(std::f64::consts::TAU);
+            prop_assert!(diff < 1e-9 || (std::f64::consts::TAU - diff) < 1e-9);
+        }
     }
 }
 
@@ -245,4 +267,114 @@ fn convergence_time_is_checked_at_every_step_not_only_logged_ones() {
         (t_c - (last_bad + 0.001)).abs() < 1e-9,
         "{t_c} vs {last_bad}"
     );
+}
+
+/// A circle written per axis with `heading: Tangent` is the helix's tangent
+/// heading, unwrapped over several turns in both directions, and continuous
+/// at every wrap of `atan2`.
+#[test]
+fn tangent_heading_unwraps_like_the_helix() {
+    for w in [0.05, -0.05] {
+        let helix = ReferenceConfig::Helix(sim_runner::reference::Helix {
+            centre_m: [3.0, -4.0],
+            radius_m: 20.0,
+            omega_rad_s: w,
+            z0_m: 10.0,
+            z_rate_m_s: 0.0,
+            heading: Default::default(),
+        })
+        .build(400.0, &FieldPath::root())
+        .unwrap();
+        let circle = ReferenceConfig::PerAxis {
+            x: vec![
+                Term::Sine {
+                    amplitude: 20.0,
+                    omega_rad_s: w,
+                    phase_rad: std::f64::consts::FRAC_PI_2,
+                },
+                Term::Constant(3.0),
+            ],
+            y: vec![
+                Term::Sine {
+                    amplitude: 20.0,
+                    omega_rad_s: w,
+                    phase_rad: 0.0,
+                },
+                Term::Constant(-4.0),
+            ],
+            z: vec![Term::Constant(10.0)],
+            roll: vec![],
+            pitch: vec![],
+            yaw: vec![],
+            heading: AxisHeading::Tangent,
+        }
+        .build(400.0, &FieldPath::root())
+        .unwrap();
+        let mut prev = circle.sample(0.0).eta_d[5];
+        // 400 s at 0.05 rad/s is 3.2 turns; step across every table entry.
+        for k in 0..=40_000 {
+            let t = k as f64 * 0.01 + 0.003;
+            let (h, c) = (helix.sample(t), circle.sample(t));
+            for i in 0..6 {
+                assert!(
+                    (h.eta_d[i] - c.eta_d[i]).abs() < 1e-9,
+                    "eta_d[{i}] at t = {t}: {} vs {}",
+                    h.eta_d[i],
+                    c.eta_d[i]
+                );
+                assert!(
+                    (h.eta_d_dot[i] - c.eta_d_dot[i]).abs() < 1e-9,
+                    "eta_d_dot[{i}] at t = {t}"
+                );
+                assert!(
+                    (h.eta_d_ddot[i] - c.eta_d_ddot[i]).abs() < 1e-9,
+                    "eta_d_ddot[{i}] at t = {t}"
+                );
+            }
+            assert!(
+                (c.eta_d[5] - prev).abs() < 0.01,
+                "a jump of {} at t = {t}",
+                c.eta_d[5] - prev
+            );
+            prev = c.eta_d[5];
+        }
+        assert!(
+            prev.abs() > 3.0 * std::f64::consts::TAU,
+            "three turns unwrapped: {prev}"
+        );
+    }
+}
+
+/// A path that stops has no tangent: refused at build time with the field,
+/// the instant and the speed; and yaw terms beside `Tangent` are refused.
+#[test]
+fn tangent_heading_refuses_a_path_that_stops_and_yaw_terms() {
+    let src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/paper.ron"
+    ))
+    .unwrap();
+    // x = 180 sin(0.01 t) alone stops at t = 50 pi s; its speed 1.8 cos(0.01 t)
+    // falls below 0.05 m/s at t = 100 acos(0.05 / 1.8) = 154.3 s.
+    let stops = src
+        .replace("y: [Sine(amplitude: 120.0, omega_rad_s: 0.02)],", "")
+        .replace("yaw: [Constant(0.02)],", "heading: Tangent,");
+    let load = |text: &str| {
+        Scenario::from_ron(text, std::path::Path::new("tangent.ron"))
+            .and_then(|s| s.prepare().map(|_| s))
+    };
+    let err = load(&stops).unwrap_err();
+    assert_eq!(err.field(), Some("reference.PerAxis.heading"), "{err}");
+    let msg = err.to_string();
+    assert!(msg.contains("t = 154.3") && msg.contains("m/s"), "{msg}");
+    let both = src.replace(
+        "yaw: [Constant(0.02)],",
+        "yaw: [Constant(0.02)], heading: Tangent,",
+    );
+    let err = load(&both).unwrap_err();
+    assert_eq!(err.field(), Some("reference.PerAxis.heading"), "{err}");
+    assert!(err.to_string().contains("leave out the yaw terms"), "{err}");
+    // The paper's path itself has a tangent everywhere (at least 0.8 m/s).
+    let paper = src.replace("yaw: [Constant(0.02)],", "heading: Tangent,");
+    load(&paper).unwrap();
 }
