@@ -164,6 +164,23 @@ impl Reach {
         }
     }
 
+    /// The directions of weighted wrench the layout cannot produce at all
+    /// (unit vectors over the six axes, zero on unweighted ones): empty
+    /// when its thrusters span every weighted axis. A demand with a
+    /// component along one is out of reach whatever its size.
+    pub fn missing(&self) -> Vec<Vec6> {
+        self.missing
+            .iter()
+            .map(|c| {
+                let mut d = [0.0; 6];
+                for (k, &a) in self.axes.iter().enumerate() {
+                    d[a] = c[k];
+                }
+                d
+            })
+            .collect()
+    }
+
     /// The axes the layout acts on (weight > 0), `X Y Z K M N` names.
     pub fn axes(&self) -> Vec<&'static str> {
         self.axes.iter().map(|&a| AXES[a]).collect()

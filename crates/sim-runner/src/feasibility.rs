@@ -141,6 +141,17 @@ pub struct Feasibility {
     pub smallest_feasible_nominal_s: Option<f64>,
     /// The smallest feasible `t_s` of the grid, every airship of the box.
     pub smallest_feasible_worst_s: Option<f64>,
+    /// The runs of consecutive grid values feasible for the nominal
+    /// airship, `[first, last]` in s: feasibility need not be monotone in
+    /// `t_s` (a long `t_s` stretches the quintic's excursion from an
+    /// initial velocity error, and the plan strays further).
+    pub windows_nominal_s: Vec<[f64; 2]>,
+    /// The same for every airship of the box.
+    pub windows_worst_s: Vec<[f64; 2]>,
+    /// The directions of (weighted) wrench the actuators cannot produce
+    /// at all, as unit vectors over the six axes (empty for a box, or for
+    /// thrusters that span every weighted axis).
+    pub unreachable_directions: Vec<Vec6>,
     /// A sentence for people.
     pub verdict: String,
 }
@@ -443,6 +454,8 @@ pub fn feasibility(
     };
     let smallest_feasible_nominal_s = smallest(|c| c.feasible_nominal);
     let smallest_feasible_worst_s = smallest(|c| c.feasible_worst);
+    let windows_nominal_s = windows(&cases, |c| c.feasible_nominal);
+    let windows_worst_s = windows(&cases, |c| c.feasible_worst);
     let kind = match &prepared.actuators {
         None => "ideal",
         Some(c) if c.is_thrusters() => "thrusters",
@@ -453,12 +466,14 @@ pub fn feasibility(
         .as_ref()
         .filter(|c| !c.is_thrusters())
         .map(|c| std::array::from_fn(|a| c.range(a).1));
+    let unreachable_directions = reach.as_ref().map_or_else(Vec::new, |r| r.missing());
     let verdict = verdict(
         limited,
+        &unreachable_directions,
         &initial,
         reference_binding.as_ref(),
-        smallest_feasible_nominal_s,
-        smallest_feasible_worst_s,
+        &windows_nominal_s,
+        &windows_worst_s,
         &cases,
     );
     Ok(Feasibility {
@@ -476,31 +491,122 @@ pub fn feasibility(
         cases,
         smallest_feasible_nominal_s,
         smallest_feasible_worst_s,
+        windows_nominal_s,
+        windows_worst_s,
+        unreachable_directions,
         verdict,
     })
 }
 
+/// Runs of consecutive grid values (in ascending `t_s`) where `f` holds.
+fn windows(cases: &[TsCheck], f: fn(&TsCheck) -> bool) -> Vec<[f64; 2]> {
+    let mut sorted: Vec<&TsCheck> = cases.iter().collect();
+    sorted.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    let mut out: Vec<[f64; 2]> = Vec::new();
+    let mut open = false;
+    for c in sorted {
+        match (f(c), open) {
+            (true, true) => out.last_mut().expect("an open window")[1] = c.t_s,
+            (true, false) => out.push([c.t_s, c.t_s]),
+            (false, _) => {}
+        }
+        open = f(c);
+    }
+    out
+}
+
+/// `t_s >= a s` when the one window reaches the grid's end, else the
+/// windows as `a-b s` joined.
+fn describe_windows(windows: &[[f64; 2]], grid_max: f64) -> String {
+    match windows {
+        [[a, b]] if *b == grid_max => format!("t_s >= {a} s"),
+        _ => {
+            let parts: Vec<String> = windows
+                .iter()
+                .map(|[a, b]| {
+                    if a == b {
+                        format!("{a} s")
+                    } else {
+                        format!("{a}-{b} s")
+                    }
+                })
+                .collect();
+            format!("t_s in {}", parts.join(", "))
+        }
+    }
+}
+
+/// `0.940 pitch_n_m - 0.333 x_n`: the terms of a direction above 1e-3,
+/// largest first.
+fn describe_direction(d: &Vec6) -> String {
+    let mut terms: Vec<usize> = (0..6).filter(|&a| d[a].abs() > 1e-3).collect();
+    terms.sort_by(|&a, &b| d[b].abs().total_cmp(&d[a].abs()));
+    let mut out = String::new();
+    for (k, &a) in terms.iter().enumerate() {
+        let sign = match (k, d[a] < 0.0) {
+            (0, true) => "-",
+            (0, false) => "",
+            (_, true) => " - ",
+            (_, false) => " + ",
+        };
+        out.push_str(&format!("{sign}{:.3} {}", d[a].abs(), AXES[a]));
+    }
+    out
+}
+
 fn verdict(
     limited: bool,
+    missing: &[Vec6],
     initial: &InitialNeed,
     reference: Option<&Binding>,
-    nominal: Option<f64>,
-    worst: Option<f64>,
+    nominal: &[[f64; 2]],
+    worst: &[[f64; 2]],
     cases: &[TsCheck],
 ) -> String {
     if !limited {
         return "ideal actuators: every t_s is feasible; the peaks say what real ones would need"
             .into();
     }
-    match (worst, nominal) {
-        (Some(w), _) => format!(
-            "t_s >= {w} s is within the actuators' reach for every airship of the dispersion box (the grid's smallest such value)"
+    let grid_max = cases
+        .iter()
+        .map(|c| c.t_s)
+        .fold(f64::NEG_INFINITY, f64::max);
+    // Where a window ends below the grid's largest t_s, say what binds
+    // at the largest: longer is not always easier.
+    let beyond = |w: &[[f64; 2]]| {
+        match (w.last(), cases.iter().find(|c| c.t_s == grid_max)) {
+        (Some([_, b]), Some(c)) if *b < grid_max => c
+            .binding
+            .as_ref()
+            .map(|bd| {
+                format!(
+                    "; longer ones are not: at t_s = {grid_max} s the plan needs {:.3} of the reach on {} at t = {:.2} s",
+                    bd.utilisation, bd.axis, bd.time_s
+                )
+            })
+            .unwrap_or_default(),
+        _ => String::new(),
+    }
+    };
+    match (worst.is_empty(), nominal.is_empty()) {
+        (false, _) => format!(
+            "{} is within the actuators' reach for every airship of the dispersion box (of the grid's values){}",
+            describe_windows(worst, grid_max),
+            beyond(worst)
         ),
-        (None, Some(n)) => format!(
-            "t_s >= {n} s is within reach for the nominal airship only; no t_s of the grid is for every airship of the box"
+        (true, false) => format!(
+            "{} is within reach for the nominal airship only; no t_s of the grid is for every airship of the box{}",
+            describe_windows(nominal, grid_max),
+            beyond(nominal)
         ),
-        (None, None) => {
-            if initial.out_of_reach {
+        (true, true) => {
+            if initial.out_of_reach && initial.utilisation_worst == Some(f64::INFINITY) {
+                let dirs: Vec<String> = missing.iter().map(describe_direction).collect();
+                format!(
+                    "no t_s can be flown: the actuators cannot produce any wrench along {} (weighted), and the first instant already needs one; give the axis it leans on weight 0 or add an actuator that acts on it",
+                    dirs.join(", nor along ")
+                )
+            } else if initial.out_of_reach {
                 format!(
                     "no t_s can be flown: the initial state itself needs {:.3} of the actuators' reach",
                     initial.utilisation_worst.unwrap_or(f64::NAN)

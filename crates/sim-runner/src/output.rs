@@ -205,7 +205,9 @@ pub fn actuator_lines(display: &str, a: &actuators::ActuatorReport) -> String {
     let mut out = format!("{display}: actuators\n");
     out.push_str("  axis          demanded peak   achieved peak\n");
     for (i, name) in actuators::AXES.iter().enumerate() {
-        let flag = if dem[i] > ach[i] * (1.0 + 1e-9) + 1e-12 {
+        // 1 %: a lag alone leaves the achieved peak a hair below the
+        // demanded one, which is not a shortfall worth a flag.
+        let flag = if dem[i] > ach[i] * 1.01 + 1e-9 {
             "  short of the demand"
         } else {
             ""

@@ -219,3 +219,61 @@ fn the_shipped_limited_paper_scenario_cannot_be_flown() {
     assert!((f.initial.utilisation_worst.unwrap() - 2.952).abs() < 1e-3);
     assert_eq!(f.smallest_feasible_worst_s, None);
 }
+
+/// The shipped Cloudship-class scenario: the a-priori answer (t_s >= 13 s
+/// for every airship of the box, sway binding below) is what its runs do:
+/// t_s = 10 s never converges, t_s = 15 s converges by t_s.
+#[test]
+fn the_shipped_actuated_scenario_says_which_t_s_it_can_fly_and_the_runs_agree() {
+    let s = Scenario::load(&crate::root().join("scenarios/actuated.ron")).unwrap();
+    let p = s.prepare().unwrap();
+    let grid: Vec<f64> = (1..=40).map(f64::from).collect();
+    let f = feasibility(&s, &p, &opts(grid)).unwrap();
+    assert_eq!(f.smallest_feasible_worst_s, Some(13.0), "{}", f.verdict);
+    assert_eq!(f.windows_worst_s, vec![[13.0, 40.0]]);
+    let at10 = f.cases.iter().find(|c| c.t_s == 10.0).unwrap();
+    assert_eq!(at10.binding.as_ref().unwrap().axis, "y_n");
+    assert!(f.verdict.starts_with("t_s >= 13 s"), "{}", f.verdict);
+    for (i, c) in p.controllers.iter().enumerate() {
+        let mut law = *c;
+        let run = simulate_prepared(&p, &mut law, &p.plant, &p.disturbances, &mut ());
+        let t_s = [10.0, 15.0][i];
+        let converged = run.metrics.convergence_time_s.is_some_and(|t| t <= t_s);
+        assert_eq!(
+            converged,
+            t_s >= 13.0,
+            "t_s = {t_s}: {:?}",
+            run.metrics.convergence_time_s
+        );
+    }
+}
+
+/// The same airship with its own thruster layout: the mains act at one
+/// point, so their pitch moment is tied to their force, and the verdict
+/// names the direction no thrust can give.
+#[test]
+fn the_shipped_thruster_layout_names_the_direction_it_cannot_act_in() {
+    let s = Scenario::load(&crate::root().join("scenarios/actuated-thrusters.ron")).unwrap();
+    let p = s.prepare().unwrap();
+    let f = feasibility(&s, &p, &opts(vec![15.0, 30.0])).unwrap();
+    assert!(f.initial.out_of_reach);
+    assert_eq!(f.smallest_feasible_worst_s, None);
+    assert_eq!(f.unreachable_directions.len(), 1);
+    let d = f.unreachable_directions[0];
+    // w.(B_j) = 0 for every channel: w = (-0.355, 0, 0.316, 0, 1, 0) (the
+    // mains' M = 0.355 X - 0.316 Z), normalised; the sign is free.
+    let n = (0.355f64 * 0.355 + 0.316 * 0.316 + 1.0).sqrt();
+    let want = [-0.355 / n, 0.0, 0.316 / n, 0.0, 1.0 / n, 0.0];
+    let sign = d[4].signum();
+    for a in 0..6 {
+        assert!(
+            (d[a] * sign - want[a]).abs() < 1e-3,
+            "{d:?} against {want:?}"
+        );
+    }
+    assert!(
+        f.verdict.contains("cannot produce any wrench along") && f.verdict.contains("pitch_n_m"),
+        "{}",
+        f.verdict
+    );
+}
