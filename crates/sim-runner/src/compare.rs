@@ -53,6 +53,11 @@ impl<O: Observer> Observer for Clocked<'_, O> {
             self.t_bits.store(t_s.to_bits(), Ordering::Relaxed);
         }
     }
+
+    #[inline(always)]
+    fn actuated(&mut self, tau_a: &Vec6, outputs: &[f64]) {
+        self.inner.actuated(tau_a, outputs);
+    }
 }
 
 /// Runs one controller on `plant` (the prepared single-run plant, or a
@@ -94,7 +99,7 @@ fn run_one_clocked(
         // and the final state), but no more than a million up front.
         let rows = (sim.n_steps.div_ceil(sim.log_every) + 1).min(1 << 20) as usize;
         let mut obs = Clocked {
-            inner: TraceRecorder::with_capacity(rows),
+            inner: TraceRecorder::with_capacity(rows).with_actuators(prepared.actuators.as_ref()),
             t_bits,
             n: 0,
         };
@@ -331,6 +336,12 @@ pub fn run_and_write(
             .filter_map(|(e, r)| r.trace.as_ref().map(|t| (e, t)))
             .collect();
         files.extend(figures::paper_figures(&staging, &runs)?);
+        for (entry, trace) in &runs {
+            let dir = run_dir(&staging, &entry.label);
+            if let Some(f) = figures::actuator_figure(&dir, entry.display_name(), trace)? {
+                files.extend(f);
+            }
+        }
     }
     let summary = ComparisonSummary {
         format: RUN_FORMAT,

@@ -407,6 +407,21 @@ impl Lanes {
     }
 }
 
+/// Each channel's output for command `cmd` from actuator state `lag`.
+#[inline]
+fn channel_outputs<T: Real, A: Actuator<T>>(
+    act: &A,
+    ch: &actuators::Channels,
+    cmd: &A::Command,
+    lag: &A::Lag,
+) -> [T; actuators::MAX_CHANNELS] {
+    let mut y = [T::zero(); actuators::MAX_CHANNELS];
+    for (j, yj) in y.iter_mut().enumerate().take(ch.len()) {
+        *yj = act.output(cmd, lag, j);
+    }
+    y
+}
+
 /// Flies the closed loop from `x0` over the horizon of `sim` with RK4 at
 /// `dt_s` (the law at every stage, or held for `control_dt_s` with
 /// [`IntegratorConfig::ZohRk4`]): one run for `T = f64`, `T::LANES`
@@ -562,8 +577,16 @@ where
             }
         }
         let log = sim.log_every > 0 && k % sim.log_every == 0;
+        // The actuators at the step start, held for the step.
+        let y = act
+            .channels()
+            .map(|ch| channel_outputs(act, ch, &s1.cmd, &a0));
         for (l, obs) in observers.iter_mut().enumerate() {
             if lanes.is_live(l) {
+                if let (Some(ch), Some(y)) = (act.channels(), y.as_ref()) {
+                    let yl: [f64; actuators::MAX_CHANNELS] = y.map(|v| v.lane(l));
+                    obs.actuated(&s1.tau_a.map(|v| v.lane(l)), &yl[..ch.len()]);
+                }
                 let tau: Vec6 = s1.tau.map(|v| v.lane(l));
                 obs.sample(t, &x.lane(l), &r, &lane_output(&s1.out, l), &tau, log);
             }
@@ -613,12 +636,7 @@ where
                 acc.error(t, &error(&x.lane(l), &r), dt);
             }
         }
-        if let Some(ch) = act.channels() {
-            // The actuators at the step start, held for the step.
-            let mut y = [T::zero(); actuators::MAX_CHANNELS];
-            for (j, yj) in y.iter_mut().enumerate().take(ch.len()) {
-                *yj = act.output(&s1.cmd, &a0, j);
-            }
+        if let (Some(ch), Some(y)) = (act.channels(), y) {
             for l in 0..n {
                 if let Some(aa) = lanes.act_accs[l].as_mut() {
                     let tau_c: Vec6 = s1.tau.map(|v| v.lane(l));
@@ -674,6 +692,11 @@ where
             // The final state counts for convergence (no integral weight).
             acc.error(t_end, &error(&xl, &r), 0.0);
             if last.ok.lane(l) {
+                if let Some(ch) = act.channels() {
+                    let y = channel_outputs(act, ch, &last.cmd, &last.lag);
+                    let yl: [f64; actuators::MAX_CHANNELS] = y.map(|v| v.lane(l));
+                    observers[l].actuated(&last.tau_a.map(|v| v.lane(l)), &yl[..ch.len()]);
+                }
                 let tau: Vec6 = last.tau.map(|v| v.lane(l));
                 let out = lane_output(&last.out, l);
                 observers[l].sample(t_end, &xl, &r, &out, &tau, sim.log_every > 0);

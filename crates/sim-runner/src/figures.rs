@@ -177,3 +177,69 @@ pub fn paper_figures(
     }
     Ok(files)
 }
+
+/// The stem of the figure an actuated run writes in its own folder.
+pub const ACTUATOR_FIGURE: &str = "actuators";
+
+/// What the actuators of one run did over time: a panel per channel (per
+/// thruster, or per axis of a wrench box with the law's demand beside the
+/// achieved wrench), its limits drawn. `None` when the run had ideal
+/// actuators or logged nothing.
+pub fn actuator_figure(
+    dir: &Path,
+    display: &str,
+    trace: &Trace,
+) -> Result<Option<[PathBuf; 2]>, ScenarioError> {
+    let Some(a) = trace.actuators.as_ref().filter(|_| !trace.rows.is_empty()) else {
+        return Ok(None);
+    };
+    let t: Vec<f64> = trace.rows.iter().map(|r| r.t_s).collect();
+    let t_end = t.last().copied().unwrap_or(0.0);
+    const LIMIT: (Color, LineStyle) = (Color(220, 30, 30), LineStyle::Dotted);
+    const DEMAND: (Color, LineStyle) = (Color(120, 120, 120), LineStyle::Dashed);
+    let panels: Vec<Panel> = (0..a.names.len())
+        .map(|j| {
+            let (lo, hi) = a.ranges[j];
+            let unit = if a.thrusters {
+                "N".to_string()
+            } else {
+                actuators::AXES[j]
+                    .rsplit('_')
+                    .next()
+                    .map_or("", |u| if u == "m" { "N·m" } else { "N" })
+                    .to_string()
+            };
+            let mut s = vec![series(
+                "achieved",
+                t.clone(),
+                a.channel(j).collect(),
+                style(0),
+            )];
+            if !a.thrusters {
+                let demand = trace.rows.iter().map(|r| r.tau[j]).collect();
+                s.push(series("demanded", t.clone(), demand, DEMAND));
+            }
+            s.push(series("limits", vec![0.0, t_end], vec![hi, hi], LIMIT));
+            s.push(series("", vec![0.0, t_end], vec![lo, lo], LIMIT));
+            let mut p = panel(&a.names[j], "t (s)", &unit, s, Some((0.0, t_end)));
+            // The demand of a saturated law can be orders of magnitude
+            // past the limits: keep the limits in view.
+            let pad = 0.2 * (hi - lo);
+            p.y_range = Some((lo - pad, hi + pad));
+            p
+        })
+        .collect();
+    let rows = panels.len();
+    let fig = Figure {
+        title: if a.thrusters {
+            format!("{display}: each thrust over time, with its range")
+        } else {
+            format!("{display}: the wrench achieved and demanded, with the box's limits")
+        },
+        panels,
+        columns: 1,
+        width_px: 1000,
+        height_px: (200 * rows as u32 + 120).max(500),
+    };
+    Ok(Some(render_figure(&fig, &dir.join(ACTUATOR_FIGURE))?))
+}

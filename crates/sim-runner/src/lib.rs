@@ -81,4 +81,4 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
     }
     h
 }
-pub use trace::{Trace, TraceRecorder, TraceRow};
+pub use trace::{ActuatorTrace, Trace, TraceRecorder, TraceRow};

@@ -68,13 +68,17 @@ fn is_run_file(name: &str) -> bool {
         || is_atomic_temporary(name)
 }
 
-/// Whether `dir` is a controller folder of a run: `trace.csv` (or its
-/// temporary) and nothing else.
+/// Whether `dir` is a controller folder of a run: `trace.csv`, an actuated
+/// run's `actuators.svg`/`.png` (or their temporaries) and nothing else.
 fn is_label_dir(dir: &Path) -> bool {
     std::fs::read_dir(dir).is_ok_and(|entries| {
         entries.flatten().all(|e| {
             let n = e.file_name().to_string_lossy().into_owned();
-            (n == "trace.csv" || is_atomic_temporary(&n))
+            let act = crate::figures::ACTUATOR_FIGURE;
+            (n == "trace.csv"
+                || n == format!("{act}.svg")
+                || n == format!("{act}.png")
+                || is_atomic_temporary(&n))
                 && e.file_type().is_ok_and(|t| t.is_file())
         })
     })

@@ -150,14 +150,33 @@ pub struct ComparisonSummary {
 
 /// `trace.csv` as bytes: a header row, then one row per logged sample;
 /// floats in shortest round-trip form, so pandas, MATLAB and a re-read give
-/// back the exact values.
+/// back the exact values. A run with actuators other than `Ideal` adds the
+/// achieved wrench `tau_a1..tau_a6` and, for thrusters, each thrust
+/// `thrust_<name>` (N), interval means like `u` and `tau`.
 pub fn trace_csv(trace: &Trace) -> Result<Vec<u8>, csv::Error> {
-    let mut w = csv::Writer::from_writer(Vec::with_capacity(trace.rows.len() * 37 * 20));
-    w.write_record(TRACE_HEADER)?;
-    let mut buf: Vec<String> = Vec::with_capacity(37);
-    for row in &trace.rows {
+    let act = trace.actuators.as_ref();
+    let n_thrust = act.filter(|a| a.thrusters).map_or(0, |a| a.names.len());
+    let width = 37 + act.map_or(0, |_| 6) + n_thrust;
+    let mut w = csv::Writer::from_writer(Vec::with_capacity(trace.rows.len() * width * 20));
+    let mut header: Vec<String> = TRACE_HEADER.iter().map(|h| h.to_string()).collect();
+    if let Some(a) = act {
+        header.extend((1..=6).map(|i| format!("tau_a{i}")));
+        if a.thrusters {
+            header.extend(a.names.iter().map(|n| format!("thrust_{n}")));
+        }
+    }
+    w.write_record(&header)?;
+    let mut buf: Vec<String> = Vec::with_capacity(width);
+    for (k, row) in trace.rows.iter().enumerate() {
         buf.clear();
         buf.extend(row.fields().iter().map(|v| v.to_string()));
+        if let Some(a) = act {
+            buf.extend(a.tau_a[k].iter().map(|v| v.to_string()));
+            let m = a.names.len();
+            if a.thrusters {
+                buf.extend(a.outputs[k * m..(k + 1) * m].iter().map(|v| v.to_string()));
+            }
+        }
         w.write_record(&buf)?;
     }
     w.into_inner().map_err(|e| e.into_error().into())

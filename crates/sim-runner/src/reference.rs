@@ -375,7 +375,7 @@ impl TangentPath {
                     continue;
                 }
                 let speed = path.horizontal(0, t)[1].hypot(path.horizontal(1, t)[1]);
-                if !(speed >= MIN_TANGENT_SPEED_M_S) {
+                if speed.is_nan() || speed < MIN_TANGENT_SPEED_M_S {
                     return Err((t, speed));
                 }
             }

@@ -284,6 +284,13 @@ pub trait Observer {
         tau: &Vec6,
         log: bool,
     );
+
+    /// With actuators other than `Ideal`, called just before each
+    /// [`Observer::sample`]: the achieved wrench `tau_a` (N, N·m) and each
+    /// channel's output (N for a thruster, the axis' unit for a wrench box),
+    /// in channel order.
+    #[inline(always)]
+    fn actuated(&mut self, _tau_a: &Vec6, _outputs: &[f64]) {}
 }
 
 /// An observer lent to the loop (or behind `&mut dyn Observer`, as
@@ -300,6 +307,11 @@ impl<O: Observer + ?Sized> Observer for &mut O {
         log: bool,
     ) {
         (**self).sample(t_s, x, r, out, tau, log)
+    }
+
+    #[inline(always)]
+    fn actuated(&mut self, tau_a: &Vec6, outputs: &[f64]) {
+        (**self).actuated(tau_a, outputs)
     }
 }
 

@@ -58,6 +58,47 @@ pub const TRACE_HEADER: [&str; 37] = [
 pub struct Trace {
     /// The rows.
     pub rows: Vec<TraceRow>,
+    /// What the actuators did at each row (`None` with ideal actuators).
+    pub actuators: Option<ActuatorTrace>,
+}
+
+/// The actuators' side of a trace, row for row with [`Trace::rows`]; each
+/// value is the mean over the log interval that ends at its row, like
+/// `u` and `tau`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ActuatorTrace {
+    /// Whether the channels are thrusters (else the six axes of a box).
+    pub thrusters: bool,
+    /// Each channel's name (`Channels::name`).
+    pub names: Vec<String>,
+    /// Each channel's range `(min, max)`, N (or the axis' unit).
+    pub ranges: Vec<(f64, f64)>,
+    /// The achieved wrench `tau_a` per row, N and N·m.
+    pub tau_a: Vec<Vec6>,
+    /// Each channel's output per row, `names.len()` values a row.
+    pub outputs: Vec<f64>,
+}
+
+impl ActuatorTrace {
+    /// For the channels of a run.
+    pub fn for_channels(ch: &actuators::Channels) -> Self {
+        ActuatorTrace {
+            thrusters: ch.is_thrusters(),
+            names: (0..ch.len()).map(|j| ch.name(j).to_string()).collect(),
+            ranges: (0..ch.len()).map(|j| ch.range(j)).collect(),
+            tau_a: Vec::new(),
+            outputs: Vec::new(),
+        }
+    }
+
+    /// Channel `j`'s outputs, row by row.
+    pub fn channel(&self, j: usize) -> impl Iterator<Item = f64> + '_ {
+        self.outputs
+            .iter()
+            .skip(j)
+            .step_by(self.names.len().max(1))
+            .copied()
+    }
 }
 
 /// An [`Observer`] that keeps every logged row of a run, with `u` and `tau`
@@ -68,6 +109,8 @@ pub struct TraceRecorder {
     pub trace: Trace,
     sum_u: Vec6,
     sum_tau: Vec6,
+    sum_tau_a: Vec6,
+    sum_y: Vec<f64>,
     n: u32,
 }
 
@@ -77,9 +120,22 @@ impl TraceRecorder {
         TraceRecorder {
             trace: Trace {
                 rows: Vec::with_capacity(rows),
+                actuators: None,
             },
             ..Self::default()
         }
+    }
+
+    /// Also records what `channels` do ([`Trace::actuators`]).
+    pub fn with_actuators(mut self, channels: Option<&actuators::Channels>) -> Self {
+        if let Some(ch) = channels {
+            let mut a = ActuatorTrace::for_channels(ch);
+            a.tau_a.reserve(self.trace.rows.capacity());
+            a.outputs.reserve(self.trace.rows.capacity() * ch.len());
+            self.sum_y = vec![0.0; ch.len()];
+            self.trace.actuators = Some(a);
+        }
+        self
     }
 }
 
@@ -109,9 +165,27 @@ impl Observer for TraceRecorder {
                 u: self.sum_u.map(|v| v * k),
                 tau: self.sum_tau.map(|v| v * k),
             });
+            if let Some(a) = self.trace.actuators.as_mut() {
+                a.tau_a.push(self.sum_tau_a.map(|v| v * k));
+                a.outputs.extend(self.sum_y.iter().map(|v| v * k));
+                self.sum_tau_a = [0.0; 6];
+                self.sum_y.iter_mut().for_each(|v| *v = 0.0);
+            }
             self.sum_u = [0.0; 6];
             self.sum_tau = [0.0; 6];
             self.n = 0;
+        }
+    }
+
+    #[inline]
+    fn actuated(&mut self, tau_a: &Vec6, outputs: &[f64]) {
+        if self.trace.actuators.is_some() {
+            for i in 0..6 {
+                self.sum_tau_a[i] += tau_a[i];
+            }
+            for (s, y) in self.sum_y.iter_mut().zip(outputs) {
+                *s += y;
+            }
         }
     }
 }

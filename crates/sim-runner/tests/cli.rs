@@ -363,5 +363,85 @@ fn run_with_thrusters_reports_what_the_actuators_did() {
             a["peak_demanded"]["yaw_n_m"].as_f64().unwrap()
                 > a["peak_achieved"]["yaw_n_m"].as_f64().unwrap()
         );
+        // trace.csv gains the achieved wrench and each thrust, and they
+        // agree: tau_a = B y row by row (interval means of a linear map),
+        // every thrust within its range; the figure of the thrusts is there.
+        let label = run["label"].as_str().unwrap();
+        let dir = out.join(label);
+        let mut rdr = csv::Reader::from_path(dir.join("trace.csv")).unwrap();
+        let header: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
+        let names = ["port", "starboard", "bow", "stern", "fore_lift", "aft_lift"];
+        let want: Vec<String> = (1..=6)
+            .map(|i| format!("tau_a{i}"))
+            .chain(names.iter().map(|n| format!("thrust_{n}")))
+            .collect();
+        assert_eq!(header[37..], want[..], "{header:?}");
+        let ranges = [
+            (0.0, 4.0),
+            (0.0, 4.0),
+            (-2.0, 2.0),
+            (-2.0, 2.0),
+            (-2.0, 2.0),
+            (-2.0, 2.0),
+        ];
+        let (mut rows, mut busiest) = (0, 0.0f64);
+        for rec in rdr.records() {
+            let v: Vec<f64> = rec.unwrap().iter().map(|x| x.parse().unwrap()).collect();
+            let (tau_a, f) = (&v[37..43], &v[43..49]);
+            for (j, (lo, hi)) in ranges.iter().enumerate() {
+                assert!(
+                    f[j] >= lo - 1e-12 && f[j] <= hi + 1e-12,
+                    "{} = {}",
+                    names[j],
+                    f[j]
+                );
+            }
+            // x: port + starboard; y: bow + stern; z: the lifts; pitch:
+            // -1.5 fore + 1.5 aft (M = z F_x - x F_z); yaw: -1 * port
+            // (y = -1 m) ... N = x F_y - y F_x.
+            let b = [
+                f[0] + f[1],
+                f[2] + f[3],
+                f[4] + f[5],
+                0.0,
+                -1.5 * f[4] + 1.5 * f[5],
+                f[0] - f[1] + 2.0 * f[2] - 2.0 * f[3],
+            ];
+            for i in 0..6 {
+                assert!(
+                    (tau_a[i] - b[i]).abs() < 1e-9 * (1.0 + b[i].abs()),
+                    "axis {i}: {} vs {}",
+                    tau_a[i],
+                    b[i]
+                );
+            }
+            rows += 1;
+            busiest = f.iter().fold(busiest, |m, x| m.max(x.abs()));
+        }
+        assert!(rows > 50, "{rows} rows");
+        // The saturated paper run drives some thruster to its limit.
+        assert!(busiest > 1.9, "the thrusts were recorded: {busiest}");
+        assert!(dir.join("actuators.svg").is_file() && dir.join("actuators.png").is_file());
     }
+    // Ideal actuators add no columns and no figure (the paper's traces).
+    let ideal = dir.join("ideal");
+    let short = dir.join("short.ron");
+    std::fs::write(
+        &short,
+        std::fs::read_to_string(paper_scenario())
+            .unwrap()
+            .replace("t_end_s: 400.0", "t_end_s: 1.0"),
+    )
+    .unwrap();
+    let o = airship_sim(&[
+        "run",
+        short.to_str().unwrap(),
+        "--out",
+        ideal.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert!(o.status.success());
+    let mut rdr = csv::Reader::from_path(ideal.join("ntsmc").join("trace.csv")).unwrap();
+    assert_eq!(rdr.headers().unwrap().len(), 37);
+    assert!(!ideal.join("ntsmc").join("actuators.svg").exists());
 }
