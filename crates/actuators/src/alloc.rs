@@ -19,6 +19,9 @@ pub struct BoxLsq {
     h: [[f64; MAX_CHANNELS]; MAX_CHANNELS],
     /// `B^T W^2` (`n x 6`), so that `g = bw * tau`.
     bw: [[f64; 6]; MAX_CHANNELS],
+    /// `H^-1 B^T W^2` (`n x 6`): the unconstrained minimiser `K tau`, which
+    /// is the answer whenever it lies in the box (a strictly convex QP).
+    k: [[f64; 6]; MAX_CHANNELS],
     lo: [f64; MAX_CHANNELS],
     hi: [f64; MAX_CHANNELS],
 }
@@ -67,10 +70,23 @@ impl BoxLsq {
         let mut u = [0.0; MAX_CHANNELS];
         l[..n].copy_from_slice(lo);
         u[..n].copy_from_slice(hi);
+        let mut k = [[0.0; 6]; MAX_CHANNELS];
+        for a in 0..6 {
+            let mut hc = h;
+            let mut col = [0.0; MAX_CHANNELS];
+            for j in 0..n {
+                col[j] = bw[j][a];
+            }
+            cholesky_solve(&mut hc, &mut col, n);
+            for j in 0..n {
+                k[j][a] = col[j];
+            }
+        }
         BoxLsq {
             n,
             h,
             bw,
+            k,
             lo: l,
             hi: u,
         }
@@ -122,6 +138,20 @@ impl BoxLsq {
         let mut f = [0.0; MAX_CHANNELS];
         if g[..n].iter().any(|v| !v.is_finite()) {
             f[..n].fill(f64::NAN);
+            return (f, 0);
+        }
+        // Inside the box the unconstrained minimiser is the optimum: a
+        // matrix-vector product, the common case of a run within its limits.
+        let mut inside = true;
+        for j in 0..n {
+            let mut x = 0.0;
+            for a in 0..6 {
+                x += self.k[j][a] * tau[a];
+            }
+            f[j] = x;
+            inside &= x >= self.lo[j] && x <= self.hi[j];
+        }
+        if inside {
             return (f, 0);
         }
         let mut side = [Side::Free; MAX_CHANNELS];
