@@ -128,6 +128,52 @@ enum Task {
         #[arg(long, value_name = "N", default_value_t = Limits::DEFAULT_MAX_STEPS)]
         max_steps: u64,
     },
+    /// Which t_s the TS-NTSMC can fly on real actuators, verified (SPEC 9.3):
+    /// the a-priori answer of `airship-sim feasibility`, then for each t_s a
+    /// Monte Carlo batch over the dispersion with the actuators, reporting
+    /// P(converged by t_s) with a 95 % Clopper-Pearson interval and the
+    /// smallest t_s whose lower bound reaches 1 - eps. Resumable per t_s.
+    Verify {
+        /// The scenario (with its actuators and dispersion).
+        #[arg(long, default_value = "scenarios/actuated.ron")]
+        scenario: PathBuf,
+        /// The TS-NTSMC (label; default: the scenario's first).
+        #[arg(long)]
+        controller: Option<String>,
+        /// The t_s to fly, s, comma-separated (default: 0.6 to 2 times the
+        /// a-priori answer, on its grid).
+        #[arg(long, value_delimiter = ',', value_name = "S,S,..")]
+        t_s: Vec<f64>,
+        /// Tolerated share of airships that miss t_s, in (0, 1).
+        #[arg(long, default_value_t = 0.05)]
+        eps: f64,
+        /// Airships per t_s (at least 72 can verify eps = 0.05: with n
+        /// airships and none missing, the 95 % lower bound is 0.025^(1/n)).
+        #[arg(long, default_value_t = 100)]
+        samples: u64,
+        /// Master seed (every t_s flies the same airships).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Output folder: feasibility.json, verify.json, the figures, one
+        /// batch folder per t_s.
+        #[arg(long, default_value = "target/verify")]
+        out: PathBuf,
+        /// The a-priori grid: from, to and count of t_s values, s.
+        #[arg(long, default_value_t = 1.0)]
+        from_s: f64,
+        /// See --from-s.
+        #[arg(long, default_value_t = 100.0)]
+        to_s: f64,
+        /// See --from-s.
+        #[arg(long, default_value_t = 100)]
+        count: usize,
+        /// Largest number of integration steps of one run.
+        #[arg(long, value_name = "N", default_value_t = Limits::DEFAULT_MAX_STEPS)]
+        max_steps: u64,
+    },
     /// Measure throughput: steps/s per controller, the paper comparison's
     /// wall time, and Monte Carlo sample-steps/s; writes a JSON record.
     Bench {
@@ -225,6 +271,33 @@ fn run(cli: Cli) -> Result<()> {
             };
             montecarlo(&scenario, &cfg)
         }
+        Task::Verify {
+            scenario,
+            controller,
+            t_s,
+            eps,
+            samples,
+            seed,
+            jobs,
+            out,
+            from_s,
+            to_s,
+            count,
+            max_steps,
+        } => {
+            let cfg = BatchConfig {
+                samples,
+                seed,
+                jobs,
+                shard: None,
+                out,
+                progress: Progress::Auto,
+                isa: sim_runner::Isa::detect(),
+                max_steps,
+                stop_after: None,
+            };
+            verify(&scenario, controller, t_s, eps, [from_s, to_s], count, &cfg)
+        }
         Task::Merge { dirs, out } => merge(&dirs, &out),
         Task::Slurm(args) => slurm::run(&args, &workspace_root()),
         Task::Bench {
@@ -242,6 +315,94 @@ fn peak_rss() -> Option<String> {
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(format!("{:.1} MB", kb / 1024.0))
+}
+
+/// The t_s to verify when none are given: 0.6 to 2 times the a-priori
+/// answer (worst case, else nominal, else the grid's middle), each moved
+/// to the nearest value of the a-priori grid.
+fn default_verify_grid(f: &sim_runner::feasibility::Feasibility) -> Vec<f64> {
+    let grid: Vec<f64> = f.cases.iter().map(|c| c.t_s).collect();
+    let centre = f
+        .smallest_feasible_worst_s
+        .or(f.smallest_feasible_nominal_s)
+        .unwrap_or(grid[grid.len() / 2]);
+    let mut out: Vec<f64> = [0.6, 0.8, 0.9, 1.0, 1.25, 1.5, 2.0]
+        .iter()
+        .map(|m| {
+            let want = centre * m;
+            *grid
+                .iter()
+                .min_by(|a, b| (*a - want).abs().total_cmp(&(*b - want).abs()))
+                .expect("a non-empty grid")
+        })
+        .collect();
+    out.sort_by(f64::total_cmp);
+    out.dedup();
+    out
+}
+
+fn verify(
+    scenario_file: &Path,
+    controller: Option<String>,
+    t_s: Vec<f64>,
+    eps: f64,
+    [from_s, to_s]: [f64; 2],
+    count: usize,
+    cfg: &BatchConfig,
+) -> Result<()> {
+    use sim_runner::feasibility::{FeasibilityOptions, feasibility, write_feasibility};
+    let scenario = Scenario::load(scenario_file)?;
+    let prepared = scenario.prepare()?;
+    let opts = FeasibilityOptions {
+        t_s: FeasibilityOptions::grid(from_s, to_s, count),
+        step_s: 0.01,
+        controller: controller.clone(),
+    };
+    let f = feasibility(&scenario, &prepared, &opts)?;
+    std::fs::create_dir_all(&cfg.out).with_context(|| cfg.out.display().to_string())?;
+    write_feasibility(&f, &cfg.out, true)?;
+    println!("a priori: {}", f.verdict);
+    let t_s = if t_s.is_empty() {
+        default_verify_grid(&f)
+    } else {
+        t_s
+    };
+    let v = montecarlo::verify(
+        &scenario,
+        &scenario_file.display().to_string(),
+        &montecarlo::VerifyOptions {
+            controller: Some(f.controller.clone()),
+            t_s,
+            eps,
+        },
+        cfg,
+        Some(&f),
+    )?;
+    println!(
+        "{:>8}  {:>10}  {:>7}  {:>17}  {:>8}  {:>8}",
+        "t_s (s)", "converged", "p", "95 % interval", "verified", "a priori"
+    );
+    for c in &v.cases {
+        println!(
+            "{:>8}  {:>10}  {:>7.3}  {:>17}  {:>8}  {:>8}",
+            c.t_s,
+            format!("{}/{}", c.converged_by_t_s, c.samples),
+            c.p_hat,
+            format!("[{:.3}, {:.3}]", c.lower, c.upper),
+            if c.verified { "yes" } else { "no" },
+            match c.a_priori_worst {
+                Some(true) => "feasible",
+                Some(false) => "no",
+                None => "-",
+            }
+        );
+    }
+    println!("{}", v.verdict);
+    println!(
+        "wrote feasibility.json, verify.json and the figures under {}",
+        cfg.out.display()
+    );
+    Ok(())
 }
 
 fn montecarlo(scenario_file: &Path, cfg: &BatchConfig) -> Result<()> {

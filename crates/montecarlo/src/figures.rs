@@ -182,3 +182,123 @@ pub fn write_figures(
     files.extend(render_figure(&fig, &stem).map_err(plot_err(&stem))?);
     Ok(files)
 }
+
+/// `verify.svg`/`.png`: the measured `P(converged by t_s)` with its
+/// Clopper-Pearson band and the `1 - eps` line against `t_s`, above the
+/// a-priori utilisation of the actuators' reach (nominal and worst case,
+/// feasible below 1) on the same `t_s` axis.
+pub(crate) fn verify_figure(
+    dir: &Path,
+    v: &crate::verify::Verification,
+    a_priori: Option<&sim_runner::feasibility::Feasibility>,
+) -> Result<Vec<PathBuf>, MonteCarloError> {
+    let t: Vec<f64> = v.cases.iter().map(|c| c.t_s).collect();
+    // The verified grid, with a margin, on both panels: the a-priori curve
+    // spans its own (wider) grid and is clipped to it.
+    let (first, last) = (
+        t.first().copied().unwrap_or(0.0),
+        t.last().copied().unwrap_or(1.0),
+    );
+    let pad = 0.1 * (last - first).max(1.0);
+    let (t_lo, t_hi) = ((first - pad).max(0.0), last + pad);
+    let line =
+        |label: &str, x: Vec<f64>, y: Vec<f64>, color: Color, style: plots::LineStyle| Series {
+            label: label.to_string(),
+            x,
+            y,
+            style,
+            color: Some(color),
+        };
+    let mut p = Panel::new(
+        format!(
+            "P(converged by t_s), {} airships per t_s, 95 % Clopper-Pearson",
+            v.samples
+        ),
+        "t_s (s)",
+        "P(converged by t_s)",
+    );
+    p.series.push(line(
+        "measured",
+        t.clone(),
+        v.cases.iter().map(|c| c.p_hat).collect(),
+        Color(31, 84, 200),
+        plots::LineStyle::Solid,
+    ));
+    p.series.push(line(
+        &format!("1 - eps = {}", 1.0 - v.eps),
+        vec![t_lo, t_hi],
+        vec![1.0 - v.eps; 2],
+        Color(220, 30, 30),
+        plots::LineStyle::Dotted,
+    ));
+    p.bands.push(
+        Band::new(
+            "95 % interval",
+            t.clone(),
+            v.cases.iter().map(|c| c.lower).collect(),
+            v.cases.iter().map(|c| c.upper).collect(),
+        )
+        .color(Color(31, 84, 200)),
+    );
+    p.points.push(
+        Scatter::new("", t.clone(), v.cases.iter().map(|c| c.p_hat).collect())
+            .color(Color(31, 84, 200)),
+    );
+    p.x_range = Some((t_lo, t_hi));
+    p.y_range = Some((-0.02, 1.02));
+    let mut panels = vec![p];
+    if let Some(f) = a_priori {
+        let ta: Vec<f64> = f.cases.iter().map(|c| c.t_s).collect();
+        let mut q = Panel::new(
+            "A priori: utilisation of the actuators' reach (feasible at most 1)",
+            "t_s (s)",
+            "utilisation",
+        );
+        for (label, pick, color) in [
+            (
+                "nominal",
+                (|c: &sim_runner::feasibility::TsCheck| c.utilisation_nominal) as fn(&_) -> _,
+                Color(20, 150, 60),
+            ),
+            (
+                "worst case over the box",
+                |c| c.utilisation_worst,
+                Color(200, 30, 190),
+            ),
+        ] {
+            let y: Vec<f64> = f
+                .cases
+                .iter()
+                .map(|c| pick(c).unwrap_or(f64::NAN))
+                .collect();
+            q.series
+                .push(line(label, ta.clone(), y, color, plots::LineStyle::Solid));
+        }
+        q.series.push(line(
+            "the reach",
+            vec![t_lo, t_hi],
+            vec![1.0; 2],
+            Color(220, 30, 30),
+            plots::LineStyle::Dotted,
+        ));
+        q.x_range = Some((t_lo, t_hi));
+        // Utilisation falls like t_s^-2: keep 0-3 in view.
+        q.y_range = Some((0.0, 3.0));
+        panels.push(q);
+    }
+    let rows = panels.len() as u32;
+    let fig = Figure {
+        title: format!(
+            "{}: which t_s the TS-NTSMC ({}'s gains) can fly, verified over the dispersion",
+            v.scenario, v.controller
+        ),
+        panels,
+        columns: 1,
+        width_px: 1000,
+        height_px: 420 * rows + 80,
+    };
+    let stem = dir.join("verify");
+    Ok(render_figure(&fig, &stem)
+        .map_err(plot_err(&stem))?
+        .to_vec())
+}

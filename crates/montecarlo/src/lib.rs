@@ -122,6 +122,7 @@ mod real;
 pub mod report;
 mod sample;
 pub mod stats;
+pub mod verify;
 
 pub use config::{BatchConfig, MAX_JOBS, Progress, Shard};
 pub use engine::{BatchReport, MergeReport, merge, run_batch, run_batch_file};
@@ -129,4 +130,5 @@ pub use error::MonteCarloError;
 pub use journal::{Manifest, fnv1a64};
 pub use report::{BatchSummary, batch_table};
 pub use sample::{ENVELOPE_INTERVALS, SampleRecord, SampleRun, run_sample, run_samples};
-pub use stats::{Regression, Stats, quantile_sorted, standardized_regression};
+pub use stats::{Regression, Stats, clopper_pearson, quantile_sorted, standardized_regression};
+pub use verify::{Verification, VerifiedCase, VerifyOptions, verify};

@@ -203,3 +203,39 @@ pub fn standardized_regression(columns: &[&[f64]], y: &[f64]) -> Option<Regressi
         n,
     })
 }
+
+/// The Clopper-Pearson interval of a proportion at `confidence` (0.95 for
+/// 95 %): `k` successes of `n` trials give `[B(a/2; k, n-k+1),
+/// B(1-a/2; k+1, n-k)]` with `B(q; x, y)` the `q` quantile of the Beta
+/// distribution and `a = 1 - confidence`; 0 and 1 at the ends. Exact
+/// (never below its confidence), so a lower bound `>= 1 - eps` is a claim
+/// that holds. `n = 0` gives `(0, 1)`.
+pub fn clopper_pearson(k: u64, n: u64, confidence: f64) -> (f64, f64) {
+    use statrs::distribution::{Beta, ContinuousCDF};
+    assert!(k <= n, "k = {k} successes of n = {n}");
+    assert!(
+        confidence > 0.0 && confidence < 1.0,
+        "confidence {confidence}"
+    );
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let a = 1.0 - confidence;
+    let (kf, nf) = (k as f64, n as f64);
+    let quantile = |q: f64, x: f64, y: f64| {
+        Beta::new(x, y)
+            .expect("shapes > 0 for 0 < k < n")
+            .inverse_cdf(q)
+    };
+    let lo = if k == 0 {
+        0.0
+    } else {
+        quantile(a / 2.0, kf, nf - kf + 1.0)
+    };
+    let hi = if k == n {
+        1.0
+    } else {
+        quantile(1.0 - a / 2.0, kf + 1.0, nf - kf)
+    };
+    (lo, hi)
+}

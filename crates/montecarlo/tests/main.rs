@@ -63,6 +63,7 @@ fn assert_same_files(a: &Path, b: &Path) {
 }
 
 mod hardening;
+mod verify;
 
 mod batch {
     use super::*;
