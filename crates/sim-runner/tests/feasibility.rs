@@ -277,3 +277,32 @@ fn the_shipped_thruster_layout_names_the_direction_it_cannot_act_in() {
         f.verdict
     );
 }
+
+/// The paper's comparison on the shipped Cloudship-class actuators says
+/// plainly why it cannot be flown as the paper flies it: the first instant
+/// needs the 236 N·m Munk moment against 11.6 N·m of yaw, and the paper's
+/// switching gain alone (gamma = 10) is 62.5 times the 0.16 N·m of roll.
+#[test]
+fn the_paper_on_the_shipped_actuators_cannot_be_flown_and_says_why() {
+    let shipped = Scenario::load(&crate::root().join("scenarios/actuated.ron")).unwrap();
+    let mut s = Scenario::paper();
+    s.actuators = shipped.actuators.clone();
+    let p = s.prepare().unwrap();
+    let f = feasibility(&s, &p, &opts(vec![20.0, 30.0, 100.0])).unwrap();
+    assert!(f.initial.out_of_reach);
+    assert!((f.initial.wrench_nominal[5] - 236.25).abs() < 0.01);
+    let roll = f.reference_binding.as_ref().unwrap();
+    assert_eq!(roll.axis, "roll_n_m");
+    assert!(
+        (roll.utilisation - 10.0 / 0.16).abs() < 1e-6,
+        "{}",
+        roll.utilisation
+    );
+    assert!((f.initial.utilisation_worst.unwrap() - 62.885).abs() < 1e-3);
+    assert!(
+        f.verdict
+            .starts_with("no t_s can be flown: the initial state itself"),
+        "{}",
+        f.verdict
+    );
+}
