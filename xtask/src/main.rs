@@ -322,10 +322,13 @@ fn peak_rss() -> Option<String> {
 /// to the nearest value of the a-priori grid.
 fn default_verify_grid(f: &sim_runner::feasibility::Feasibility) -> Vec<f64> {
     let grid: Vec<f64> = f.cases.iter().map(|c| c.t_s).collect();
+    let Some(&middle) = grid.get(grid.len() / 2) else {
+        return Vec::new();
+    };
     let centre = f
         .smallest_feasible_worst_s
         .or(f.smallest_feasible_nominal_s)
-        .unwrap_or(grid[grid.len() / 2]);
+        .unwrap_or(middle);
     let mut out: Vec<f64> = [0.6, 0.8, 0.9, 1.0, 1.25, 1.5, 2.0]
         .iter()
         .map(|m| {
@@ -351,16 +354,19 @@ fn verify(
     cfg: &BatchConfig,
 ) -> Result<()> {
     use sim_runner::feasibility::{FeasibilityOptions, feasibility, write_feasibility};
-    let scenario = Scenario::load(scenario_file)?;
-    let prepared = scenario.prepare()?;
+    // The batches keep no trace: check the scenario as they will.
+    let limits = Limits {
+        max_steps: cfg.max_steps,
+        max_trace_rows: None,
+    };
+    let scenario = Scenario::load_with(scenario_file, &limits)?;
+    let prepared = scenario.prepare_with(&limits)?;
     let opts = FeasibilityOptions {
         t_s: FeasibilityOptions::grid(from_s, to_s, count),
         step_s: 0.01,
         controller: controller.clone(),
     };
     let f = feasibility(&scenario, &prepared, &opts)?;
-    std::fs::create_dir_all(&cfg.out).with_context(|| cfg.out.display().to_string())?;
-    write_feasibility(&f, &cfg.out, true)?;
     println!("a priori: {}", f.verdict);
     let t_s = if t_s.is_empty() {
         default_verify_grid(&f)
@@ -378,6 +384,9 @@ fn verify(
         cfg,
         Some(&f),
     )?;
+    // Written once the verification's arguments passed (it checks them
+    // before anything runs or is written).
+    write_feasibility(&f, &cfg.out, true)?;
     println!(
         "{:>8}  {:>10}  {:>7}  {:>17}  {:>8}  {:>8}",
         "t_s (s)", "converged", "p", "95 % interval", "verified", "a priori"

@@ -151,7 +151,8 @@ proptest! {
     /// The active-set allocation is optimal: feasible, and its objective is
     /// never worse than the interior-point reference's (which stops at a
     /// tolerance, so ours may be slightly better), from a cold or a random
-    /// warm start.
+    /// warm start. Each case also asks for a wrench the thrusters give from
+    /// inside their ranges (`B f0`), which the fast path answers.
     #[test]
     fn allocation_is_optimal_against_clarabel(
         ts in layout(),
@@ -159,6 +160,7 @@ proptest! {
         w in prop::array::uniform6(0.1f64..3.0),
         log_mu in -6.0f64..-1.0,
         warm in prop::collection::vec(-10.0f64..10.0, MAX_CHANNELS),
+        frac in prop::collection::vec(0.3f64..0.7, MAX_CHANNELS),
     ) {
         let n = ts.len();
         let mu = 10f64.powf(log_mu);
@@ -166,25 +168,29 @@ proptest! {
         let lo: Vec<f64> = ts.iter().map(|t| t.min_n).collect();
         let hi: Vec<f64> = ts.iter().map(|t| t.max_n).collect();
         let lsq = BoxLsq::new(&b, n, &w, mu, &lo, &hi);
-        let (h, g) = qp(&b, n, &w, mu, &tau);
-        let reference = clarabel_solve(&h, &g, &lo, &hi);
-        let obj_ref = objective(&h, &g, &reference);
-        for start in [vec![0.0; n], warm[..n].to_vec()] {
-            let (f, iters) = lsq.solve(&tau, &start);
-            prop_assert!(iters < 64, "no convergence in {iters} active-set changes");
-            for j in 0..n {
-                prop_assert!(f[j] >= lo[j] && f[j] <= hi[j], "f[{j}] = {} outside [{}, {}]", f[j], lo[j], hi[j]);
-            }
-            let obj = objective(&h, &g, &f[..n]);
-            let scale = 1.0 + obj_ref.abs();
-            prop_assert!(obj <= obj_ref + 1e-7 * scale, "ours {obj} vs clarabel {obj_ref}");
-            prop_assert!((lsq.objective(&f[..n], &tau) - obj).abs() <= 1e-9 * scale);
-            // Strictly convex: with a regularisation not too small the
-            // minimiser itself is well determined and both find it.
-            if mu >= 1e-3 {
+        let f0: Vec<f64> = (0..n).map(|j| lo[j] + frac[j] * (hi[j] - lo[j])).collect();
+        let tau_in: [f64; 6] = std::array::from_fn(|a| (0..n).map(|j| b[a][j] * f0[j]).sum());
+        for tau in [tau, tau_in] {
+            let (h, g) = qp(&b, n, &w, mu, &tau);
+            let reference = clarabel_solve(&h, &g, &lo, &hi);
+            let obj_ref = objective(&h, &g, &reference);
+            for start in [vec![0.0; n], warm[..n].to_vec()] {
+                let (f, iters) = lsq.solve(&tau, &start);
+                prop_assert!(iters < 64, "no convergence in {iters} active-set changes");
                 for j in 0..n {
-                    prop_assert!((f[j] - reference[j]).abs() <= 1e-4 * (1.0 + hi[j] - lo[j]),
-                        "f[{j}] = {} vs clarabel {}", f[j], reference[j]);
+                    prop_assert!(f[j] >= lo[j] && f[j] <= hi[j], "f[{j}] = {} outside [{}, {}]", f[j], lo[j], hi[j]);
+                }
+                let obj = objective(&h, &g, &f[..n]);
+                let scale = 1.0 + obj_ref.abs();
+                prop_assert!(obj <= obj_ref + 1e-7 * scale, "ours {obj} vs clarabel {obj_ref}");
+                prop_assert!((lsq.objective(&f[..n], &tau) - obj).abs() <= 1e-9 * scale);
+                // Strictly convex: with a regularisation not too small the
+                // minimiser itself is well determined and both find it.
+                if mu >= 1e-3 {
+                    for j in 0..n {
+                        prop_assert!((f[j] - reference[j]).abs() <= 1e-4 * (1.0 + hi[j] - lo[j]),
+                            "f[{j}] = {} vs clarabel {}", f[j], reference[j]);
+                    }
                 }
             }
         }

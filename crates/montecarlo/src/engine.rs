@@ -71,7 +71,7 @@ pub fn run_batch_file(
 }
 
 /// The limits a batch's scenario is checked against: no trace is kept.
-fn batch_limits(cfg: &BatchConfig) -> Limits {
+pub(crate) fn batch_limits(cfg: &BatchConfig) -> Limits {
     Limits {
         max_steps: cfg.max_steps,
         max_trace_rows: None,

@@ -210,6 +210,10 @@ pub fn standardized_regression(columns: &[&[f64]], y: &[f64]) -> Option<Regressi
 /// distribution and `a = 1 - confidence`; 0 and 1 at the ends. Exact
 /// (never below its confidence), so a lower bound `>= 1 - eps` is a claim
 /// that holds. `n = 0` gives `(0, 1)`.
+///
+/// # Panics
+/// If `k > n`, or `confidence` is not in `(0, 1)`: both are the caller's
+/// arithmetic, never user input.
 pub fn clopper_pearson(k: u64, n: u64, confidence: f64) -> (f64, f64) {
     use statrs::distribution::{Beta, ContinuousCDF};
     assert!(k <= n, "k = {k} successes of n = {n}");

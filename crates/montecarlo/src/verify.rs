@@ -166,10 +166,12 @@ pub fn verify(
         .iter()
         .map(|&t| {
             let s = scenario_for(scenario, opts.controller.as_deref(), t)?;
-            s.validate().map_err(|source| MonteCarloError::Scenario {
-                path: PathBuf::from(scenario_file),
-                source: Box::new(source),
-            })?;
+            // As the batch will check it: no trace, `cfg.max_steps`.
+            s.prepare_with(&crate::engine::batch_limits(cfg))
+                .map_err(|source| MonteCarloError::Scenario {
+                    path: PathBuf::from(scenario_file),
+                    source: Box::new(source),
+                })?;
             Ok(s)
         })
         .collect::<Result<_, MonteCarloError>>()?;
@@ -300,8 +302,5 @@ fn verdict(cases: &[VerifiedCase], eps: f64, samples: u64, a_priori: Option<f64>
 
 /// Writes `bytes` to `path` through a temporary and a rename.
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MonteCarloError> {
-    sim_runner::output::write_atomic(path, bytes).map_err(|e| MonteCarloError::Scenario {
-        path: path.to_path_buf(),
-        source: Box::new(e),
-    })
+    sim_runner::output::write_atomic(path, bytes).map_err(|e| MonteCarloError::output(path, e))
 }

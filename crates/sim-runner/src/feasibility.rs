@@ -580,7 +580,7 @@ fn verdict(
             .as_ref()
             .map(|bd| {
                 format!(
-                    "; longer ones are not: at t_s = {grid_max} s the plan needs {:.3} of the reach on {} at t = {:.2} s",
+                    "; longer ones are not: at t_s = {grid_max} s the plan needs {:.3} of the reach on {} at t = {:.2} s (worst case over the box)",
                     bd.utilisation, bd.axis, bd.time_s
                 )
             })

@@ -30,20 +30,11 @@ pub enum Term {
 }
 
 impl Term {
+    /// Value and its first two derivatives.
     #[inline(always)]
     fn eval(&self, t: f64) -> (f64, f64, f64) {
-        match *self {
-            Term::Constant(c) => (c, 0.0, 0.0),
-            Term::Ramp { rate } => (rate * t, rate, 0.0),
-            Term::Sine {
-                amplitude,
-                omega_rad_s: w,
-                phase_rad,
-            } => {
-                let (s, c) = airship_model::Real::sin_cos(w * t + phase_rad);
-                (amplitude * s, amplitude * w * c, -amplitude * w * w * s)
-            }
-        }
+        let [v, d, dd, _] = self.eval3(t);
+        (v, d, dd)
     }
 
     /// Value and its first three derivatives (the third for a heading
@@ -211,6 +202,18 @@ pub const MIN_TANGENT_SPEED_M_S: f64 = 0.05;
 /// airship can fly satisfy by far.
 const UNWRAP_STEP_S: f64 = 0.05;
 
+/// The fastest turn, rad/s, a tangent heading may ask for: a quarter turn
+/// per table step, so that the table's branch is right between entries.
+const MAX_TURN_RAD_S: f64 = std::f64::consts::FRAC_PI_2 / UNWRAP_STEP_S;
+
+/// Why a path has no usable tangent heading.
+enum NoTangent {
+    /// Slower than [`MIN_TANGENT_SPEED_M_S`] at `t`.
+    Slow { t: f64, speed: f64 },
+    /// Turning faster than [`MAX_TURN_RAD_S`] at `t`.
+    Turn { t: f64, rate: f64 },
+}
+
 /// Time past the horizon, s, that the unwrap table still covers (the run's
 /// last RK4 stages sample at `t_end + dt`).
 const UNWRAP_MARGIN_S: f64 = 1.0;
@@ -326,13 +329,20 @@ impl ReferenceConfig {
                     AxisHeading::Terms => Ok(PathReference::PerAxis(axes)),
                     AxisHeading::Tangent => TangentPath::new(axes, horizon_s)
                         .map(PathReference::PerAxisTangent)
-                        .map_err(|(t, speed)| {
+                        .map_err(|e| {
+                            let reason = match e {
+                                NoTangent::Slow { t, speed } => format!(
+                                    "the horizontal speed falls to {speed:.3e} m/s at t = {t:.2} s, below {MIN_TANGENT_SPEED_M_S} m/s: the path has no tangent to point the nose along there"
+                                ),
+                                NoTangent::Turn { t, rate } => format!(
+                                    "the path turns at {rate:.3e} rad/s at t = {t:.2} s, faster than {:.1} rad/s, which no airship's heading follows",
+                                    MAX_TURN_RAD_S
+                                ),
+                            };
                             ScenarioError::invalid(
                                 path.key("PerAxis").key("heading"),
                                 "Tangent",
-                                format!(
-                                    "the horizontal speed falls to {speed:.3e} m/s at t = {t:.2} s, below {MIN_TANGENT_SPEED_M_S} m/s: the path has no tangent to point the nose along there"
-                                ),
+                                reason,
                             )
                         }),
                 }
@@ -358,9 +368,10 @@ pub struct TangentPath {
 }
 
 impl TangentPath {
-    /// Unwraps the heading over `[0, horizon_s + 1 s]`; on a speed below
-    /// [`MIN_TANGENT_SPEED_M_S`] returns the first such `(t, speed)`.
-    fn new(axes: [Vec<Term>; 6], horizon_s: f64) -> Result<Self, (f64, f64)> {
+    /// Unwraps the heading over `[0, horizon_s + 1 s]`; refuses a speed
+    /// below [`MIN_TANGENT_SPEED_M_S`] or a turn faster than
+    /// [`MAX_TURN_RAD_S`] at a table entry or half-way between two.
+    fn new(axes: [Vec<Term>; 6], horizon_s: f64) -> Result<Self, NoTangent> {
         let mut path = TangentPath {
             axes,
             unwrapped: std::sync::Arc::from([]),
@@ -374,9 +385,15 @@ impl TangentPath {
                 if t < 0.0 {
                     continue;
                 }
-                let speed = path.horizontal(0, t)[1].hypot(path.horizontal(1, t)[1]);
+                let [_, xd, xdd, _] = path.horizontal(0, t);
+                let [_, yd, ydd, _] = path.horizontal(1, t);
+                let speed = xd.hypot(yd);
                 if speed.is_nan() || speed < MIN_TANGENT_SPEED_M_S {
-                    return Err((t, speed));
+                    return Err(NoTangent::Slow { t, speed });
+                }
+                let rate = (xd * ydd - yd * xdd) / (speed * speed);
+                if rate.is_nan() || rate.abs() > MAX_TURN_RAD_S {
+                    return Err(NoTangent::Turn { t, rate });
                 }
             }
             let t = j as f64 * UNWRAP_STEP_S;

@@ -438,10 +438,13 @@ fn run_with_thrusters_reports_what_the_actuators_did() {
         short.to_str().unwrap(),
         "--out",
         ideal.to_str().unwrap(),
-        "--no-plots",
     ]);
     assert!(o.status.success());
     let mut rdr = csv::Reader::from_path(ideal.join("ntsmc").join("trace.csv")).unwrap();
     assert_eq!(rdr.headers().unwrap().len(), 37);
+    assert!(
+        ideal.join("trajectory_xy.svg").is_file(),
+        "the figures were drawn"
+    );
     assert!(!ideal.join("ntsmc").join("actuators.svg").exists());
 }

@@ -245,6 +245,15 @@ fn the_shipped_actuated_scenario_says_which_t_s_it_can_fly_and_the_runs_agree() 
             "t_s = {t_s}: {:?}",
             run.metrics.convergence_time_s
         );
+        let sway = &run.actuators.as_ref().unwrap().channels[1];
+        if t_s == 10.0 {
+            // The tail rotor's sway sits at its limit, and the run never converges.
+            assert!(sway.time_at_max_s + sway.time_at_min_s > 1.0, "{sway:?}");
+            assert_eq!(run.metrics.convergence_time_s, None);
+        } else {
+            let t = run.metrics.convergence_time_s.unwrap();
+            assert!((t - 14.093).abs() < 1e-3, "{t}");
+        }
     }
 }
 

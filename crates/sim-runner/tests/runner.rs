@@ -374,6 +374,21 @@ fn tangent_heading_refuses_a_path_that_stops_and_yaw_terms() {
     let err = load(&both).unwrap_err();
     assert_eq!(err.field(), Some("reference.PerAxis.heading"), "{err}");
     assert!(err.to_string().contains("leave out the yaw terms"), "{err}");
+    // A circle of 0.5 m at 50 rad/s turns faster than a heading can follow
+    // (and than the unwrap table resolves): refused, not wrapped wrongly.
+    let spins = src
+        .replace(
+            "x: [Sine(amplitude: 180.0, omega_rad_s: 0.01)],",
+            "x: [Sine(amplitude: 0.5, omega_rad_s: 50.0, phase_rad: 1.5707963267948966)],",
+        )
+        .replace(
+            "y: [Sine(amplitude: 120.0, omega_rad_s: 0.02)],",
+            "y: [Sine(amplitude: 0.5, omega_rad_s: 50.0)],",
+        )
+        .replace("yaw: [Constant(0.02)],", "heading: Tangent,");
+    let err = load(&spins).unwrap_err();
+    assert_eq!(err.field(), Some("reference.PerAxis.heading"), "{err}");
+    assert!(err.to_string().contains("turns at 5.000e1 rad/s"), "{err}");
     // The paper's path itself has a tangent everywhere (at least 0.8 m/s).
     let paper = src.replace("yaw: [Constant(0.02)],", "heading: Tangent,");
     load(&paper).unwrap();
