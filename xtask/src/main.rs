@@ -42,6 +42,16 @@ fn is_bad_input(e: &anyhow::Error) -> bool {
                 | ScenarioError::OutDir { .. }
         );
     }
+    if matches!(
+        e.downcast_ref::<tuning::TuneError>(),
+        Some(
+            tuning::TuneError::InvalidArgument { .. }
+                | tuning::TuneError::Scenario { .. }
+                | tuning::TuneError::OtherTuning { .. }
+        )
+    ) {
+        return true;
+    }
     matches!(
         e.downcast_ref::<MonteCarloError>(),
         Some(
@@ -57,6 +67,7 @@ fn is_bad_input(e: &anyhow::Error) -> bool {
 fn message(e: &anyhow::Error) -> String {
     if e.downcast_ref::<ScenarioError>().is_some()
         || e.downcast_ref::<MonteCarloError>().is_some()
+        || e.downcast_ref::<tuning::TuneError>().is_some()
         || e.downcast_ref::<Usage>().is_some()
     {
         e.to_string()
@@ -173,6 +184,56 @@ enum Task {
         /// Largest number of integration steps of one run.
         #[arg(long, value_name = "N", default_value_t = Limits::DEFAULT_MAX_STEPS)]
         max_steps: u64,
+    },
+    /// Tune a controller's gains over the scenario's dispersion (SPEC 9.4):
+    /// every candidate flies the same airships, constraints on Clopper-Pearson
+    /// bounds, argmin's Nelder-Mead; the winner is checked on held-out
+    /// airships. Resumable: rerun the same command after an interruption.
+    Tune {
+        /// The scenario.
+        #[arg(long, default_value = "scenarios/paper.ron")]
+        scenario: PathBuf,
+        /// The controller's label.
+        #[arg(long)]
+        controller: String,
+        /// A tuned gain and its bounds, `name=lo:hi` or `name=lo:hi:log`;
+        /// repeat for each (kappa, c_pos, c_att; gamma, lambda1_pos, ...).
+        #[arg(long = "param", required = true, value_name = "NAME=LO:HI[:log]")]
+        params: Vec<String>,
+        /// What to minimise: `mean` or `pNN` of convergence_time_s, iae,
+        /// control_energy or peak_force_n.
+        #[arg(long, default_value = "p95:convergence_time_s")]
+        objective: String,
+        /// Constraint: P(diverged) <= EPS on its 95 % upper bound.
+        #[arg(long, value_name = "EPS")]
+        max_diverged: Option<f64>,
+        /// TS-NTSMC constraint: P(converged by t_s) >= 1 - EPS on its lower bound.
+        #[arg(long, value_name = "EPS")]
+        min_converged_by_t_s: Option<f64>,
+        /// Airships every candidate flies.
+        #[arg(long, default_value_t = 64)]
+        samples: u64,
+        /// Their seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Held-out airships for the winner and the scenario's own gains.
+        #[arg(long, default_value_t = 256)]
+        holdout_samples: u64,
+        /// Their seed (must differ from --seed).
+        #[arg(long, default_value_t = 2)]
+        holdout_seed: u64,
+        /// Most candidates evaluated.
+        #[arg(long, default_value_t = 40)]
+        max_evals: usize,
+        /// Fly a shorter horizon than the scenario's, s.
+        #[arg(long)]
+        t_end_s: Option<f64>,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Output folder.
+        #[arg(long, default_value = "target/tune")]
+        out: PathBuf,
     },
     /// Measure throughput: steps/s per controller, the paper comparison's
     /// wall time, and Monte Carlo sample-steps/s; writes a JSON record.
@@ -298,6 +359,39 @@ fn run(cli: Cli) -> Result<()> {
             };
             verify(&scenario, controller, t_s, eps, [from_s, to_s], count, &cfg)
         }
+        Task::Tune {
+            scenario,
+            controller,
+            params,
+            objective,
+            max_diverged,
+            min_converged_by_t_s,
+            samples,
+            seed,
+            holdout_samples,
+            holdout_seed,
+            max_evals,
+            t_end_s,
+            jobs,
+            out,
+        } => {
+            let spec = tuning::TuneSpec {
+                controller,
+                params: params
+                    .iter()
+                    .map(|p| p.parse())
+                    .collect::<Result<_, tuning::TuneError>>()?,
+                objective: objective.parse()?,
+                max_diverged,
+                min_converged_by_t_s,
+                samples,
+                seed,
+                holdout_samples,
+                holdout_seed,
+                max_evals,
+            };
+            tune(&scenario, spec, t_end_s, jobs, out)
+        }
         Task::Merge { dirs, out } => merge(&dirs, &out),
         Task::Slurm(args) => slurm::run(&args, &workspace_root()),
         Task::Bench {
@@ -409,6 +503,60 @@ fn verify(
     println!("{}", v.verdict);
     println!(
         "wrote feasibility.json, verify.json and the figures under {}",
+        cfg.out.display()
+    );
+    Ok(())
+}
+
+fn tune(
+    scenario_file: &Path,
+    spec: tuning::TuneSpec,
+    t_end_s: Option<f64>,
+    jobs: Option<usize>,
+    out: PathBuf,
+) -> Result<()> {
+    let scenario = Scenario::load(scenario_file)?;
+    let start = std::time::Instant::now();
+    let cfg = tuning::TuneConfig {
+        spec,
+        jobs,
+        out,
+        stop_after: None,
+        progress: true,
+        t_end_s,
+    };
+    let run = tuning::tune(&scenario, &cfg)?;
+    let wall = start.elapsed().as_secs_f64();
+    let r = &run.report;
+    let row = |name: &str, e: &tuning::eval::Evaluation| {
+        println!(
+            "{name:<28} {:>14.6} {:>12} {:>10.3} {:>14}",
+            e.statistic,
+            format!("{}/{}", e.diverged, e.samples),
+            e.diverged_upper,
+            e.converged_by_t_s_lower
+                .map_or("-".to_string(), |l| format!("{l:.3}"))
+        );
+    };
+    println!(
+        "{:<28} {:>14} {:>12} {:>10} {:>14}",
+        "", r.objective, "diverged", "P(div) ub", "P(by t_s) lb"
+    );
+    row("own gains, in-sample", &r.before_in_sample);
+    row("own gains, held out", &r.before_held_out);
+    if let (Some(i), Some(w)) = (r.best, &r.winner_held_out) {
+        row("tuned, in-sample", &r.candidates[i].in_sample);
+        row("tuned, held out", w);
+        println!("tuned gains: {:?}", r.candidates[i].params);
+    }
+    println!("{}", r.verdict);
+    println!(
+        "{} candidates ({} flown now) in {:.1} s wall: {:.1} candidates per minute; wrote {} files under {}",
+        r.candidates.len(),
+        run.computed,
+        wall,
+        run.computed as f64 / (wall / 60.0).max(1e-9),
+        run.files.len(),
         cfg.out.display()
     );
     Ok(())

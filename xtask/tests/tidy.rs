@@ -84,7 +84,14 @@ fn dependencies_point_one_way() {
                 "sim-runner",
             ][..],
         ),
-        ("xtask", &["montecarlo", "sim-runner", "controllers"][..]),
+        (
+            "tuning",
+            &["controllers", "sim-runner", "montecarlo", "plots"][..],
+        ),
+        (
+            "xtask",
+            &["montecarlo", "tuning", "sim-runner", "controllers"][..],
+        ),
     ]
     .into_iter()
     .collect();

@@ -1,0 +1,125 @@
+//! One candidate's gains flown over a set of airships: the objective's
+//! statistic and the constraints' Clopper-Pearson bounds.
+
+use controllers::ControllerConfig;
+use montecarlo::{SampleRun, clopper_pearson, run_samples};
+use rayon::prelude::*;
+use serde::Serialize;
+use sim_runner::{Isa, Limits, Scenario};
+
+use crate::TuneError;
+use crate::spec::{Objective, TuneSpec};
+
+/// Cost of a candidate that breaks a constraint: above any statistic, and
+/// growing with the breach so that the search still has a direction.
+pub const PENALTY: f64 = 1e12;
+
+/// What one candidate did over one set of airships.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Evaluation {
+    /// Airships flown.
+    pub samples: u64,
+    /// The objective's statistic (infinite when it reaches runs that never
+    /// converged or diverged).
+    pub statistic: f64,
+    /// Runs that diverged.
+    pub diverged: u64,
+    /// 95 % Clopper-Pearson upper bound of `P(diverged)`.
+    pub diverged_upper: f64,
+    /// TS-NTSMC: runs converged by `t_s`.
+    pub converged_by_t_s: Option<u64>,
+    /// TS-NTSMC: 95 % lower bound of `P(converged by t_s)`.
+    pub converged_by_t_s_lower: Option<f64>,
+    /// Every constraint holds on its bound, and the statistic is finite.
+    pub feasible: bool,
+    /// What the search minimises: the statistic when feasible, else
+    /// [`PENALTY`] times one plus the breach.
+    pub cost: f64,
+}
+
+/// `scenario` with only `label`'s controller, its gains `law`.
+pub fn candidate_scenario(scenario: &Scenario, label: &str, law: ControllerConfig) -> Scenario {
+    let mut s = scenario.clone();
+    s.controllers.retain(|c| c.label == label);
+    if let Some(c) = s.controllers.first_mut() {
+        c.law = law;
+        c.paper_convergence_s = None;
+    }
+    s
+}
+
+/// The runs of `scenario`'s one controller on airships `0..samples` of
+/// `seed`, in sample order, flown on `pool` in lock-step groups; the same
+/// bits whatever the pool's size.
+pub fn fly(
+    scenario: &Scenario,
+    seed: u64,
+    samples: u64,
+    pool: &rayon::ThreadPool,
+) -> Result<Vec<SampleRun>, TuneError> {
+    let prepared = scenario.prepare_with(&Limits {
+        max_steps: Limits::DEFAULT_MAX_STEPS,
+        max_trace_rows: None,
+    })?;
+    let isa = Isa::detect();
+    let lanes = isa.lanes() as u64;
+    let groups: Vec<Vec<u64>> = (0..samples.div_ceil(lanes))
+        .map(|g| (g * lanes..((g + 1) * lanes).min(samples)).collect())
+        .collect();
+    let flown: Vec<Result<Vec<SampleRun>, TuneError>> = pool.install(|| {
+        groups
+            .par_iter()
+            .map(|ks| {
+                run_samples(scenario, &prepared, seed, ks, isa)
+                    .map(|recs| recs.into_iter().map(|mut r| r.runs.remove(0)).collect())
+                    .map_err(TuneError::from)
+            })
+            .collect()
+    });
+    let mut runs = Vec::with_capacity(samples as usize);
+    for g in flown {
+        runs.extend(g?);
+    }
+    Ok(runs)
+}
+
+/// The objective and the constraints of `runs` under `spec`.
+pub fn evaluate(spec: &TuneSpec, objective: &Objective, runs: &[SampleRun]) -> Evaluation {
+    let n = runs.len() as u64;
+    let mut values: Vec<f64> = runs.iter().map(|r| objective.metric.of(r)).collect();
+    let statistic = objective.of(&mut values);
+    let diverged = runs.iter().filter(|r| !r.completed()).count() as u64;
+    let diverged_upper = clopper_pearson(diverged, n, 0.95).1;
+    let by_t_s = runs
+        .iter()
+        .map(|r| r.converged_by_t_s)
+        .collect::<Option<Vec<bool>>>()
+        .map(|v| v.iter().filter(|b| **b).count() as u64);
+    let by_t_s_lower = by_t_s.map(|k| clopper_pearson(k, n, 0.95).0);
+    let mut breach = 0.0;
+    if let Some(eps) = spec.max_diverged {
+        breach += (diverged_upper - eps).max(0.0);
+    }
+    if let (Some(eps), Some(lower)) = (spec.min_converged_by_t_s, by_t_s_lower) {
+        breach += ((1.0 - eps) - lower).max(0.0);
+    }
+    if !statistic.is_finite() {
+        // The share of runs whose metric is infinite: the way back.
+        breach += values.iter().filter(|v| !v.is_finite()).count() as f64 / n.max(1) as f64;
+    }
+    let feasible = breach == 0.0 && statistic.is_finite();
+    Evaluation {
+        samples: n,
+        statistic,
+        diverged,
+        diverged_upper,
+        converged_by_t_s: by_t_s,
+        converged_by_t_s_lower: by_t_s_lower,
+        feasible,
+        cost: if feasible {
+            statistic
+        } else {
+            PENALTY * (1.0 + breach)
+        },
+    }
+}

@@ -1,0 +1,40 @@
+//! # tuning
+//!
+//! Gains chosen for the whole uncertainty, checked on airships they never
+//! saw (SPEC 9.4): `cargo xtask tune`.
+//!
+//! - **What**: named gains of one controller (`kappa`, `c_pos`, `gamma`,
+//!   `lambda1_att`, ...; [`spec::param_names`]), each between bounds,
+//!   linear or logarithmic, searched in the unit cube.
+//! - **Against what**: a statistic (`mean`, `p95`, ...) of a per-sample
+//!   metric (convergence time, IAE, control energy, peak force) over a
+//!   batch of airships drawn from the scenario's dispersion. A diverged run,
+//!   or for the convergence time one that never converges, counts as
+//!   infinite, so no statistic rewards it.
+//! - **Under what**: `P(diverged) <= eps` on its 95 % Clopper-Pearson upper
+//!   bound and, for the TS-NTSMC, `P(converged by t_s) >= 1 - eps` on its
+//!   lower bound. A candidate that breaks one costs more than any that does
+//!   not ([`eval::PENALTY`]), more as it breaks it further.
+//! - **How**: argmin's Nelder-Mead from the scenario's own gains. Every
+//!   candidate flies the same airships (common random numbers), in
+//!   parallel over samples and bit-identical whatever the thread count.
+//!   Each candidate is journalled as it finishes, so a killed tuning
+//!   resumes without flying any again.
+//! - **Checked**: the winner and the scenario's own gains fly held-out
+//!   airships (another seed); `tune.json` holds every candidate and both
+//!   sides; `tuned.ron` is the scenario with the winner's gains and a
+//!   comment of what was tuned, on what, and what it achieved.
+//!
+//! Layering: `tuning` drives `montecarlo`'s samples and knows the laws'
+//! gains by name; nothing below it knows of it.
+
+mod error;
+pub mod eval;
+mod figures;
+pub mod search;
+pub mod spec;
+pub mod tune;
+
+pub use error::TuneError;
+pub use spec::{Metric, Objective, ParamSpec, Statistic, TuneSpec};
+pub use tune::{Candidate, TuneConfig, TuneReport, TuneRun, tune};

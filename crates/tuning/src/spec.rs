@@ -1,0 +1,422 @@
+//! What is tuned, against what, under which constraints (SPEC 9.4), as the
+//! command line writes it: `--param kappa=1:10:log`, `--objective
+//! p95:convergence_time_s`, `--max-diverged 0.01`,
+//! `--min-converged-by-t-s 0.05`.
+
+use std::str::FromStr;
+
+use controllers::ControllerConfig;
+use serde::Serialize;
+use sim_runner::Scenario;
+
+use crate::TuneError;
+
+/// One tuned gain and its bounds.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ParamSpec {
+    /// Its name ([`param_names`]).
+    pub name: String,
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+    /// Searched on a log scale (gains that span decades); needs `lo > 0`.
+    pub log: bool,
+}
+
+impl FromStr for ParamSpec {
+    type Err = TuneError;
+
+    /// `name=lo:hi` or `name=lo:hi:log`.
+    fn from_str(s: &str) -> Result<Self, TuneError> {
+        let bad = |why: &str| TuneError::invalid("--param", s, why);
+        let (name, range) = s
+            .split_once('=')
+            .ok_or_else(|| bad("write it name=lo:hi or name=lo:hi:log"))?;
+        let parts: Vec<&str> = range.split(':').collect();
+        let log = match parts.as_slice() {
+            [_, _] => false,
+            [_, _, "log"] => true,
+            [_, _, "lin"] => false,
+            _ => return Err(bad("write it name=lo:hi or name=lo:hi:log")),
+        };
+        let num = |t: &str| {
+            t.trim()
+                .parse::<f64>()
+                .map_err(|_| bad(&format!("{t:?} is not a number")))
+        };
+        let (lo, hi) = (num(parts[0])?, num(parts[1])?);
+        let p = ParamSpec {
+            name: name.trim().to_string(),
+            lo,
+            hi,
+            log,
+        };
+        p.check().map_err(|why| bad(&why))?;
+        Ok(p)
+    }
+}
+
+impl ParamSpec {
+    fn check(&self) -> Result<(), String> {
+        if !(self.lo.is_finite() && self.hi.is_finite()) {
+            return Err("bounds must be finite".into());
+        }
+        if self.lo >= self.hi {
+            return Err(format!(
+                "empty or inverted bounds: {} >= {}",
+                self.lo, self.hi
+            ));
+        }
+        if self.log && self.lo <= 0.0 {
+            return Err("a log-scale range needs lo > 0".into());
+        }
+        Ok(())
+    }
+
+    /// The value at `u` in `[0, 1]` (linear or logarithmic).
+    pub fn at(&self, u: f64) -> f64 {
+        if self.log {
+            (self.lo.ln() + u * (self.hi.ln() - self.lo.ln())).exp()
+        } else {
+            self.lo + u * (self.hi - self.lo)
+        }
+    }
+
+    /// The `u` of `value`, clamped to `[0, 1]`.
+    pub fn unit(&self, value: f64) -> f64 {
+        let u = if self.log {
+            (value.max(f64::MIN_POSITIVE).ln() - self.lo.ln()) / (self.hi.ln() - self.lo.ln())
+        } else {
+            (value - self.lo) / (self.hi - self.lo)
+        };
+        if u.is_finite() {
+            u.clamp(0.0, 1.0)
+        } else {
+            0.5
+        }
+    }
+}
+
+/// A per-sample metric the objective is a statistic of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Metric {
+    /// Position convergence time, s (a run that never converges, or
+    /// diverges, counts as infinite).
+    ConvergenceTimeS,
+    /// `∫ ||e_pos|| dt`, m·s.
+    Iae,
+    /// `∫ ||tau||² dt`, N²·s.
+    ControlEnergy,
+    /// Peak force `max(peak_tau1..3)`, N.
+    PeakForceN,
+}
+
+impl Metric {
+    /// Every metric, by its name.
+    pub const ALL: [(&'static str, Metric); 4] = [
+        ("convergence_time_s", Metric::ConvergenceTimeS),
+        ("iae", Metric::Iae),
+        ("control_energy", Metric::ControlEnergy),
+        ("peak_force_n", Metric::PeakForceN),
+    ];
+
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        Metric::ALL
+            .iter()
+            .find(|(_, m)| *m == self)
+            .map_or("?", |(n, _)| n)
+    }
+
+    /// The sample's value; a diverged run is infinite (the worst), so that
+    /// a statistic never rewards diverging.
+    pub fn of(self, r: &montecarlo::SampleRun) -> f64 {
+        if !r.completed() {
+            return f64::INFINITY;
+        }
+        match self {
+            Metric::ConvergenceTimeS => r.convergence_time_s.unwrap_or(f64::INFINITY),
+            Metric::Iae => r.iae,
+            Metric::ControlEnergy => r.control_energy,
+            Metric::PeakForceN => r.peak_force_n(),
+        }
+    }
+}
+
+/// The statistic of the batch that is minimised.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Statistic {
+    /// The mean.
+    Mean,
+    /// The `p` quantile (`p95` is 0.95), by the same interpolation as the
+    /// batch summaries.
+    Quantile(f64),
+}
+
+/// `statistic:metric`, e.g. `p95:convergence_time_s` or `mean:control_energy`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Objective {
+    /// The statistic.
+    pub statistic: Statistic,
+    /// Of this metric.
+    pub metric: Metric,
+}
+
+impl FromStr for Objective {
+    type Err = TuneError;
+
+    fn from_str(s: &str) -> Result<Self, TuneError> {
+        let names: Vec<&str> = Metric::ALL.iter().map(|(n, _)| *n).collect();
+        let bad = |why: String| TuneError::invalid("--objective", s, why);
+        let (stat, metric) = s.split_once(':').ok_or_else(|| {
+            bad(
+                "write it statistic:metric, e.g. p95:convergence_time_s or mean:control_energy"
+                    .into(),
+            )
+        })?;
+        let statistic = match stat {
+            "mean" => Statistic::Mean,
+            q if q.starts_with('p') => {
+                let p: f64 = q[1..]
+                    .parse()
+                    .map_err(|_| bad(format!("{q:?}: a quantile is p0 to p100")))?;
+                if !(0.0..=100.0).contains(&p) {
+                    return Err(bad(format!("{q:?}: a quantile is p0 to p100")));
+                }
+                Statistic::Quantile(p / 100.0)
+            }
+            other => return Err(bad(format!("{other:?}: the statistic is mean or pNN"))),
+        };
+        let metric = Metric::ALL
+            .iter()
+            .find(|(n, _)| *n == metric)
+            .map(|(_, m)| *m)
+            .ok_or_else(|| {
+                bad(format!(
+                    "{metric:?}: the metric is one of {}",
+                    names.join(", ")
+                ))
+            })?;
+        Ok(Objective { statistic, metric })
+    }
+}
+
+impl Objective {
+    /// The statistic of `values` (which it sorts); infinite when the
+    /// statistic reaches an infinite value.
+    pub fn of(&self, values: &mut [f64]) -> f64 {
+        if values.is_empty() {
+            return f64::INFINITY;
+        }
+        values.sort_by(f64::total_cmp);
+        match self.statistic {
+            Statistic::Mean => values.iter().sum::<f64>() / values.len() as f64,
+            Statistic::Quantile(p) => {
+                let pos = p * (values.len() - 1) as f64;
+                let (i, f) = (pos.floor() as usize, pos - pos.floor());
+                let j = (i + 1).min(values.len() - 1);
+                if f == 0.0 || values[i] == values[j] {
+                    values[i]
+                } else {
+                    values[i] + f * (values[j] - values[i])
+                }
+            }
+        }
+    }
+
+    /// `p95:convergence_time_s`.
+    pub fn text(&self) -> String {
+        let stat = match self.statistic {
+            Statistic::Mean => "mean".to_string(),
+            Statistic::Quantile(p) => format!("p{}", p * 100.0),
+        };
+        format!("{stat}:{}", self.metric.name())
+    }
+}
+
+/// The gains of a law that can be tuned, by name: each sets a scalar gain,
+/// or the three position (`_pos`) or attitude (`_att`) entries of a
+/// diagonal gain.
+pub fn param_names(law: &ControllerConfig) -> &'static [&'static str] {
+    match law {
+        ControllerConfig::Ntsmc(_) => &["kappa", "c_pos", "c_att"],
+        ControllerConfig::TsNtsmc(_) => &[
+            "gamma",
+            "lambda1_pos",
+            "lambda1_att",
+            "lambda2_pos",
+            "lambda2_att",
+            "delta",
+        ],
+        ControllerConfig::LinearSmc(_) => &[
+            "lambda_pos",
+            "lambda_att",
+            "k_pos",
+            "k_att",
+            "phi_pos",
+            "phi_att",
+        ],
+        _ => &[],
+    }
+}
+
+fn set3(v: &mut [f64; 6], att: bool, x: f64) {
+    let r = if att { 3..6 } else { 0..3 };
+    v[r].iter_mut().for_each(|e| *e = x);
+}
+
+/// The gain `name`'s value in `law` (for a `_pos`/`_att` group, the first
+/// entry of the group).
+pub fn get(law: &ControllerConfig, name: &str) -> Option<f64> {
+    let att = name.ends_with("_att");
+    let i = if att { 3 } else { 0 };
+    Some(match (law, name) {
+        (ControllerConfig::Ntsmc(p), "kappa") => p.kappa,
+        (ControllerConfig::Ntsmc(p), "c_pos" | "c_att") => p.c[i],
+        (ControllerConfig::TsNtsmc(p), "gamma") => p.gamma,
+        (ControllerConfig::TsNtsmc(p), "delta") => p.delta,
+        (ControllerConfig::TsNtsmc(p), "lambda1_pos" | "lambda1_att") => p.lambda1[i],
+        (ControllerConfig::TsNtsmc(p), "lambda2_pos" | "lambda2_att") => p.lambda2[i],
+        (ControllerConfig::LinearSmc(p), "lambda_pos" | "lambda_att") => p.lambda[i],
+        (ControllerConfig::LinearSmc(p), "k_pos" | "k_att") => p.k[i],
+        (ControllerConfig::LinearSmc(p), "phi_pos" | "phi_att") => p.phi[i],
+        _ => return None,
+    })
+}
+
+/// `law` with the gain `name` set to `x`.
+pub fn set(law: &mut ControllerConfig, name: &str, x: f64) {
+    let att = name.ends_with("_att");
+    match (law, name) {
+        (ControllerConfig::Ntsmc(p), "kappa") => p.kappa = x,
+        (ControllerConfig::Ntsmc(p), "c_pos" | "c_att") => set3(&mut p.c, att, x),
+        (ControllerConfig::TsNtsmc(p), "gamma") => p.gamma = x,
+        (ControllerConfig::TsNtsmc(p), "delta") => p.delta = x,
+        (ControllerConfig::TsNtsmc(p), "lambda1_pos" | "lambda1_att") => {
+            set3(&mut p.lambda1, att, x)
+        }
+        (ControllerConfig::TsNtsmc(p), "lambda2_pos" | "lambda2_att") => {
+            set3(&mut p.lambda2, att, x)
+        }
+        (ControllerConfig::LinearSmc(p), "lambda_pos" | "lambda_att") => {
+            set3(&mut p.lambda, att, x)
+        }
+        (ControllerConfig::LinearSmc(p), "k_pos" | "k_att") => set3(&mut p.k, att, x),
+        (ControllerConfig::LinearSmc(p), "phi_pos" | "phi_att") => set3(&mut p.phi, att, x),
+        _ => {}
+    }
+}
+
+/// A tuning: which controller, which gains, what to minimise, under what.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TuneSpec {
+    /// The controller's label in the scenario.
+    pub controller: String,
+    /// The tuned gains (at least one, distinct names).
+    pub params: Vec<ParamSpec>,
+    /// The statistic minimised.
+    pub objective: Objective,
+    /// `P(diverged) <= eps`, judged on the 95 % Clopper-Pearson upper bound.
+    pub max_diverged: Option<f64>,
+    /// TS-NTSMC: `P(converged by t_s) >= 1 - eps`, judged on the lower bound.
+    pub min_converged_by_t_s: Option<f64>,
+    /// Airships every candidate flies (common random numbers).
+    pub samples: u64,
+    /// Their master seed.
+    pub seed: u64,
+    /// Held-out airships the winner and the scenario's own gains fly.
+    pub holdout_samples: u64,
+    /// Their seed (never the tuning seed).
+    pub holdout_seed: u64,
+    /// Most candidates evaluated.
+    pub max_evals: usize,
+}
+
+impl TuneSpec {
+    /// Checks everything against `scenario` before anything runs.
+    pub fn validate(&self, scenario: &Scenario) -> Result<(), TuneError> {
+        let entry = scenario
+            .controllers
+            .iter()
+            .find(|c| c.label == self.controller)
+            .ok_or_else(|| {
+                let labels: Vec<&str> = scenario
+                    .controllers
+                    .iter()
+                    .map(|c| c.label.as_str())
+                    .collect();
+                TuneError::invalid(
+                    "--controller",
+                    &self.controller,
+                    format!("no such controller; the scenario has {}", labels.join(", ")),
+                )
+            })?;
+        if self.params.is_empty() {
+            return Err(TuneError::invalid(
+                "--param",
+                "(none)",
+                "tune at least one gain",
+            ));
+        }
+        let names = param_names(&entry.law);
+        for (i, p) in self.params.iter().enumerate() {
+            if !names.contains(&p.name.as_str()) {
+                return Err(TuneError::invalid(
+                    "--param",
+                    &p.name,
+                    format!(
+                        "{} has no such gain; it has {}",
+                        entry.law.kind(),
+                        names.join(", ")
+                    ),
+                ));
+            }
+            if self.params[..i].iter().any(|q| q.name == p.name) {
+                return Err(TuneError::invalid("--param", &p.name, "given twice"));
+            }
+            p.check()
+                .map_err(|why| TuneError::invalid("--param", &p.name, why))?;
+        }
+        for (arg, eps) in [
+            ("--max-diverged", self.max_diverged),
+            ("--min-converged-by-t-s", self.min_converged_by_t_s),
+        ] {
+            if let Some(e) = eps
+                && !(e > 0.0 && e < 1.0)
+            {
+                return Err(TuneError::invalid(arg, e, "eps must be in (0, 1)"));
+            }
+        }
+        if self.min_converged_by_t_s.is_some() && entry.law.specified_time_s().is_none() {
+            return Err(TuneError::invalid(
+                "--min-converged-by-t-s",
+                &self.controller,
+                format!("{} has no specified time t_s", entry.law.kind()),
+            ));
+        }
+        if self.samples == 0 || self.holdout_samples == 0 {
+            return Err(TuneError::invalid("--samples", 0, "must be >= 1"));
+        }
+        if self.holdout_seed == self.seed {
+            return Err(TuneError::invalid(
+                "--holdout-seed",
+                self.holdout_seed,
+                "must differ from --seed: held-out airships are ones the tuning never saw",
+            ));
+        }
+        if self.max_evals < self.params.len() + 1 {
+            return Err(TuneError::invalid(
+                "--max-evals",
+                self.max_evals,
+                format!(
+                    "needs at least {} (the first simplex)",
+                    self.params.len() + 1
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
