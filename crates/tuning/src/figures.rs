@@ -78,7 +78,7 @@ pub(crate) fn write(dir: &Path, r: &TuneReport) -> Result<Vec<PathBuf>, TuneErro
     let (fb, fa) = (finite(before), finite(after));
     let mut h = Histogram::new(
         format!(
-            "{} on {} held-out airships (finite values; a diverged or unconverged run is infinite)",
+            "{} on {} held-out airships (diverged or unconverged runs not drawn)",
             r.spec.objective.metric.name(),
             before.len()
         ),
