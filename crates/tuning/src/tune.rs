@@ -246,10 +246,14 @@ pub fn tune(original: &Scenario, cfg: &TuneConfig) -> Result<TuneRun, TuneError>
     let mut seen: BTreeMap<Vec<u64>, f64> = BTreeMap::new();
     let mut evals: BTreeMap<Vec<u64>, Evaluation> = BTreeMap::new();
     if let Ok(text) = std::fs::read_to_string(&journal_path) {
-        for (i, line) in text.lines().enumerate() {
-            // A torn last line (a kill mid-write) is dropped.
+        let lines: Vec<&str> = text.lines().collect();
+        let mut torn = false;
+        for (i, line) in lines.iter().enumerate() {
             let Ok(j) = serde_json::from_str::<JournalLine>(line) else {
-                if i + 1 == text.lines().count() {
+                // A torn last line (a kill mid-write) is dropped, and cut
+                // from the file before anything is appended after it.
+                if i + 1 == lines.len() {
+                    torn = true;
                     break;
                 }
                 return Err(TuneError::Journal {
@@ -265,6 +269,13 @@ pub fn tune(original: &Scenario, cfg: &TuneConfig) -> Result<TuneRun, TuneError>
             })?;
             seen.insert(key(&u), e.cost);
             evals.insert(key(&u), e);
+        }
+        if torn || (!text.is_empty() && !text.ends_with('\n')) {
+            let kept: String = lines[..lines.len() - usize::from(torn)]
+                .iter()
+                .map(|l| format!("{l}\n"))
+                .collect();
+            write_atomic(&journal_path, kept.as_bytes())?;
         }
     }
     let mut journal = std::fs::OpenOptions::new()

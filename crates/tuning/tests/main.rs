@@ -278,11 +278,23 @@ fn a_tuning_gives_the_same_bytes_whatever_the_jobs_and_resumes() {
         !c.join("tune.json").exists(),
         "an unfinished tuning writes no result"
     );
+    // A kill mid-write leaves a torn last line: it is cut before anything
+    // is appended after it.
+    let journal = c.join("candidates.jsonl");
+    let text = std::fs::read_to_string(&journal).unwrap();
+    std::fs::write(&journal, format!("{text}{{\"u\": [\"3fe")).unwrap();
     let rc = run(&s, &c, 2, None);
     assert_eq!(
         rc.computed, 3,
         "the journal's candidates are not flown again"
     );
+    assert_eq!(
+        std::fs::read_to_string(&journal).unwrap().lines().count(),
+        5,
+        "the torn line was cut before appending"
+    );
+    // And the journal reads back whole.
+    assert_eq!(run(&s, &c, 1, None).computed, 0);
     assert!(rb.computed == 5);
     for f in [
         "tune.json",
