@@ -186,3 +186,125 @@ fn bad_input_exits_2_without_a_backtrace() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `tune` and `verify` refuse bad arguments with exit code 2, the argument
+/// named, and nothing written; a small tuning runs through the CLI and
+/// prints both sides.
+#[test]
+fn tune_and_verify_check_their_arguments_before_writing() {
+    let dir = temp_dir("tune-verify");
+    let out = dir.join("out");
+    let o = out.to_str().unwrap();
+    for (args, want) in [
+        (
+            vec![
+                "tune",
+                "--controller",
+                "ntsmc",
+                "--param",
+                "kappa=3:1",
+                "--out",
+                o,
+            ],
+            "--param kappa=3:1",
+        ),
+        (
+            vec![
+                "tune",
+                "--controller",
+                "ntsmc",
+                "--param",
+                "gamma=1:2",
+                "--out",
+                o,
+            ],
+            "Ntsmc has no such gain",
+        ),
+        (
+            vec![
+                "tune",
+                "--controller",
+                "ntsmc",
+                "--param",
+                "kappa=1:3",
+                "--objective",
+                "p95:chattering",
+                "--out",
+                o,
+            ],
+            "--objective",
+        ),
+        (
+            vec![
+                "tune",
+                "--controller",
+                "ntsmc",
+                "--param",
+                "kappa=1:3",
+                "--max-diverged",
+                "1.5",
+                "--out",
+                o,
+            ],
+            "--max-diverged",
+        ),
+        (
+            vec![
+                "tune",
+                "--controller",
+                "ntsmc",
+                "--param",
+                "kappa=1:3",
+                "--t-end-s",
+                "0",
+                "--out",
+                o,
+            ],
+            "--t-end-s",
+        ),
+        (vec!["verify", "--eps", "2", "--out", o], "--eps"),
+        (vec!["verify", "--t-s", "0", "--out", o], "--t-s"),
+    ] {
+        let r = xtask().args(&args).output().unwrap();
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {}", text(&r));
+        assert!(text(&r).contains(want), "{args:?}: {}", text(&r));
+        assert!(!text(&r).contains("backtrace"), "{}", text(&r));
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    let scenario = paper_for(&dir, "2.0");
+    let r = xtask()
+        .args([
+            "tune",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--controller",
+            "ntsmc",
+            "--param",
+            "kappa=2:4",
+            "--objective",
+            "p50:iae",
+            "--samples",
+            "3",
+            "--holdout-samples",
+            "3",
+            "--max-evals",
+            "3",
+            "--jobs",
+            "2",
+            "--out",
+            o,
+        ])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", text(&r));
+    let t = text(&r);
+    assert!(
+        t.contains("own gains, held out") && t.contains("tuned, held out"),
+        "{t}"
+    );
+    assert!(out.join("tune.json").is_file() && out.join("tuned.ron").is_file());
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("tune.json")).unwrap()).unwrap();
+    assert_eq!(report["candidates"].as_array().unwrap().len(), 3);
+    let _ = std::fs::remove_dir_all(&dir);
+}
