@@ -380,7 +380,9 @@ impl TangentPath {
         let mut table = Vec::with_capacity(n);
         let mut prev = 0.0;
         for j in 0..n {
-            // The speed is checked at each entry and half-way before it.
+            // The speed and the turn are checked at each entry and half-way
+            // before it; the entry's own velocity gives its heading.
+            let mut v = (0.0, 0.0);
             for t in [(j as f64 - 0.5) * UNWRAP_STEP_S, j as f64 * UNWRAP_STEP_S] {
                 if t < 0.0 {
                     continue;
@@ -395,9 +397,9 @@ impl TangentPath {
                 if rate.is_nan() || rate.abs() > MAX_TURN_RAD_S {
                     return Err(NoTangent::Turn { t, rate });
                 }
+                v = (xd, yd);
             }
-            let t = j as f64 * UNWRAP_STEP_S;
-            let raw = path.horizontal(1, t)[1].atan2(path.horizontal(0, t)[1]);
+            let raw = v.1.atan2(v.0);
             let psi = if j == 0 {
                 raw
             } else {
@@ -425,14 +427,9 @@ impl TangentPath {
     #[inline]
     fn sample(&self, t: f64) -> RefSample {
         let mut r = RefSample::default();
-        for (i, terms) in self.axes.iter().enumerate().take(5).skip(2) {
-            for term in terms {
-                let (v, d, dd) = term.eval(t);
-                r.eta_d[i] += v;
-                r.eta_d_dot[i] += d;
-                r.eta_d_ddot[i] += dd;
-            }
-        }
+        // z, roll and pitch from their terms; x and y with their third
+        // derivatives below; yaw from the tangent.
+        add_terms(&self.axes[2..5], 2, t, &mut r);
         let [x, xd, xdd, xddd] = self.horizontal(0, t);
         let [y, yd, ydd, yddd] = self.horizontal(1, t);
         (r.eta_d[0], r.eta_d_dot[0], r.eta_d_ddot[0]) = (x, xd, xdd);
@@ -446,6 +443,20 @@ impl TangentPath {
         r.eta_d_dot[5] = n / v2;
         r.eta_d_ddot[5] = (n_dot * v2 - n * v2_dot) / (v2 * v2);
         r
+    }
+}
+
+/// Adds the terms of `axes` (axis `first` onwards, `eta` order) and their
+/// derivatives at `t` into `r`.
+#[inline(always)]
+fn add_terms(axes: &[Vec<Term>], first: usize, t: f64, r: &mut RefSample) {
+    for (i, terms) in axes.iter().enumerate() {
+        for term in terms {
+            let (v, d, dd) = term.eval(t);
+            r.eta_d[first + i] += v;
+            r.eta_d_dot[first + i] += d;
+            r.eta_d_ddot[first + i] += dd;
+        }
     }
 }
 
@@ -473,16 +484,7 @@ impl Reference for PathReference {
     fn sample(&self, t: f64) -> RefSample {
         let mut r = RefSample::default();
         match self {
-            PathReference::PerAxis(axes) => {
-                for (i, terms) in axes.iter().enumerate() {
-                    for term in terms {
-                        let (v, d, dd) = term.eval(t);
-                        r.eta_d[i] += v;
-                        r.eta_d_dot[i] += d;
-                        r.eta_d_ddot[i] += dd;
-                    }
-                }
-            }
+            PathReference::PerAxis(axes) => add_terms(axes, 0, t, &mut r),
             PathReference::PerAxisTangent(p) => return p.sample(t),
             PathReference::Helix(h) => return h.sample(t),
         }
