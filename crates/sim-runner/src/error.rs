@@ -301,11 +301,24 @@ fn element(text: &str, code: &[bool], from: usize, to: usize, n: usize) -> Optio
     None
 }
 
-/// `start..end` without the white space and comments it starts with.
+/// `start..end` without the white space and comments it starts with (a
+/// string it starts with is kept: it is the element).
 fn trim_span(text: &str, code: &[bool], mut start: usize, end: usize) -> (usize, usize) {
     let b = text.as_bytes();
-    while start < end && (b[start].is_ascii_whitespace() || !code[start]) {
-        start += 1;
+    loop {
+        while start < end && code[start] && b[start].is_ascii_whitespace() {
+            start += 1;
+        }
+        let comment = start + 1 < end
+            && !code[start]
+            && b[start] == b'/'
+            && (b[start + 1] == b'/' || b[start + 1] == b'*');
+        if !comment {
+            break;
+        }
+        while start < end && !code[start] {
+            start += 1;
+        }
     }
     (start, end)
 }
@@ -316,7 +329,7 @@ fn is_ident(b: u8) -> bool {
 
 /// The byte offset of 1-based `line`, `col` (in chars) in `text`, clamped
 /// to its length.
-pub(crate) fn offset_of(text: &str, line: usize, col: usize) -> usize {
+pub fn offset_of(text: &str, line: usize, col: usize) -> usize {
     let mut start = 0;
     for _ in 1..line.max(1) {
         match text[start..].find('\n') {

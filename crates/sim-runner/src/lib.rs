@@ -45,7 +45,7 @@ pub use engine::{
     LaneDisturbance, PerLane, Same, fly, simulate, simulate_actuated, simulate_any,
     simulate_any_actuated,
 };
-pub use error::{FieldPath, ScenarioError, ValueText, shorten};
+pub use error::{FieldPath, ScenarioError, ValueText, offset_of, shorten};
 pub use feasibility::{Feasibility, FeasibilityOptions, feasibility, write_feasibility};
 pub use lockstep::{
     ISA_ENV, Isa, Sample, fly_samples, simulate_lockstep, simulate_lockstep_actuated,
@@ -57,7 +57,8 @@ pub use run::{
     Bounds, IntegratorConfig, Metrics, MetricsConfig, Observer, Outcome, RunSummary, SimSettings,
 };
 pub use scenario::{
-    ControllerEntry, Limits, MAX_SCENARIO_BYTES, MIN_DT_S, PlantConfig, Prepared, Scenario,
+    ControllerEntry, Limits, MAX_SCENARIO_BYTES, MIN_DT_S, PlantConfig, Prepared, RON_EXTENSIONS,
+    Scenario,
 };
 
 /// The code that computed a result: this workspace's version and the git

@@ -194,6 +194,11 @@ pub struct Scenario {
     pub metrics: MetricsConfig,
     /// The controllers to compare, each on the same airship.
     pub controllers: Vec<ControllerEntry>,
+    /// The `tuning:` section, read by `cargo xtask tune` (the `tuning`
+    /// crate, above this one); a run skips it, and it is no part of the
+    /// scenario's identity ([`Scenario::hash`]) or of its RON.
+    #[serde(default, skip_serializing)]
+    pub tuning: Option<serde::de::IgnoredAny>,
 }
 
 fn default_log_interval() -> f64 {
@@ -310,7 +315,7 @@ impl Default for Limits {
 pub const MAX_SCENARIO_BYTES: u64 = 4 << 20;
 
 /// Reads at most [`MAX_SCENARIO_BYTES`] of `path` as UTF-8 text.
-pub(crate) fn read_capped(path: &Path, limit: u64) -> Result<String, ScenarioError> {
+pub fn read_capped(path: &Path, limit: u64) -> Result<String, ScenarioError> {
     use std::io::Read;
     let file = std::fs::File::open(path).map_err(|e| ScenarioError::io(path, e))?;
     let mut bytes = Vec::new();
@@ -349,7 +354,9 @@ fn parse_hint(text: &str, offset: usize, message: &str) -> Option<&'static str> 
     None
 }
 
-const RON_EXTENSIONS: ron::extensions::Extensions =
+/// The RON extensions scenario files are read with (`implicit_some`,
+/// `unwrap_variant_newtypes`), for crates that read sections of them.
+pub const RON_EXTENSIONS: ron::extensions::Extensions =
     ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES
         .union(ron::extensions::Extensions::IMPLICIT_SOME);
 
@@ -786,6 +793,7 @@ impl Scenario {
                 bounds: Bounds::default(),
             },
             metrics: MetricsConfig::default(),
+            tuning: None,
             controllers: vec![
                 entry(
                     "ntsmc",
