@@ -128,7 +128,7 @@ pub use config::{BatchConfig, MAX_JOBS, Progress, Shard};
 pub use engine::{BatchReport, MergeReport, merge, run_batch, run_batch_file};
 pub use error::MonteCarloError;
 pub use journal::{Manifest, fnv1a64};
-pub use report::{BatchSummary, batch_table};
+pub use report::{BatchSummary, batch_table, samples_csv};
 pub use sample::{ENVELOPE_INTERVALS, SampleRecord, SampleRun, run_sample, run_samples};
 pub use stats::{Regression, Stats, clopper_pearson, quantile_sorted, standardized_regression};
 pub use verify::{Verification, VerifiedCase, VerifyOptions, verify};

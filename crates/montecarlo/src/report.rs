@@ -377,6 +377,9 @@ pub fn csv_header(scenario: &Scenario) -> Vec<String> {
     .iter()
     .map(|s| s.to_string())
     .collect();
+    if !scenario.actuators.is_ideal() {
+        h.extend(["mean_residual", "time_at_limits_s"].map(String::from));
+    }
     let params = &scenario.dispersion.params;
     h.extend(params.iter().map(|p| p.name().to_string()));
     h.extend(params.iter().map(|p| format!("f_{}", p.name())));
@@ -397,6 +400,7 @@ pub fn samples_csv(
     ));
     w.write_record(&header)?;
     let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+    let actuated = !scenario.actuators.is_ideal();
     let mut row: Vec<String> = Vec::with_capacity(header.len());
     for rec in records {
         for r in &rec.runs {
@@ -419,6 +423,10 @@ pub fn samples_csv(
             row.push(r.guard_activations.to_string());
             row.push(r.final_position_error_m.to_string());
             row.push(r.steps.to_string());
+            if actuated {
+                row.push(opt(r.mean_residual));
+                row.push(opt(r.time_at_limits_s));
+            }
             row.extend(rec.values.iter().map(|v| v.to_string()));
             row.extend(rec.factors.iter().map(|v| v.to_string()));
             w.write_record(&row)?;

@@ -59,6 +59,15 @@ pub struct SampleRun {
     pub final_position_error_m: f64,
     /// Integration steps taken.
     pub steps: u64,
+    /// With non-ideal actuators: the time-averaged allocation residual
+    /// `||W (tau_c - tau_a)||`, what the law asked for and did not get
+    /// (`None` with the paper's ideal actuators; absent from their journal).
+    #[serde(default, with = "real::opt", skip_serializing_if = "Option::is_none")]
+    pub mean_residual: Option<f64>,
+    /// With non-ideal actuators: the most any one channel spent at its
+    /// limits (upper plus lower), s.
+    #[serde(default, with = "real::opt", skip_serializing_if = "Option::is_none")]
+    pub time_at_limits_s: Option<f64>,
     /// `||e_pos||` (m, as `f32`) at the grid times `j * t_end / 200`,
     /// `j = 0..=200`; shorter when the run diverged.
     #[serde(with = "real::vec32")]
@@ -286,6 +295,13 @@ fn record(entry: &sim_runner::ControllerEntry, s: RunSummary, obs: EnvelopeObser
         guard_activations: m.guard_activations,
         final_position_error_m: m.final_position_error_m,
         steps: s.steps,
+        mean_residual: s.actuators.as_ref().map(|a| a.mean_residual),
+        time_at_limits_s: s.actuators.as_ref().map(|a| {
+            a.channels
+                .iter()
+                .map(|c| c.time_at_max_s + c.time_at_min_s)
+                .fold(0.0, f64::max)
+        }),
         envelope: obs.values,
     }
 }

@@ -510,6 +510,8 @@ mod journal {
             guard_activations: u64::MAX,
             final_position_error_m: 2.0_f64.sqrt(),
             steps: 7,
+            mean_residual: Some(0.1 + 0.7),
+            time_at_limits_s: Some(f64::NAN),
             envelope: vec![0.1, f32::MIN_POSITIVE, 70.7],
         };
         let rec = SampleRecord {
@@ -541,9 +543,19 @@ mod journal {
                 .map(f64::to_bits),
             );
             v.extend(x.envelope.iter().map(|f| u64::from(f.to_bits())));
+            v.extend([x.mean_residual, x.time_at_limits_s].map(|o| o.map_or(1, f64::to_bits)));
             v
         };
         assert_eq!(bits(&back), bits(&rec));
+        // Ideal actuators' runs write no actuator fields: their journals
+        // are what they were.
+        let mut ideal = rec.clone();
+        ideal.runs[0].mean_residual = None;
+        ideal.runs[0].time_at_limits_s = None;
+        let line = serde_json::to_string(&ideal).unwrap();
+        assert!(!line.contains("residual") && !line.contains("time_at_limits"));
+        let back: SampleRecord = serde_json::from_str(&line).unwrap();
+        assert_eq!(back.runs[0].mean_residual, None);
         assert_eq!(back.runs[0].why, rec.runs[0].why);
     }
 
