@@ -46,6 +46,7 @@ fn is_bad_input(e: &anyhow::Error) -> bool {
         e.downcast_ref::<tuning::TuneError>(),
         Some(
             tuning::TuneError::InvalidArgument { .. }
+                | tuning::TuneError::Section { .. }
                 | tuning::TuneError::Scenario { .. }
                 | tuning::TuneError::OtherTuning { .. }
         )
@@ -187,44 +188,57 @@ enum Task {
     },
     /// Tune a controller's gains over the scenario's dispersion (SPEC 9.4):
     /// every candidate flies the same airships, constraints on Clopper-Pearson
-    /// bounds, argmin's Nelder-Mead; the winner is checked on held-out
-    /// airships. Resumable: rerun the same command after an interruption.
+    /// bounds, argmin's Nelder-Mead or particle swarm; the winner is checked
+    /// on held-out airships. Every option can instead be written in the
+    /// scenario's `tuning:` section (a flag overrides its field). Resumable:
+    /// rerun the same command after an interruption.
     Tune {
         /// The scenario.
         #[arg(long, default_value = "scenarios/paper.ron")]
         scenario: PathBuf,
         /// The controller's label.
         #[arg(long)]
-        controller: String,
+        controller: Option<String>,
         /// A tuned gain and its bounds, `name=lo:hi` or `name=lo:hi:log`;
         /// repeat for each (kappa, c_pos, c_att; gamma, lambda1_pos, ...).
-        #[arg(long = "param", required = true, value_name = "NAME=LO:HI[:log]")]
+        #[arg(long = "param", value_name = "NAME=LO:HI[:log]")]
         params: Vec<String>,
         /// What to minimise: `mean` or `pNN` of convergence_time_s, iae,
-        /// control_energy or peak_force_n.
-        #[arg(long, default_value = "p95:convergence_time_s")]
-        objective: String,
+        /// control_energy, peak_force_n or peak_torque_nm
+        /// [default: p95:convergence_time_s].
+        #[arg(long)]
+        objective: Option<String>,
         /// Constraint: P(diverged) <= EPS on its 95 % upper bound.
         #[arg(long, value_name = "EPS")]
         max_diverged: Option<f64>,
         /// TS-NTSMC constraint: P(converged by t_s) >= 1 - EPS on its lower bound.
         #[arg(long, value_name = "EPS")]
         min_converged_by_t_s: Option<f64>,
-        /// Airships every candidate flies.
-        #[arg(long, default_value_t = 64)]
-        samples: u64,
-        /// Their seed.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Held-out airships for the winner and the scenario's own gains.
-        #[arg(long, default_value_t = 256)]
-        holdout_samples: u64,
-        /// Their seed (must differ from --seed).
-        #[arg(long, default_value_t = 2)]
-        holdout_seed: u64,
-        /// Most candidates evaluated.
-        #[arg(long, default_value_t = 40)]
-        max_evals: usize,
+        /// Constraint on a statistic, e.g. `p99:peak_force_n<=2000` (the
+        /// demanded wrench within actuator limits); repeat for each.
+        #[arg(long = "limit", value_name = "STAT:METRIC<=MAX")]
+        limits: Vec<String>,
+        /// `nelder-mead` (local, from the scenario's gains), or
+        /// `particle-swarm[:N]` (global, N particles flown together,
+        /// default 12) [default: nelder-mead].
+        #[arg(long)]
+        optimiser: Option<String>,
+        /// Airships every candidate flies [default: 64].
+        #[arg(long)]
+        samples: Option<u64>,
+        /// Their seed [default: 1].
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Held-out airships for the winner and the scenario's own gains
+        /// [default: 256].
+        #[arg(long)]
+        holdout_samples: Option<u64>,
+        /// Their seed (must differ from --seed) [default: 2].
+        #[arg(long)]
+        holdout_seed: Option<u64>,
+        /// Most candidates evaluated [default: 40].
+        #[arg(long)]
+        max_evals: Option<usize>,
         /// Fly a shorter horizon than the scenario's, s.
         #[arg(long)]
         t_end_s: Option<f64>,
@@ -366,6 +380,8 @@ fn run(cli: Cli) -> Result<()> {
             objective,
             max_diverged,
             min_converged_by_t_s,
+            limits,
+            optimiser,
             samples,
             seed,
             holdout_samples,
@@ -375,22 +391,22 @@ fn run(cli: Cli) -> Result<()> {
             jobs,
             out,
         } => {
-            let spec = tuning::TuneSpec {
+            let args = tuning::TuneArgs {
                 controller,
-                params: params
-                    .iter()
-                    .map(|p| p.parse())
-                    .collect::<Result<_, tuning::TuneError>>()?,
-                objective: objective.parse()?,
+                params,
+                objective,
                 max_diverged,
                 min_converged_by_t_s,
+                limits,
+                optimiser,
                 samples,
                 seed,
                 holdout_samples,
                 holdout_seed,
                 max_evals,
+                t_end_s,
             };
-            tune(&scenario, spec, t_end_s, jobs, out)
+            tune(&scenario, &args, jobs, out)
         }
         Task::Merge { dirs, out } => merge(&dirs, &out),
         Task::Slurm(args) => slurm::run(&args, &workspace_root()),
@@ -510,12 +526,13 @@ fn verify(
 
 fn tune(
     scenario_file: &Path,
-    spec: tuning::TuneSpec,
-    t_end_s: Option<f64>,
+    args: &tuning::TuneArgs,
     jobs: Option<usize>,
     out: PathBuf,
 ) -> Result<()> {
-    let scenario = Scenario::load(scenario_file)?;
+    let file = tuning::TuningFile::load(scenario_file)?;
+    let (spec, t_end_s) = file.spec(args)?;
+    let scenario = file.scenario;
     let start = std::time::Instant::now();
     let cfg = tuning::TuneConfig {
         spec,

@@ -262,6 +262,38 @@ fn tune_and_verify_check_their_arguments_before_writing() {
             ],
             "--t-end-s",
         ),
+        (
+            vec![
+                "tune",
+                "--controller",
+                "ntsmc",
+                "--param",
+                "kappa=1:3",
+                "--limit",
+                "p99:peak_force_n",
+                "--out",
+                o,
+            ],
+            "--limit",
+        ),
+        (
+            vec![
+                "tune",
+                "--controller",
+                "ntsmc",
+                "--param",
+                "kappa=1:3",
+                "--optimiser",
+                "pso",
+                "--out",
+                o,
+            ],
+            "--optimiser",
+        ),
+        (
+            vec!["tune", "--param", "kappa=1:3", "--out", o],
+            "--controller",
+        ),
         (vec!["verify", "--eps", "2", "--out", o], "--eps"),
         (vec!["verify", "--t-s", "0", "--out", o], "--t-s"),
     ] {
@@ -306,5 +338,65 @@ fn tune_and_verify_check_their_arguments_before_writing() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("tune.json")).unwrap()).unwrap();
     assert_eq!(report["candidates"].as_array().unwrap().len(), 3);
+    // The same tuning kept in the scenario's `tuning:` section, with a
+    // swarm and a limit: no flags needed; a wrong value there names its
+    // line and column.
+    let sectioned = |name: &str, params: &str| {
+        let text = std::fs::read_to_string(&scenario).unwrap().replacen(
+            "    name: \"paper\",",
+            &format!(
+                "    tuning: (\n        controller: \"ntsmc\",\n        params: [{params}],\n        objective: \"p50:iae\",\n        limits: [\"p50:peak_force_n<=100000\"],\n        optimiser: \"particle-swarm:3\",\n        samples: 3, holdout_samples: 3, max_evals: 6,\n    ),\n    name: \"paper\","
+            ),
+            1,
+        );
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let bad = sectioned("bad-section.ron", "\"kappa=2:4\", \"lambda1_pos=1:2\"");
+    let out2 = dir.join("out2");
+    let r = xtask()
+        .args([
+            "tune",
+            "--scenario",
+            bad.to_str().unwrap(),
+            "--out",
+            out2.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2), "{}", text(&r));
+    let line = std::fs::read_to_string(&bad)
+        .unwrap()
+        .lines()
+        .position(|l| l.contains("lambda1_pos"))
+        .unwrap()
+        + 1;
+    assert!(
+        text(&r).contains(&format!("bad-section.ron:{line}:"))
+            && text(&r).contains("`tuning.params[1]`"),
+        "{}",
+        text(&r)
+    );
+    assert!(!out2.exists());
+    let good = sectioned("section.ron", "\"kappa=2:4\"");
+    let r = xtask()
+        .args([
+            "tune",
+            "--scenario",
+            good.to_str().unwrap(),
+            "--out",
+            out2.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", text(&r));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out2.join("tune.json")).unwrap()).unwrap();
+    assert_eq!(report["candidates"].as_array().unwrap().len(), 6);
+    assert_eq!(
+        report["spec"]["optimiser"]["particle_swarm"]["particles"],
+        3
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -18,6 +18,20 @@ pub enum TuneError {
         /// What was expected.
         reason: String,
     },
+    /// The scenario's `tuning:` section is malformed or out of range.
+    #[error("{}:{line}:{col}: `{field}`: {message}", path.display())]
+    Section {
+        /// The scenario file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        col: usize,
+        /// The field, e.g. `tuning.params[1]`.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
     /// The scenario could not be read or validated.
     #[error("{source}")]
     Scenario {

@@ -30,6 +30,8 @@ pub struct Evaluation {
     pub converged_by_t_s: Option<u64>,
     /// TS-NTSMC: 95 % lower bound of `P(converged by t_s)`.
     pub converged_by_t_s_lower: Option<f64>,
+    /// Each limit's statistic (`TuneSpec::limits`, in order).
+    pub limits: Vec<f64>,
     /// Every constraint holds on its bound, and the statistic is finite.
     pub feasible: bool,
     /// What the search minimises: the statistic when feasible, else
@@ -57,30 +59,53 @@ pub fn fly(
     samples: u64,
     pool: &rayon::ThreadPool,
 ) -> Result<Vec<SampleRun>, TuneError> {
-    let prepared = scenario.prepare_with(&Limits {
+    let mut all = fly_many(std::slice::from_ref(scenario), seed, samples, pool)?;
+    Ok(all.remove(0))
+}
+
+/// [`fly`] for several candidates at once: every (candidate, lock-step
+/// group) pair is one task of the pool, so candidates and samples share
+/// the cores. Each candidate's runs come back in sample order, the same
+/// bits whatever the pool's size or the number of candidates.
+pub fn fly_many(
+    scenarios: &[Scenario],
+    seed: u64,
+    samples: u64,
+    pool: &rayon::ThreadPool,
+) -> Result<Vec<Vec<SampleRun>>, TuneError> {
+    let limits = Limits {
         max_steps: Limits::DEFAULT_MAX_STEPS,
         max_trace_rows: None,
-    })?;
+    };
+    let prepared = scenarios
+        .iter()
+        .map(|s| s.prepare_with(&limits))
+        .collect::<Result<Vec<_>, _>>()?;
     let isa = Isa::detect();
     let lanes = isa.lanes() as u64;
-    let groups: Vec<Vec<u64>> = (0..samples.div_ceil(lanes))
-        .map(|g| (g * lanes..((g + 1) * lanes).min(samples)).collect())
+    let tasks: Vec<(usize, Vec<u64>)> = (0..scenarios.len())
+        .flat_map(|c| {
+            (0..samples.div_ceil(lanes))
+                .map(move |g| (c, (g * lanes..((g + 1) * lanes).min(samples)).collect()))
+        })
         .collect();
     let flown: Vec<Result<Vec<SampleRun>, TuneError>> = pool.install(|| {
-        groups
+        tasks
             .par_iter()
-            .map(|ks| {
-                run_samples(scenario, &prepared, seed, ks, isa)
+            .map(|(c, ks)| {
+                run_samples(&scenarios[*c], &prepared[*c], seed, ks, isa)
                     .map(|recs| recs.into_iter().map(|mut r| r.runs.remove(0)).collect())
                     .map_err(TuneError::from)
             })
             .collect()
     });
-    let mut runs = Vec::with_capacity(samples as usize);
-    for g in flown {
-        runs.extend(g?);
+    let mut out: Vec<Vec<SampleRun>> = (0..scenarios.len())
+        .map(|_| Vec::with_capacity(samples as usize))
+        .collect();
+    for ((c, _), g) in tasks.iter().zip(flown) {
+        out[*c].extend(g?);
     }
-    Ok(runs)
+    Ok(out)
 }
 
 /// The objective and the constraints of `runs` under `spec`.
@@ -103,6 +128,17 @@ pub fn evaluate(spec: &TuneSpec, objective: &Objective, runs: &[SampleRun]) -> E
     if let (Some(eps), Some(lower)) = (spec.min_converged_by_t_s, by_t_s_lower) {
         breach += ((1.0 - eps) - lower).max(0.0);
     }
+    let limits: Vec<f64> = spec
+        .limits
+        .iter()
+        .map(|l| {
+            let mut v: Vec<f64> = runs.iter().map(|r| l.of.metric.of(r)).collect();
+            l.of.of(&mut v)
+        })
+        .collect();
+    for (l, v) in spec.limits.iter().zip(&limits) {
+        breach += l.breach(*v);
+    }
     if !statistic.is_finite() {
         // The share of runs whose metric is infinite: the way back.
         breach += values.iter().filter(|v| !v.is_finite()).count() as f64 / n.max(1) as f64;
@@ -115,6 +151,7 @@ pub fn evaluate(spec: &TuneSpec, objective: &Objective, runs: &[SampleRun]) -> E
         diverged_upper,
         converged_by_t_s: by_t_s,
         converged_by_t_s_lower: by_t_s_lower,
+        limits,
         feasible,
         cost: if feasible {
             statistic

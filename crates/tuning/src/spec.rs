@@ -109,18 +109,34 @@ pub enum Metric {
     Iae,
     /// `∫ ||tau||² dt`, N²·s.
     ControlEnergy,
-    /// Peak force `max(peak_tau1..3)`, N.
+    /// Peak demanded force `max(peak_tau1..3)`, N.
     PeakForceN,
+    /// Peak demanded moment `max(peak_tau4..6)`, N·m.
+    PeakTorqueNm,
+    /// With actuators: the time-averaged allocation residual
+    /// `||W (tau_c - tau_a)||`, what the law asked for and did not get.
+    MeanResidual,
+    /// With actuators: the most any channel spent at its limits, s.
+    TimeAtLimitsS,
 }
 
 impl Metric {
     /// Every metric, by its name.
-    pub const ALL: [(&'static str, Metric); 4] = [
+    pub const ALL: [(&'static str, Metric); 7] = [
         ("convergence_time_s", Metric::ConvergenceTimeS),
         ("iae", Metric::Iae),
         ("control_energy", Metric::ControlEnergy),
         ("peak_force_n", Metric::PeakForceN),
+        ("peak_torque_nm", Metric::PeakTorqueNm),
+        ("mean_residual", Metric::MeanResidual),
+        ("time_at_limits_s", Metric::TimeAtLimitsS),
     ];
+
+    /// Whether only runs with actuators (not the paper's ideal ones)
+    /// produce it.
+    pub fn needs_actuators(self) -> bool {
+        matches!(self, Metric::MeanResidual | Metric::TimeAtLimitsS)
+    }
 
     /// Its name.
     pub fn name(self) -> &'static str {
@@ -141,6 +157,9 @@ impl Metric {
             Metric::Iae => r.iae,
             Metric::ControlEnergy => r.control_energy,
             Metric::PeakForceN => r.peak_force_n(),
+            Metric::PeakTorqueNm => r.peak_tau[3].max(r.peak_tau[4]).max(r.peak_tau[5]),
+            Metric::MeanResidual => r.mean_residual.unwrap_or(f64::INFINITY),
+            Metric::TimeAtLimitsS => r.time_at_limits_s.unwrap_or(f64::INFINITY),
         }
     }
 }
@@ -169,14 +188,22 @@ impl FromStr for Objective {
     type Err = TuneError;
 
     fn from_str(s: &str) -> Result<Self, TuneError> {
+        Objective::parse("--objective", s)
+    }
+}
+
+impl Objective {
+    /// `statistic:metric`, errors naming `arg`.
+    fn parse(arg: &'static str, s: &str) -> Result<Self, TuneError> {
         let names: Vec<&str> = Metric::ALL.iter().map(|(n, _)| *n).collect();
-        let bad = |why: String| TuneError::invalid("--objective", s, why);
+        let bad = |why: String| TuneError::invalid(arg, s, why);
         let (stat, metric) = s.split_once(':').ok_or_else(|| {
             bad(
                 "write it statistic:metric, e.g. p95:convergence_time_s or mean:control_energy"
                     .into(),
             )
         })?;
+        let (stat, metric) = (stat.trim(), metric.trim());
         let statistic = match stat {
             "mean" => Statistic::Mean,
             q if q.starts_with('p') => {
@@ -202,9 +229,7 @@ impl FromStr for Objective {
             })?;
         Ok(Objective { statistic, metric })
     }
-}
 
-impl Objective {
     /// The statistic of `values` (which it sorts); infinite when the
     /// statistic reaches an infinite value.
     pub fn of(&self, values: &mut [f64]) -> f64 {
@@ -234,6 +259,118 @@ impl Objective {
             Statistic::Quantile(p) => format!("p{}", p * 100.0),
         };
         format!("{stat}:{}", self.metric.name())
+    }
+}
+
+/// A bound on a statistic of the batch, `p99:peak_force_n<=2000`: how a
+/// tuning respects actuator limits (the laws' demanded wrench, which
+/// actuators clip) or any other budget. Judged on the in-sample statistic.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Limit {
+    /// The bounded statistic.
+    pub of: Objective,
+    /// Its largest allowed value, in the metric's unit.
+    pub max: f64,
+}
+
+impl FromStr for Limit {
+    type Err = TuneError;
+
+    /// `statistic:metric<=max`.
+    fn from_str(s: &str) -> Result<Self, TuneError> {
+        let (lhs, rhs) = s.split_once("<=").ok_or_else(|| {
+            TuneError::invalid(
+                "--limit",
+                s,
+                "write it statistic:metric<=max, e.g. p99:peak_force_n<=2000",
+            )
+        })?;
+        let of = Objective::parse("--limit", lhs)?;
+        let max: f64 = rhs.trim().parse().map_err(|_| {
+            TuneError::invalid("--limit", s, format!("{:?} is not a number", rhs.trim()))
+        })?;
+        let l = Limit { of, max };
+        l.check()
+            .map_err(|why| TuneError::invalid("--limit", s, why))?;
+        Ok(l)
+    }
+}
+
+impl Limit {
+    fn check(&self) -> Result<(), String> {
+        if !(self.max.is_finite() && self.max > 0.0) {
+            return Err(format!(
+                "the bound must be finite and > 0, not {}",
+                self.max
+            ));
+        }
+        Ok(())
+    }
+
+    /// `p99:peak_force_n<=2000`.
+    pub fn text(&self) -> String {
+        format!("{}<={}", self.of.text(), self.max)
+    }
+
+    /// How far `value` breaks the bound, relative to it (0 when it holds,
+    /// 1 when the statistic is infinite).
+    pub fn breach(&self, value: f64) -> f64 {
+        if value.is_finite() {
+            ((value - self.max) / self.max).max(0.0)
+        } else {
+            1.0
+        }
+    }
+}
+
+/// The search over the unit cube, both argmin's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Optimiser {
+    /// Nelder-Mead from the scenario's gains: few candidates, a local
+    /// search; one candidate at a time, except the first simplex.
+    NelderMead,
+    /// A particle swarm, the scenario's gains one of its particles: a
+    /// global search; a generation's candidates fly together, so
+    /// candidates and samples share the cores.
+    ParticleSwarm {
+        /// Particles per generation.
+        particles: usize,
+    },
+}
+
+impl FromStr for Optimiser {
+    type Err = TuneError;
+
+    /// `nelder-mead`, `particle-swarm` (12 particles) or
+    /// `particle-swarm:N`.
+    fn from_str(s: &str) -> Result<Self, TuneError> {
+        let bad = || {
+            TuneError::invalid(
+                "--optimiser",
+                s,
+                "nelder-mead, particle-swarm or particle-swarm:N (N particles, >= 2)",
+            )
+        };
+        match s.split_once(':') {
+            None if s == "nelder-mead" => Ok(Optimiser::NelderMead),
+            None if s == "particle-swarm" => Ok(Optimiser::ParticleSwarm { particles: 12 }),
+            Some(("particle-swarm", n)) => match n.trim().parse::<usize>() {
+                Ok(particles) if particles >= 2 => Ok(Optimiser::ParticleSwarm { particles }),
+                _ => Err(bad()),
+            },
+            _ => Err(bad()),
+        }
+    }
+}
+
+impl Optimiser {
+    /// `nelder-mead`, `particle-swarm:12`.
+    pub fn text(&self) -> String {
+        match self {
+            Optimiser::NelderMead => "nelder-mead".into(),
+            Optimiser::ParticleSwarm { particles } => format!("particle-swarm:{particles}"),
+        }
     }
 }
 
@@ -323,6 +460,10 @@ pub struct TuneSpec {
     pub max_diverged: Option<f64>,
     /// TS-NTSMC: `P(converged by t_s) >= 1 - eps`, judged on the lower bound.
     pub min_converged_by_t_s: Option<f64>,
+    /// Bounds on statistics of the batch (`p99:peak_force_n<=2000`).
+    pub limits: Vec<Limit>,
+    /// The search.
+    pub optimiser: Optimiser,
     /// Airships every candidate flies (common random numbers).
     pub samples: u64,
     /// Their master seed.
@@ -397,8 +538,11 @@ impl TuneSpec {
                 format!("{} has no specified time t_s", entry.law.kind()),
             ));
         }
-        if self.samples == 0 || self.holdout_samples == 0 {
+        if self.samples == 0 {
             return Err(TuneError::invalid("--samples", 0, "must be >= 1"));
+        }
+        if self.holdout_samples == 0 {
+            return Err(TuneError::invalid("--holdout-samples", 0, "must be >= 1"));
         }
         if self.holdout_seed == self.seed {
             return Err(TuneError::invalid(
@@ -407,14 +551,53 @@ impl TuneSpec {
                 "must differ from --seed: held-out airships are ones the tuning never saw",
             ));
         }
-        if self.max_evals < self.params.len() + 1 {
+        for l in &self.limits {
+            l.check()
+                .map_err(|why| TuneError::invalid("--limit", l.text(), why))?;
+        }
+        let ideal = scenario.actuators.is_ideal();
+        let no_actuators = |m: Metric| {
+            format!(
+                "{} needs actuators, and the scenario's are ideal (the paper's unlimited wrench)",
+                m.name()
+            )
+        };
+        if ideal && self.objective.metric.needs_actuators() {
+            return Err(TuneError::invalid(
+                "--objective",
+                self.objective.text(),
+                no_actuators(self.objective.metric),
+            ));
+        }
+        if let Some(l) = self
+            .limits
+            .iter()
+            .find(|l| ideal && l.of.metric.needs_actuators())
+        {
+            return Err(TuneError::invalid(
+                "--limit",
+                l.text(),
+                no_actuators(l.of.metric),
+            ));
+        }
+        let (first, what) = match self.optimiser {
+            Optimiser::NelderMead => (self.params.len() + 1, "the first simplex"),
+            Optimiser::ParticleSwarm { particles } => {
+                if particles < 2 {
+                    return Err(TuneError::invalid(
+                        "--optimiser",
+                        self.optimiser.text(),
+                        "a swarm needs at least 2 particles",
+                    ));
+                }
+                (particles, "the first generation")
+            }
+        };
+        if self.max_evals < first {
             return Err(TuneError::invalid(
                 "--max-evals",
                 self.max_evals,
-                format!(
-                    "needs at least {} (the first simplex)",
-                    self.params.len() + 1
-                ),
+                format!("needs at least {first} ({what})"),
             ));
         }
         Ok(())

@@ -10,7 +10,7 @@ use serde::Serialize;
 use sim_runner::Scenario;
 
 use crate::TuneError;
-use crate::eval::{Evaluation, candidate_scenario, evaluate, fly};
+use crate::eval::{Evaluation, candidate_scenario, evaluate, fly_many};
 use crate::search::{key, minimise};
 use crate::spec::{TuneSpec, get, set};
 
@@ -99,9 +99,16 @@ struct JournalLine {
     diverged_upper: String,
     converged_by_t_s: Option<u64>,
     converged_by_t_s_lower: Option<String>,
+    /// Each limit's statistic.
+    #[serde(default)]
+    limits: Vec<String>,
     feasible: bool,
     cost: String,
 }
+
+/// Mixed into the tuning seed for the swarm's own draws, so that they are
+/// not the airships' stream.
+const SWARM_SALT: u64 = 0x5357_4152_4d00_0001;
 
 fn hex(x: f64) -> String {
     format!("{:016x}", x.to_bits())
@@ -121,6 +128,7 @@ impl JournalLine {
             diverged_upper: hex(e.diverged_upper),
             converged_by_t_s: e.converged_by_t_s,
             converged_by_t_s_lower: e.converged_by_t_s_lower.map(hex),
+            limits: e.limits.iter().map(|x| hex(*x)).collect(),
             feasible: e.feasible,
             cost: hex(e.cost),
         }
@@ -145,6 +153,11 @@ impl JournalLine {
                 diverged_upper: unhex(&self.diverged_upper)?,
                 converged_by_t_s: self.converged_by_t_s,
                 converged_by_t_s_lower: lower,
+                limits: self
+                    .limits
+                    .iter()
+                    .map(|s| unhex(s))
+                    .collect::<Option<Vec<f64>>>()?,
                 feasible: self.feasible,
                 cost: unhex(&self.cost)?,
             },
@@ -288,28 +301,59 @@ pub fn tune(original: &Scenario, cfg: &TuneConfig) -> Result<TuneRun, TuneError>
         .iter()
         .map(|p| p.unit(get(&base, &p.name).unwrap_or(p.at(0.5))))
         .collect();
-    let fly_values = |law: ControllerConfig, seed: u64, n: u64| {
-        let s = candidate_scenario(scenario, &spec.controller, law);
-        let runs = fly(&s, seed, n, &pool)?;
-        let values: Vec<f64> = runs.iter().map(|r| spec.objective.metric.of(r)).collect();
-        Ok::<_, TuneError>((evaluate(spec, &spec.objective, &runs), values))
+    // The candidates `laws`, flown together on airships `0..n` of `seed`:
+    // each one's evaluation and objective values.
+    let fly_laws = |laws: &[ControllerConfig], seed: u64, n: u64| {
+        let scenarios: Vec<Scenario> = laws
+            .iter()
+            .map(|law| candidate_scenario(scenario, &spec.controller, *law))
+            .collect();
+        let runs = fly_many(&scenarios, seed, n, &pool)?;
+        Ok::<_, TuneError>(
+            runs.iter()
+                .map(|r| {
+                    let values: Vec<f64> = r.iter().map(|x| spec.objective.metric.of(x)).collect();
+                    (evaluate(spec, &spec.objective, r), values)
+                })
+                .collect::<Vec<_>>(),
+        )
     };
-    let fly_at = |law, seed, n| fly_values(law, seed, n).map(|(e, _)| e);
-    let before_in_sample = fly_at(base, spec.seed, spec.samples)?;
+    let before_in_sample = fly_laws(&[base], spec.seed, spec.samples)?.remove(0).0;
     let reused = evals.len();
     let mut computed = 0usize;
     let mut stopped = false;
     let mut failure: Option<TuneError> = None;
-    let log = minimise(&start, spec.max_evals, &seen, |u| {
-        if cfg.stop_after.is_some_and(|n| computed >= n) {
-            stopped = true;
-            return None;
-        }
-        if failure.is_some() {
-            return None;
-        }
-        match fly_at(law_at(&base, spec, u), spec.seed, spec.samples) {
-            Ok(e) => {
+    let log = minimise(
+        spec.optimiser,
+        &start,
+        spec.max_evals,
+        spec.seed ^ SWARM_SALT,
+        &seen,
+        |us| {
+            if failure.is_some() {
+                return None;
+            }
+            // The test hook's kill: the candidates it allows are flown
+            // and journalled, the rest are lost as a kill would lose them.
+            let allowed = cfg.stop_after.map(|n| n.saturating_sub(computed));
+            if allowed == Some(0) {
+                stopped = true;
+                return None;
+            }
+            let laws: Vec<ControllerConfig> = us.iter().map(|u| law_at(&base, spec, u)).collect();
+            let flown = match fly_laws(&laws, spec.seed, spec.samples) {
+                Ok(f) => f,
+                Err(err) => {
+                    failure = Some(err);
+                    return None;
+                }
+            };
+            let mut costs = Vec::with_capacity(us.len());
+            for (u, (e, _)) in us.iter().zip(flown) {
+                if allowed.is_some_and(|a| costs.len() >= a) {
+                    stopped = true;
+                    return None;
+                }
                 let line = serde_json::to_string(&JournalLine::new(u, &e)).expect("plain data");
                 if let Err(err) = writeln!(journal, "{line}").and_then(|_| journal.sync_data()) {
                     failure = Some(io(&journal_path)(err));
@@ -329,16 +373,12 @@ pub fn tune(original: &Scenario, cfg: &TuneConfig) -> Result<TuneRun, TuneError>
                         }
                     );
                 }
-                let c = e.cost;
+                costs.push(e.cost);
                 evals.insert(key(u), e);
-                Some(c)
             }
-            Err(err) => {
-                failure = Some(err);
-                None
-            }
-        }
-    });
+            Some(costs)
+        },
+    );
     if let Some(e) = failure {
         return Err(e);
     }
@@ -357,17 +397,16 @@ pub fn tune(original: &Scenario, cfg: &TuneConfig) -> Result<TuneRun, TuneError>
         .filter(|c| c.in_sample.feasible)
         .min_by(|a, b| a.in_sample.cost.total_cmp(&b.in_sample.cost))
         .map(|c| c.index);
-    let (before_held_out, before_values) =
-        fly_values(base, spec.holdout_seed, spec.holdout_samples)?;
-    let (winner_held_out, winner_values) = match best {
-        Some(i) => {
-            let (e, v) = fly_values(
-                law_at(&base, spec, &log[i].0),
-                spec.holdout_seed,
-                spec.holdout_samples,
-            )?;
-            (Some(e), v)
-        }
+    // The scenario's own gains and the winner on the held-out airships,
+    // flown together.
+    let mut held_laws = vec![base];
+    if let Some(i) = best {
+        held_laws.push(law_at(&base, spec, &log[i].0));
+    }
+    let mut held = fly_laws(&held_laws, spec.holdout_seed, spec.holdout_samples)?.into_iter();
+    let (before_held_out, before_values) = held.next().expect("the start was flown");
+    let (winner_held_out, winner_values) = match held.next() {
+        Some((e, v)) => (Some(e), v),
         None => (None, Vec::new()),
     };
     let start_params = params_at(spec, &start);
@@ -425,11 +464,14 @@ pub fn tune(original: &Scenario, cfg: &TuneConfig) -> Result<TuneRun, TuneError>
     })
 }
 
-fn bounds_text(e: &Evaluation) -> String {
+fn bounds_text(spec: &TuneSpec, e: &Evaluation) -> String {
     let mut s = format!(
         "{}/{} diverged (95 % upper bound {:.3})",
         e.diverged, e.samples, e.diverged_upper
     );
+    for (l, v) in spec.limits.iter().zip(&e.limits) {
+        s.push_str(&format!(", {} = {v:.6} (limit {})", l.of.text(), l.max));
+    }
     if let (Some(k), Some(lo)) = (e.converged_by_t_s, e.converged_by_t_s_lower) {
         s.push_str(&format!(
             ", {k}/{} converged by t_s (95 % lower bound {lo:.3})",
@@ -456,13 +498,13 @@ fn verdict(
                 candidates.len(),
                 c.params,
                 c.in_sample.statistic,
-                bounds_text(&c.in_sample),
+                bounds_text(spec, &c.in_sample),
                 w.statistic,
                 w.samples,
-                bounds_text(w),
+                bounds_text(spec, w),
                 before_in.statistic,
                 before_out.statistic,
-                bounds_text(before_out)
+                bounds_text(spec, before_out)
             )
         }
         _ => {
@@ -490,7 +532,7 @@ fn verdict(
             format!(
                 "none of {} candidates meets the constraints in-sample; the scenario's own gains: {}{why}",
                 candidates.len(),
-                bounds_text(before_in)
+                bounds_text(spec, before_in)
             )
         }
     }
@@ -515,18 +557,19 @@ fn tuned_comment(r: &TuneReport, i: usize) -> String {
         r.objective
     ));
     t.push_str(&format!(
-        "// over {} airships (seed {}) of the scenario's dispersion, {} s each, {} candidates (Nelder-Mead).\n",
+        "// over {} airships (seed {}) of the scenario's dispersion, {} s each, {} candidates ({}).\n",
         s.samples,
         s.seed,
         r.t_end_s,
-        r.candidates.len()
+        r.candidates.len(),
+        s.optimiser.text()
     ));
     t.push_str(&format!("// Gains: {:?}.\n", c.params));
     t.push_str(&format!(
         "// In-sample: {} = {:.6}; {}.\n",
         r.objective,
         c.in_sample.statistic,
-        bounds_text(&c.in_sample)
+        bounds_text(s, &c.in_sample)
     ));
     t.push_str(&format!(
         "// Held out ({} airships, seed {}): {} = {:.6}; {}.\n",
@@ -534,13 +577,13 @@ fn tuned_comment(r: &TuneReport, i: usize) -> String {
         s.holdout_seed,
         r.objective,
         w.statistic,
-        bounds_text(w)
+        bounds_text(s, w)
     ));
     t.push_str(&format!(
         "// The scenario's own gains, held out: {} = {:.6}; {}.\n",
         r.objective,
         r.before_held_out.statistic,
-        bounds_text(&r.before_held_out)
+        bounds_text(s, &r.before_held_out)
     ));
     t
 }
