@@ -500,7 +500,7 @@ pub fn shorten(text: &str) -> String {
 
 /// A message with every long word shortened ([`shorten`]) and at most 400
 /// characters in all.
-pub(crate) fn shorten_words(message: &str) -> String {
+pub fn shorten_words(message: &str) -> String {
     let words: Vec<String> = message.split(' ').map(shorten).collect();
     let joined = words.join(" ");
     if joined.chars().count() <= 400 {

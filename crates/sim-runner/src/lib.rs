@@ -45,7 +45,7 @@ pub use engine::{
     LaneDisturbance, PerLane, Same, fly, simulate, simulate_actuated, simulate_any,
     simulate_any_actuated,
 };
-pub use error::{FieldPath, ScenarioError, ValueText, offset_of, shorten};
+pub use error::{FieldPath, ScenarioError, ValueText, offset_of, shorten, shorten_words};
 pub use feasibility::{Feasibility, FeasibilityOptions, feasibility, write_feasibility};
 pub use lockstep::{
     ISA_ENV, Isa, Sample, fly_samples, simulate_lockstep, simulate_lockstep_actuated,

@@ -23,8 +23,8 @@
 //!   candidate flies the same airships (common random numbers); a batch of
 //!   candidates (the first simplex, a generation) flies as one pool of
 //!   candidate × sample tasks, bit-identical whatever the thread count.
-//!   Each candidate is journalled as it finishes, so a killed tuning
-//!   resumes without flying any again.
+//!   Each batch of candidates is journalled as it finishes, so a killed
+//!   tuning resumes without flying a journalled candidate again.
 //! - **Checked**: the winner and the scenario's own gains fly held-out
 //!   airships (another seed); `tune.json` holds every candidate and both
 //!   sides; `tuned.ron` is the scenario with the winner's gains and a

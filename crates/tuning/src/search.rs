@@ -185,7 +185,9 @@ pub fn minimise(
                 };
                 simplex.push(v);
             }
-            if search.bulk_cost(&simplex).is_err() {
+            // A budget smaller than the simplex ends the search here
+            // (argmin's Nelder-Mead would evaluate the vertices past it).
+            if search.bulk_cost(&simplex).is_err() || search.done.get() {
                 return log.into_inner();
             }
             let Ok(solver) = NelderMead::new(simplex).with_sd_tolerance(1e-9) else {

@@ -174,7 +174,7 @@ impl TuningFile {
                 line,
                 col,
                 field: field.to_string(),
-                message: sim_runner::shorten(&e.code.to_string()),
+                message: sim_runner::shorten_words(&e.code.to_string()),
             }
         })?;
         Ok(only.tuning)
@@ -309,16 +309,31 @@ impl TuningFile {
         match checked {
             Ok(()) => Ok((spec, t_end_s)),
             Err(TuneError::InvalidArgument { arg, value, reason }) => {
-                let key = field_of(arg);
-                if !from_section.contains(key) {
+                // The field at fault, or the section's field it clashes
+                // with (a default `--holdout-seed` against the section's
+                // `seed`, the default `--max-evals` against its swarm).
+                let own = field_of(arg);
+                let Some(key) = std::iter::once(own)
+                    .chain(clashes_with(own).iter().copied())
+                    .find(|k| from_section.contains(k))
+                else {
                     return Err(TuneError::InvalidArgument { arg, value, reason });
-                }
-                // The element of a list the value is (a gain by name, a
-                // limit by its text), else the field.
+                };
+                let shown = if key == own {
+                    format!("{value}: {reason}")
+                } else {
+                    format!("{arg} {value} (not in the section) clashes: {reason}")
+                };
+                // The element of a list the value is (a gain by name, the
+                // later copy of one given twice; a limit by its text), else
+                // the field.
                 let base = FieldPath::root().key("tuning").key(key);
                 let index = match key {
-                    "params" => spec.params.iter().position(|p| p.name == value),
-                    "limits" => spec.limits.iter().position(|l| l.text() == value),
+                    "params" if key == own && reason.contains("twice") => {
+                        spec.params.iter().rposition(|p| p.name == value)
+                    }
+                    "params" if key == own => spec.params.iter().position(|p| p.name == value),
+                    "limits" if key == own => spec.limits.iter().position(|l| l.text() == value),
                     _ => None,
                 };
                 let field = index.map_or(base.clone(), |i| base.index(i));
@@ -331,11 +346,22 @@ impl TuningFile {
                     line,
                     col,
                     field: field.to_string(),
-                    message: format!("{value}: {reason}"),
+                    message: shown,
                 })
             }
             Err(e) => Err(e),
         }
+    }
+}
+
+/// The fields a check of `field` compares it with.
+fn clashes_with(field: &str) -> &'static [&'static str] {
+    match field {
+        "holdout_seed" => &["seed"],
+        "seed" => &["holdout_seed"],
+        "max_evals" => &["optimiser", "params"],
+        "min_converged_by_t_s" => &["controller"],
+        _ => &[],
     }
 }
 

@@ -713,6 +713,42 @@ fn a_tuning_section_is_read_overridden_by_flags_and_located_when_wrong() {
         ..TuneArgs::default()
     };
     assert_eq!(f.spec(&fixed).unwrap().0.max_diverged, Some(0.01));
+    // A gain given twice: the second copy is at fault.
+    let p = with_section(
+        &dir,
+        "twice.ron",
+        "(\n        controller: \"ntsmc\",\n        params: [\"kappa=1:2\",\n            \"c_att=1:2\",\n            \"kappa=1:3\"],\n    )",
+    );
+    let (line, _, field, _) = section_error(
+        TuningFile::load(&p)
+            .unwrap()
+            .spec(&TuneArgs::default())
+            .unwrap_err(),
+    );
+    assert_eq!(
+        (line, field.as_str()),
+        (line_of(&p, "kappa=1:3"), "tuning.params[2]")
+    );
+    // A default that clashes with the section: the section's field is named.
+    let p = with_section(
+        &dir,
+        "seed.ron",
+        "(\n        controller: \"ntsmc\",\n        params: [\"kappa=1:2\"],\n        seed: 2,\n    )",
+    );
+    let (line, _, field, message) = section_error(
+        TuningFile::load(&p)
+            .unwrap()
+            .spec(&TuneArgs::default())
+            .unwrap_err(),
+    );
+    assert_eq!(
+        (line, field.as_str()),
+        (line_of(&p, "seed: 2"), "tuning.seed")
+    );
+    assert!(
+        message.contains("--holdout-seed 2 (not in the section)"),
+        "{message}"
+    );
     // Malformed text, an unknown field, a wrong type: RON's position.
     for (name, section, needle, says) in [
         (
@@ -731,7 +767,7 @@ fn a_tuning_section_is_read_overridden_by_flags_and_located_when_wrong() {
             "typo.ron",
             "(\n        controler: \"ntsmc\",\n    )",
             "controler",
-            "controler",
+            "`controller`",
         ),
         (
             "type.ron",
@@ -819,4 +855,26 @@ fn a_swarm_tuning_gives_the_same_bytes_whatever_the_jobs_and_resumes() {
     let text = std::fs::read_to_string(a.join("tuned.ron")).unwrap();
     assert!(text.contains("(particle-swarm:4)"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A budget below the first simplex, or the first generation, ends the
+/// search with what it flew (no panic inside argmin).
+#[test]
+fn a_budget_below_the_first_batch_ends_the_search() {
+    let f = |u: &[f64]| u[0] + u[1];
+    for opt in [
+        Optimiser::NelderMead,
+        Optimiser::ParticleSwarm { particles: 5 },
+    ] {
+        let (mut n, mut b) = (0, Vec::new());
+        let log = minimise(
+            opt,
+            &[0.5, 0.5],
+            2,
+            1,
+            &BTreeMap::new(),
+            batchwise(f, &mut n, &mut b, None),
+        );
+        assert_eq!(log.len(), 2, "{opt:?}");
+    }
 }
