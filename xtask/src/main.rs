@@ -139,6 +139,11 @@ enum Task {
         /// Largest number of integration steps of one run.
         #[arg(long, value_name = "N", default_value_t = Limits::DEFAULT_MAX_STEPS)]
         max_steps: u64,
+        /// Samples up to which every statistic is exact; above, quantiles
+        /// (summary, histogram, envelope) come from DDSketches of 1 %
+        /// relative accuracy and memory stays flat.
+        #[arg(long, value_name = "N", default_value_t = montecarlo::EXACT_UP_TO)]
+        exact_up_to: u64,
     },
     /// Which t_s the TS-NTSMC can fly on real actuators, verified (SPEC 9.3):
     /// the a-priori answer of `airship-sim feasibility`, then for each t_s a
@@ -331,6 +336,7 @@ fn run(cli: Cli) -> Result<()> {
             shard,
             out,
             max_steps,
+            exact_up_to,
         } => {
             let shard = shard.map(|s| s.parse::<Shard>()).transpose()?;
             let cfg = BatchConfig {
@@ -343,6 +349,7 @@ fn run(cli: Cli) -> Result<()> {
                 isa: sim_runner::Isa::detect(),
                 max_steps,
                 stop_after: None,
+                exact_up_to,
             };
             montecarlo(&scenario, &cfg)
         }
@@ -370,6 +377,7 @@ fn run(cli: Cli) -> Result<()> {
                 isa: sim_runner::Isa::detect(),
                 max_steps,
                 stop_after: None,
+                exact_up_to: montecarlo::EXACT_UP_TO,
             };
             verify(&scenario, controller, t_s, eps, [from_s, to_s], count, &cfg)
         }

@@ -156,6 +156,10 @@ pub struct BatchConfig {
     /// stop as a kill would (the journal keeps them; no final files are
     /// written unless the batch is then complete).
     pub stop_after: Option<usize>,
+    /// Samples up to which every statistic is computed from all values;
+    /// above, quantiles come from sketches ([`crate::accum`]). Part of the
+    /// batch's identity (its manifest), since it changes the outputs.
+    pub exact_up_to: u64,
 }
 
 impl BatchConfig {
@@ -172,6 +176,7 @@ impl BatchConfig {
             isa: sim_runner::Isa::detect(),
             max_steps: sim_runner::Limits::DEFAULT_MAX_STEPS,
             stop_after: None,
+            exact_up_to: crate::accum::EXACT_UP_TO,
         }
     }
 

@@ -12,11 +12,11 @@ use sim_runner::{Limits, Scenario};
 
 use crate::figures::write_figures;
 use crate::journal::{
-    JournalWriter, Manifest, has_records, journal_dir, read_journal, read_manifest, samples_path,
-    write_journal, write_manifest,
+    JournalReader, JournalWriter, Manifest, has_records, journal_dir, read_journal, read_manifest,
+    samples_path, write_journal, write_manifest,
 };
 use crate::progress::Reporter;
-use crate::report::{BatchSummary, samples_csv, summary};
+use crate::report::{BatchAcc, BatchSummary, CsvRows, DivergedRows};
 use crate::sample::{SampleRecord, run_samples};
 use crate::{BatchConfig, MonteCarloError, Progress, Shard};
 
@@ -134,14 +134,17 @@ pub fn run_batch(
         .prepare_with(&batch_limits(cfg))
         .map_err(scenario_error(scenario_file))?;
     let shard = cfg.shard.unwrap_or(Shard::WHOLE);
-    let manifest = Manifest::new(
-        &scenario.name,
-        scenario_file,
-        scenario.to_ron(),
-        cfg.seed,
-        cfg.samples,
-        cfg.shard.filter(|s| *s != Shard::WHOLE),
-    );
+    let manifest = Manifest {
+        exact_up_to: cfg.exact_up_to,
+        ..Manifest::new(
+            &scenario.name,
+            scenario_file,
+            scenario.to_ron(),
+            cfg.seed,
+            cfg.samples,
+            cfg.shard.filter(|s| *s != Shard::WHOLE),
+        )
+    };
     let jobs = cfg
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -209,11 +212,29 @@ pub fn run_batch(
         }
     }
     let scan = read_journal(out, cfg.samples, shard, |_| {})?;
-    let reused = scan.done.len() as u64;
+    let reused = scan.done;
     let samples_in_shard = shard.len(cfg.samples);
     let limit = cfg.stop_after.map_or(u64::MAX, |n| n as u64);
     let to_run = (samples_in_shard - reused).min(limit);
-    let writer = Mutex::new(JournalWriter::open(out, scan.valid_len, reused)?);
+    let to_run_n = usize::try_from(to_run).unwrap_or(usize::MAX);
+    // The missing samples: the shard's after the journal's prefix.
+    let missing = || {
+        shard
+            .samples(cfg.samples)
+            .skip(usize::try_from(reused).unwrap_or(usize::MAX))
+            .take(to_run_n)
+    };
+    // Records are appended in sample order: one that finishes before an
+    // earlier sample waits here until the earlier one is written, so the
+    // journal is always the shard's first samples (resume = its length;
+    // the final pass = one read in order). It holds the records that
+    // finished ahead of a slower group: a few groups per worker, whatever
+    // the batch's size.
+    let writer = Mutex::new(InOrder {
+        journal: JournalWriter::open(out, scan.valid_len, reused)?,
+        next: missing().peekable(),
+        waiting: BTreeMap::new(),
+    });
     let what = match cfg.shard {
         Some(s) => format!("montecarlo {s}"),
         None => "montecarlo".to_string(),
@@ -231,12 +252,8 @@ pub fn run_batch(
     // against the journal's set, in groups of lock-step lanes. Each
     // sample's record is the same whatever group it lands in (see
     // `run_samples`).
-    let done = &scan.done;
     let groups = Groups {
-        it: shard
-            .samples(cfg.samples)
-            .filter(|k| !done.contains(k))
-            .take(usize::try_from(to_run).unwrap_or(usize::MAX))
+        it: missing()
             // After a failure the walk ends too, not only the work.
             .take_while(|_| !stop.load(Ordering::SeqCst)),
         lanes: cfg.isa.lanes(),
@@ -249,8 +266,15 @@ pub fn run_batch(
             match run_samples(scenario, &prepared, cfg.seed, &group, cfg.isa) {
                 Ok(recs) => {
                     let mut w = writer.lock().unwrap_or_else(|p| p.into_inner());
-                    for rec in &recs {
-                        if let Err(e) = w.append(rec) {
+                    let InOrder {
+                        journal,
+                        next,
+                        waiting,
+                    } = &mut *w;
+                    waiting.extend(recs.into_iter().map(|r| (r.sample, r)));
+                    while let Some(rec) = next.peek().and_then(|k| waiting.remove(k)) {
+                        next.next();
+                        if let Err(e) = journal.append(&rec) {
                             // Under the writer's lock: the first failure
                             // is the one reported.
                             return fail(e);
@@ -271,9 +295,8 @@ pub fn run_batch(
     let computed = computed.into_inner();
     let complete = reused + computed == samples_in_shard;
     let (summary, files) = if complete {
-        let mut records = Vec::with_capacity(usize::try_from(samples_in_shard).unwrap_or(0));
-        read_journal(out, cfg.samples, shard, |r| records.push(r))?;
-        let (s, f) = write_outputs(out, &manifest, &mut records)?;
+        let records = JournalReader::open(out, cfg.samples, shard)?;
+        let (s, f) = write_outputs(out, &manifest, records)?;
         (Some(s), f)
     } else {
         (None, Vec::new())
@@ -291,15 +314,24 @@ pub fn run_batch(
     })
 }
 
-/// Writes `samples.csv`, `summary.json` and the figures of `records` (any
-/// order; sorted here) into `dir`. The scenario is rebuilt from the
-/// manifest, so a merge and a run write the same bytes.
+/// The journal's writer and the records waiting for an earlier sample.
+struct InOrder<I: Iterator<Item = u64>> {
+    journal: JournalWriter,
+    /// The samples still to append, in order.
+    next: std::iter::Peekable<I>,
+    waiting: BTreeMap<u64, SampleRecord>,
+}
+
+/// Writes `samples.csv`, `diverged.csv`, `summary.json` and the figures
+/// of `records` (in sample order) into `dir`, in one streaming pass: the
+/// CSV rows go to their files as they come, the statistics into
+/// [`BatchAcc`]. The scenario is rebuilt from the manifest, so a merge and
+/// a run write the same bytes.
 fn write_outputs(
     dir: &Path,
     manifest: &Manifest,
-    records: &mut [SampleRecord],
+    records: impl IntoIterator<Item = Result<SampleRecord, MonteCarloError>>,
 ) -> Result<(BatchSummary, Vec<PathBuf>), MonteCarloError> {
-    records.sort_by_key(|r| r.sample);
     let scenario = Scenario::from_ron_with(
         &manifest.scenario_ron,
         Path::new(&manifest.scenario_file),
@@ -311,18 +343,28 @@ fn write_outputs(
         .prepare_with(&Limits::NONE)
         .map_err(scenario_error(&manifest.scenario_file))?;
     let mut files = Vec::new();
-    let path = dir.join("samples.csv");
-    let bytes = samples_csv(&scenario, manifest.seed, records)
-        .map_err(|e| MonteCarloError::output(&path, e))?;
-    write_atomic(&path, &bytes).map_err(|e| MonteCarloError::output(&path, e))?;
-    files.push(path);
-    let s = summary(manifest, &scenario, &prepared, manifest.shard, records);
+    let csv_path = dir.join("samples.csv");
+    let mut csv = CsvRows::create(&csv_path, &scenario, manifest.seed)?;
+    let div_path = dir.join("diverged.csv");
+    let mut div = DivergedRows::create(&div_path, &scenario)?;
+    let mut acc = BatchAcc::new(&scenario, manifest.exact_up_to);
+    for rec in records {
+        let rec = rec?;
+        csv.push(&rec)?;
+        div.push(&rec)?;
+        acc.push(&rec);
+    }
+    csv.commit()?;
+    files.push(csv_path);
+    div.commit()?;
+    files.push(div_path);
+    let s = acc.summary(manifest, &scenario, &prepared, manifest.shard);
     let path = dir.join("summary.json");
     let mut json = serde_json::to_vec_pretty(&s).map_err(|e| MonteCarloError::output(&path, e))?;
     json.push(b'\n');
     write_atomic(&path, &json).map_err(|e| MonteCarloError::output(&path, e))?;
     files.push(path);
-    files.extend(write_figures(dir, &scenario, &prepared, &s, records)?);
+    files.extend(write_figures(dir, &scenario, &prepared, &s, &acc)?);
     Ok((s, files))
 }
 
@@ -469,15 +511,18 @@ pub fn merge(
         });
     }
     let samples = m0.samples;
-    let mut records: Vec<SampleRecord> = Vec::new();
+    // First pass: every shard complete (each journal read through once,
+    // record by record: nothing of its size is held).
+    let mut total = 0u64;
     for (&index, &i) in &by_index {
         let sh = Shard { index, count: k0 };
-        let scan = read_journal(&dirs[i], samples, sh, |r| records.push(r))?;
-        let lacking = sh.len(samples) - scan.done.len() as u64;
+        let scan = read_journal(&dirs[i], samples, sh, |_| {})?;
+        total += scan.done;
+        let lacking = sh.len(samples) - scan.done;
         if lacking > 0 {
             let first: Vec<u64> = sh
                 .samples(samples)
-                .filter(|k| !scan.done.contains(k))
+                .skip(usize::try_from(scan.done).unwrap_or(usize::MAX))
                 .take(10)
                 .collect();
             return Err(MonteCarloError::merge(
@@ -512,16 +557,30 @@ pub fn merge(
     }
     if progress != Progress::Off {
         eprintln!(
-            "merge: {} shards, {} samples into {}",
+            "merge: {} shards, {total} samples into {}",
             dirs.len(),
-            records.len(),
             out.display()
         );
     }
-    records.sort_by_key(|r| r.sample);
+    // Second pass: the journals interleaved in sample order (sample k is
+    // shard k mod K's next record) into the merged journal; then the final
+    // files from it, as a batch writes them. Memory: one reader per shard.
+    let mut readers = by_index
+        .iter()
+        .map(|(&index, &i)| JournalReader::open(&dirs[i], samples, Shard { index, count: k0 }))
+        .collect::<Result<Vec<_>, _>>()?;
+    let interleaved = (0..samples).map(|k| {
+        readers[(k % k0) as usize].next().unwrap_or_else(|| {
+            Err(MonteCarloError::merge(
+                format!("shard {}/{k0} ended before sample {k}", k % k0),
+                Some((k % k0, k0)),
+            ))
+        })
+    });
     write_manifest(out, &manifest)?;
-    write_journal(out, &records)?;
-    let (summary, files) = write_outputs(out, &manifest, &mut records)?;
+    write_journal(out, interleaved)?;
+    let merged = JournalReader::open(out, samples, Shard::WHOLE)?;
+    let (summary, files) = write_outputs(out, &manifest, merged)?;
     Ok(MergeReport {
         dir: out.to_path_buf(),
         summary,

@@ -8,12 +8,9 @@ use plots::{
 use sim_runner::{Prepared, Scenario};
 
 use crate::MonteCarloError;
-use crate::report::{BatchSummary, metric_of};
-use crate::sample::{ENVELOPE_INTERVALS, SampleRecord};
-use crate::stats::quantile_sorted;
-
-/// Smallest error drawn on the log scale, m.
-const LOG_FLOOR_M: f64 = 1e-9;
+use crate::accum::SKETCH_ALPHA;
+use crate::report::{BatchAcc, BatchSummary};
+use crate::sample::ENVELOPE_INTERVALS;
 
 fn plot_err(stem: &Path) -> impl FnOnce(plots::PlotError) -> MonteCarloError + '_ {
     move |source| MonteCarloError::Plot {
@@ -35,35 +32,39 @@ pub fn write_figures(
     scenario: &Scenario,
     prepared: &Prepared,
     summary: &BatchSummary,
-    records: &[SampleRecord],
+    acc: &BatchAcc,
 ) -> Result<Vec<PathBuf>, MonteCarloError> {
     let mut files = Vec::new();
-    let n = records.len();
+    let n = acc.n;
+    // Above `exact_up_to` samples the figures say what they are drawn from.
+    let from = if acc.sketched() {
+        format!(" (DDSketch, {} % accuracy)", SKETCH_ALPHA * 100.0)
+    } else {
+        String::new()
+    };
 
     // Convergence-time histogram, one group per controller.
     let stem = dir.join("convergence_histogram");
     let mut h = Histogram::new(
-        format!("Position convergence time, {n} samples (converged runs)"),
+        format!("Position convergence time, {n} samples (converged runs){from}"),
         "convergence time (s)",
         "samples",
         60,
     );
     for (c, entry) in scenario.controllers.iter().enumerate() {
-        let t: Vec<f64> = records
-            .iter()
-            .filter_map(|r| r.runs[c].convergence_time_s)
-            .collect();
+        let column = &acc.per[c].columns[0];
+        let (t, w) = column.histogram_points();
         let label = match &summary.controllers[c].convergence_time_s {
             Some(st) => format!(
                 "{}: {} of {n}, p5-p95 {:.3}-{:.3} s",
                 entry.display_name(),
-                t.len(),
+                column.len(),
                 st.p5,
                 st.p95
             ),
             None => format!("{}: 0 of {n}", entry.display_name()),
         };
-        h = h.with_group(label, t);
+        h = h.with_weighted_group(label, t, w);
     }
     files.extend(render_histogram(&h, &stem).map_err(plot_err(&stem))?);
 
@@ -76,35 +77,29 @@ pub fn write_figures(
     let tol = prepared.metrics.position_tol_m.log10();
     let (cols, w, hgt) = grid(3, scenario.controllers.len());
     let mut fig = Figure::new(
-        format!("Position-error envelope over {n} samples (p5-p95 band, median)"),
+        format!("Position-error envelope over {n} samples (p5-p95 band, median){from}"),
         cols,
         w,
         hgt,
     );
     for (c, entry) in scenario.controllers.iter().enumerate() {
+        let qs = acc.per[c].envelope.log10_quantiles(&[0.05, 0.5, 0.95]);
         let (mut lo, mut mid, mut hi) = (Vec::new(), Vec::new(), Vec::new());
-        let mut column: Vec<f64> = Vec::with_capacity(n);
-        for j in 0..times.len() {
-            column.clear();
-            column.extend(
-                records
-                    .iter()
-                    .filter_map(|r| r.runs[c].envelope.get(j))
-                    .map(|&e| f64::from(e).max(LOG_FLOOR_M).log10())
-                    .filter(|v| v.is_finite()),
-            );
-            column.sort_by(f64::total_cmp);
-            let q = |p| quantile_sorted(&column, p).unwrap_or(f64::NAN);
-            lo.push(q(0.05));
-            mid.push(q(0.5));
-            hi.push(q(0.95));
+        for q in qs.iter().take(times.len()) {
+            lo.push(q[0]);
+            mid.push(q[1]);
+            hi.push(q[2]);
         }
         let (ymin, ymax) = lo
             .iter()
             .chain(&hi)
             .filter(|v| v.is_finite())
             .fold((tol, tol), |(a, b), &v| (a.min(v), b.max(v)));
-        let completed = records.iter().filter(|r| r.runs[c].completed()).count();
+        let completed = summary.controllers[c]
+            .outcomes
+            .get("completed")
+            .copied()
+            .unwrap_or(0);
         let title = if completed == n {
             entry.display_name().to_string()
         } else {
@@ -158,14 +153,19 @@ pub fn write_figures(
                     .iter()
                     .position(|p| p.name() == name)
                     .unwrap_or(0);
-                let (x, y): (Vec<f64>, Vec<f64>) = records
-                    .iter()
-                    .filter_map(|r| {
-                        metric_of(r, c, "convergence_time_s").map(|t| (r.factors[i], t))
-                    })
-                    .unzip();
+                let scatter = &acc.per[c].scatter;
+                let (x, y): (Vec<f64>, Vec<f64>) = scatter.iter().map(|(f, t)| (f[i], *t)).unzip();
+                let shown = if scatter.len() < acc.per[c].columns[0].len() as usize {
+                    format!(
+                        " (first {} of {} runs)",
+                        scatter.len(),
+                        acc.per[c].columns[0].len()
+                    )
+                } else {
+                    String::new()
+                };
                 Panel::new(
-                    format!("{}: SRC = {src:+.2}", entry.display_name()),
+                    format!("{}: SRC = {src:+.2}{shown}", entry.display_name()),
                     format!("factor of {name} (true / nominal)"),
                     "convergence time (s)",
                 )

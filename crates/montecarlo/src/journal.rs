@@ -1,13 +1,12 @@
 //! The durable record of a batch: `journal/manifest.json` (what the batch
 //! is) and `journal/samples.jsonl` (one line per finished sample).
 
-use std::collections::BTreeSet;
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use sim_runner::output::write_atomic;
+use sim_runner::output::{AtomicFile, write_atomic};
 
 use crate::sample::{ENVELOPE_INTERVALS, SampleRecord};
 use crate::{MonteCarloError, Shard};
@@ -50,8 +49,16 @@ pub struct Manifest {
     pub shard: Option<Shard>,
     /// Intervals of the envelope grid.
     pub envelope_intervals: usize,
+    /// Samples up to which the statistics are exact
+    /// ([`BatchConfig::exact_up_to`](crate::BatchConfig::exact_up_to)).
+    #[serde(default = "default_exact_up_to")]
+    pub exact_up_to: u64,
     /// The scenario, canonical RON: merges rebuild it from here.
     pub scenario_ron: String,
+}
+
+fn default_exact_up_to() -> u64 {
+    crate::accum::EXACT_UP_TO
 }
 
 /// Largest manifest read, bytes. It holds the scenario's canonical RON,
@@ -94,6 +101,7 @@ impl Manifest {
             samples,
             shard,
             envelope_intervals: ENVELOPE_INTERVALS,
+            exact_up_to: crate::accum::EXACT_UP_TO,
             scenario_ron,
         }
     }
@@ -129,6 +137,12 @@ impl Manifest {
             d.push(format!(
                 "seed: {} in the folder, {} asked",
                 self.seed, asked.seed
+            ));
+        }
+        if self.exact_up_to != asked.exact_up_to {
+            d.push(format!(
+                "exact statistics up to {} samples in the folder, {} asked",
+                self.exact_up_to, asked.exact_up_to
             ));
         }
         if self.samples != asked.samples {
@@ -246,64 +260,130 @@ pub struct JournalScan {
     pub valid_len: u64,
     /// Whether a torn last line (no newline) was found after `valid_len`.
     pub torn: bool,
-    /// The samples recorded, increasing.
-    pub done: BTreeSet<u64>,
+    /// Records read: the shard's first `done` samples, in order.
+    pub done: u64,
 }
 
-/// Streams the journal of a batch of `samples` in shard `shard`, calling
-/// `each` on every record in file order. A last line without its newline
-/// (a write cut short by a kill) is ignored; any other unreadable line, a
-/// sample outside the shard or recorded twice, is an error naming the line.
-/// A missing journal is empty.
-pub fn read_journal(
-    dir: &Path,
+/// A journal read record by record, in file order. The engine writes a
+/// shard's samples in order, each once, so the journal is always the
+/// shard's first `done` samples; any other content (an unreadable line, a
+/// sample out of place, of another shard or recorded twice) is an error
+/// naming the line. A last line without its newline (a write cut short by
+/// a kill) ends the reading ([`JournalScan::torn`]). A missing journal is
+/// empty.
+pub struct JournalReader {
+    path: PathBuf,
+    reader: Option<BufReader<File>>,
     samples: u64,
     shard: Shard,
-    mut each: impl FnMut(SampleRecord),
-) -> Result<JournalScan, MonteCarloError> {
-    let path = samples_path(dir);
-    let file = match File::open(&path) {
-        Ok(f) => f,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(JournalScan::default()),
-        Err(e) => return Err(MonteCarloError::io(path, e)),
-    };
-    let mut reader = BufReader::with_capacity(1 << 16, file);
-    let mut scan = JournalScan::default();
-    let mut buf = Vec::new();
-    let mut line_no = 0usize;
-    loop {
-        buf.clear();
+    buf: Vec<u8>,
+    line_no: usize,
+    scan: JournalScan,
+}
+
+impl JournalReader {
+    /// Opens the journal of `dir`, a batch of `samples` in shard `shard`.
+    pub fn open(dir: &Path, samples: u64, shard: Shard) -> Result<Self, MonteCarloError> {
+        let path = samples_path(dir);
+        let reader = match File::open(&path) {
+            Ok(f) => Some(BufReader::with_capacity(1 << 16, f)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+            Err(e) => return Err(MonteCarloError::io(path, e)),
+        };
+        Ok(JournalReader {
+            path,
+            reader,
+            samples,
+            shard,
+            buf: Vec::new(),
+            line_no: 0,
+            scan: JournalScan::default(),
+        })
+    }
+
+    /// What has been read so far (all of it once the iterator ended).
+    pub fn scan(&self) -> &JournalScan {
+        &self.scan
+    }
+
+    /// The scan, once read.
+    pub fn into_scan(self) -> JournalScan {
+        self.scan
+    }
+
+    fn read_one(&mut self) -> Result<Option<SampleRecord>, MonteCarloError> {
+        let Some(reader) = self.reader.as_mut() else {
+            return Ok(None);
+        };
+        self.buf.clear();
         let n = reader
-            .read_until(b'\n', &mut buf)
-            .map_err(|e| MonteCarloError::io(&path, e))?;
+            .read_until(b'\n', &mut self.buf)
+            .map_err(|e| MonteCarloError::io(&self.path, e))?;
         if n == 0 {
-            break;
+            self.reader = None;
+            return Ok(None);
         }
-        line_no += 1;
-        if buf.last() != Some(&b'\n') {
-            scan.torn = true;
-            break;
+        self.line_no += 1;
+        if self.buf.last() != Some(&b'\n') {
+            self.scan.torn = true;
+            self.reader = None;
+            return Ok(None);
         }
         let bad = |message: String| MonteCarloError::Journal {
-            path: path.clone(),
-            line: Some(line_no),
+            path: self.path.clone(),
+            line: Some(self.line_no),
             message,
         };
-        let rec: SampleRecord = serde_json::from_slice(&buf)
+        let rec: SampleRecord = serde_json::from_slice(&self.buf)
             .map_err(|e| bad(format!("unreadable sample record: {e}")))?;
+        let (samples, shard) = (self.samples, self.shard);
         if rec.sample >= samples || !shard.contains(rec.sample) {
             return Err(bad(format!(
                 "sample {} does not belong to this batch ({samples} samples, shard {shard})",
                 rec.sample
             )));
         }
-        if !scan.done.insert(rec.sample) {
-            return Err(bad(format!("sample {} is recorded twice", rec.sample)));
+        let expected = shard.index + self.scan.done * shard.count;
+        if rec.sample != expected {
+            return Err(bad(format!(
+                "sample {} where sample {expected} belongs: a journal holds its shard's samples in order, each once",
+                rec.sample
+            )));
         }
-        scan.valid_len += n as u64;
-        each(rec);
+        self.scan.done += 1;
+        self.scan.valid_len += n as u64;
+        Ok(Some(rec))
     }
-    Ok(scan)
+}
+
+impl Iterator for JournalReader {
+    type Item = Result<SampleRecord, MonteCarloError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        match self.read_one() {
+            Ok(Some(r)) => Some(Ok(r)),
+            Ok(None) => None,
+            Err(e) => {
+                self.reader = None;
+                Some(Err(e))
+            }
+        }
+    }
+}
+
+/// Streams the journal of a batch of `samples` in shard `shard`, calling
+/// `each` on every record in file order ([`JournalReader`]'s checks).
+pub fn read_journal(
+    dir: &Path,
+    samples: u64,
+    shard: Shard,
+    mut each: impl FnMut(SampleRecord),
+) -> Result<JournalScan, MonteCarloError> {
+    let mut reader = JournalReader::open(dir, samples, shard)?;
+    for rec in reader.by_ref() {
+        each(rec?);
+    }
+    Ok(reader.into_scan())
 }
 
 /// Whether the journal of `dir` holds at least one complete record (a
@@ -422,14 +502,18 @@ impl JournalWriter {
     }
 }
 
-/// Writes a whole journal (records sorted by sample) atomically: the
-/// journal of a merged batch.
-pub fn write_journal(dir: &Path, records: &[SampleRecord]) -> Result<(), MonteCarloError> {
+/// Writes a whole journal atomically from records in sample order (the
+/// journal of a merged batch), streaming: nothing of its size is held.
+pub fn write_journal(
+    dir: &Path,
+    records: impl IntoIterator<Item = Result<SampleRecord, MonteCarloError>>,
+) -> Result<(), MonteCarloError> {
     let path = samples_path(dir);
-    let mut bytes = Vec::new();
+    let mut f = AtomicFile::create(&path).map_err(|e| MonteCarloError::output(&path, e))?;
     for r in records {
-        serde_json::to_writer(&mut bytes, r).map_err(|e| MonteCarloError::output(&path, e))?;
-        bytes.push(b'\n');
+        serde_json::to_writer(&mut f, &r?).map_err(|e| MonteCarloError::output(&path, e))?;
+        f.write_all(b"\n")
+            .map_err(|e| MonteCarloError::io(&path, e))?;
     }
-    write_atomic(&path, &bytes).map_err(|e| MonteCarloError::output(&path, e))
+    f.commit().map_err(|e| MonteCarloError::output(&path, e))
 }

@@ -22,9 +22,10 @@
 //! Sample `k` depends only on `(S, k)`: its random draws come from
 //! [`disturbances::sample_rng`]`(S, k)`, its plant and disturbances are built
 //! afresh, and the controllers are reset per run. Samples run in parallel on a
-//! local rayon pool of `jobs` threads and finish in any order, but every
-//! final file is computed from the records sorted by `k`, with sums in that
-//! order and a sequential least-squares solve. So `--jobs 1` and `--jobs 8`,
+//! local rayon pool of `jobs` threads and finish in any order, but they are
+//! journalled in sample order (a record that finishes early waits for the
+//! earlier ones), and every final file is computed in one streaming pass
+//! over the journal, with sums in that order and sequential solves. So `--jobs 1` and `--jobs 8`,
 //! a single run and any sharding merged, and a run resumed after a kill
 //! all write byte-identical `samples.csv`, `summary.json` and figures.
 //! (No wall-clock time is written to any file.)
@@ -41,8 +42,10 @@
 //! samples, and, once the shard is complete, writes the final files from the
 //! journal alone, so they equal those of an uninterrupted run. A rerun into
 //! the same folder with a different scenario, seed, sample count or shard is
-//! refused ([`MonteCarloError::BatchMismatch`]). Memory stays flat while
-//! running: records go to the journal, not to memory. A folder is locked
+//! refused ([`MonteCarloError::BatchMismatch`]). Memory stays flat, running
+//! and writing the final files alike: records go to the journal, the final
+//! pass streams them ([`accum`]: exact statistics up to
+//! [`BatchConfig::exact_up_to`] samples, sketches beyond). A folder is locked
 //! while a batch or a merge writes it (an advisory lock on
 //! `journal/lock`, released even by a kill): a second process is refused
 //! ([`MonteCarloError::Busy`]) rather than interleaving its records.
@@ -53,8 +56,9 @@
 //! that describe only its samples (`summary.json` names the shard). [`merge`]
 //! (`cargo xtask merge DIR... --out DIR`) checks that the folders are shards
 //! `0/K .. K-1/K` of one batch, each once and each complete, and writes
-//! exactly the files the unsharded batch writes (plus a sorted journal and a
-//! whole-batch manifest).
+//! exactly the files the unsharded batch writes (plus the journal in sample
+//! order and a whole-batch manifest), streaming the shards' journals
+//! interleaved: memory O(K), not O(samples).
 //!
 //! ## Outputs
 //! Written atomically (temporary file, then rename) into `DIR`:
@@ -77,7 +81,11 @@
 //!   `sensitivity` table: per controller and metric, the standardised
 //!   regression coefficients ([`standardized_regression`]) on the factors of
 //!   the parameters with a non-zero nominal value (the others are listed as
-//!   left out), with `R²`. Absent values are `null`, never NaN.
+//!   left out), with `R²`; `quantiles` says whether the statistics are
+//!   exact or sketched. Absent values are `null`, never NaN.
+//! - `diverged.csv`: every diverged run (`sample`, `label`, `t_s`, `why`,
+//!   the parameters and factors); `summary.json` counts them and lists the
+//!   first [`DIVERGED_LISTED`].
 //! - `convergence_histogram`, `error_envelope` (p5-p95 band and median of
 //!   `log10 ||e_pos||` per controller) and `sensitivity_scatter`
 //!   (convergence time against each controller's most influential factor),
@@ -112,6 +120,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod accum;
 mod config;
 mod engine;
 mod error;
@@ -124,11 +133,14 @@ mod sample;
 pub mod stats;
 pub mod verify;
 
+pub use accum::{EXACT_UP_TO, SKETCH_ALPHA};
 pub use config::{BatchConfig, MAX_JOBS, Progress, Shard};
 pub use engine::{BatchReport, MergeReport, merge, run_batch, run_batch_file};
 pub use error::MonteCarloError;
 pub use journal::{Manifest, fnv1a64};
-pub use report::{BatchSummary, batch_table, samples_csv};
+pub use report::{
+    BatchAcc, BatchSummary, DIVERGED_LISTED, QuantileMethod, batch_table, samples_csv,
+};
 pub use sample::{ENVELOPE_INTERVALS, SampleRecord, SampleRun, run_sample, run_samples};
 pub use stats::{Regression, Stats, clopper_pearson, quantile_sorted, standardized_regression};
 pub use verify::{Verification, VerifiedCase, VerifyOptions, verify};

@@ -1,15 +1,18 @@
 //! The final files' content: `samples.csv`, `summary.json`, the table.
 
-use airship_model::ParamId;
 use disturbances::Dispersion;
 use serde::Serialize;
 use serde::ser::{SerializeMap, Serializer};
+use std::path::{Path, PathBuf};
+
+use sim_runner::output::AtomicFile;
 use sim_runner::{Prepared, Scenario};
 
-use crate::Shard;
+use crate::accum::{Column, EXACT_UP_TO, Envelope, RegressionAcc, SKETCH_ALPHA, metric_of};
 use crate::journal::Manifest;
-use crate::sample::SampleRecord;
-use crate::stats::{Stats, standardized_regression};
+use crate::sample::{ENVELOPE_INTERVALS, SampleRecord};
+use crate::stats::Stats;
+use crate::{MonteCarloError, Shard};
 
 /// Name/value pairs serialised as a JSON object in their given order.
 #[derive(Clone, Debug, PartialEq)]
@@ -61,10 +64,32 @@ pub struct BatchSummary {
     pub dispersion: Dispersion,
     /// One entry per scenario controller.
     pub controllers: Vec<ControllerSummary>,
-    /// Every diverged run, by sample then scenario order.
+    /// Diverged runs, by sample then scenario order: every one up to
+    /// [`DIVERGED_LISTED`], the first ones beyond (`diverged.csv` lists
+    /// them all).
     pub diverged: Vec<DivergedRun>,
+    /// Diverged runs in all.
+    pub diverged_total: usize,
+    /// How the quantiles were computed: from every value, or (above
+    /// `exact_up_to` samples) from sketches.
+    pub quantiles: QuantileMethod,
     /// Standardised regression coefficients of the metrics on the factors.
     pub sensitivity: Sensitivity,
+}
+
+/// Diverged runs `summary.json` lists one by one.
+pub const DIVERGED_LISTED: usize = 1000;
+
+/// How a batch's quantiles (summary, histogram, envelope) were computed.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct QuantileMethod {
+    /// `exact` (every value) or `ddsketch`.
+    pub method: String,
+    /// Samples up to which every statistic is exact.
+    pub exact_up_to: u64,
+    /// A sketched quantile's relative accuracy (it is within this fraction
+    /// of the order statistic at rank `floor(q (n - 1))`).
+    pub relative_accuracy: Option<f64>,
 }
 
 /// One controller over the batch.
@@ -170,20 +195,255 @@ impl MetricSensitivity {
 /// The metrics the sensitivity table covers.
 pub const SENSITIVITY_METRICS: [&str; 3] = ["convergence_time_s", "iae", "peak_force_n"];
 
-/// The metric `name` of run `c` of a sample, if it counts: convergence time
-/// of converged runs, IAE and peak force of completed runs.
-pub(crate) fn metric_of(rec: &SampleRecord, c: usize, name: &str) -> Option<f64> {
-    let r = &rec.runs[c];
-    let v = match name {
-        "convergence_time_s" => r.convergence_time_s?,
-        "iae" if r.completed() => r.iae,
-        "peak_force_n" if r.completed() => r.peak_force_n(),
-        _ => return None,
-    };
-    v.is_finite().then_some(v)
+/// Samples the sensitivity scatter plots (the first ones, in sample order:
+/// a uniform draw, since samples are independent).
+pub const SCATTER_POINTS: usize = EXACT_UP_TO as usize;
+
+/// One controller's accumulators.
+#[derive(Clone)]
+pub(crate) struct ControllerAcc {
+    completed: usize,
+    converged: usize,
+    by_t_s: usize,
+    pub(crate) columns: [Column; 3],
+    pub(crate) envelope: Envelope,
+    regressions: Vec<RegressionAcc>,
+    /// `(factors, convergence time)` of the first converged runs.
+    pub(crate) scatter: Vec<(Vec<f64>, f64)>,
 }
 
-/// Builds `summary.json` from the records, sorted by sample.
+/// Everything `summary.json` and the figures need, accumulated record by
+/// record in sample order ([`crate::accum`]): memory that does not grow
+/// with the batch beyond `exact_up_to` samples.
+#[derive(Clone)]
+pub struct BatchAcc {
+    pub(crate) n: usize,
+    limit: u64,
+    used: Vec<usize>,
+    pub(crate) per: Vec<ControllerAcc>,
+    diverged: Vec<DivergedRun>,
+    diverged_total: usize,
+    param_names: Vec<String>,
+}
+
+/// The floor of the envelope's log scale, m.
+pub(crate) const LOG_FLOOR_M: f64 = 1e-9;
+
+impl BatchAcc {
+    /// Empty accumulators for `scenario`'s controllers and dispersion,
+    /// exact up to `exact_up_to` samples.
+    pub fn new(scenario: &Scenario, exact_up_to: u64) -> Self {
+        let params = &scenario.dispersion.params;
+        let used: Vec<usize> = (0..params.len())
+            .filter(|&i| scenario.airship.get(params[i]) != 0.0)
+            .collect();
+        let per = scenario
+            .controllers
+            .iter()
+            .map(|_| ControllerAcc {
+                completed: 0,
+                converged: 0,
+                by_t_s: 0,
+                columns: std::array::from_fn(|_| Column::new(exact_up_to)),
+                envelope: Envelope::new(ENVELOPE_INTERVALS + 1, exact_up_to, LOG_FLOOR_M),
+                regressions: SENSITIVITY_METRICS
+                    .iter()
+                    .map(|_| RegressionAcc::new(used.len(), exact_up_to))
+                    .collect(),
+                scatter: Vec::new(),
+            })
+            .collect();
+        BatchAcc {
+            n: 0,
+            limit: exact_up_to,
+            used,
+            per,
+            diverged: Vec::new(),
+            diverged_total: 0,
+            param_names: params.iter().map(|p| p.name().to_string()).collect(),
+        }
+    }
+
+    /// Adds the next record (records come in sample order).
+    pub fn push(&mut self, rec: &SampleRecord) {
+        self.n += 1;
+        for (c, acc) in self.per.iter_mut().enumerate() {
+            let r = &rec.runs[c];
+            acc.completed += usize::from(r.completed());
+            acc.converged += usize::from(r.converged());
+            acc.by_t_s += usize::from(r.converged_by_t_s == Some(true));
+            for (m, name) in SENSITIVITY_METRICS.iter().enumerate() {
+                if let Some(y) = metric_of(rec, c, name) {
+                    acc.columns[m].push(y);
+                    acc.regressions[m].push(self.used.iter().map(|&i| rec.factors[i]), y);
+                    if m == 0 && acc.scatter.len() < SCATTER_POINTS {
+                        acc.scatter.push((rec.factors.clone(), y));
+                    }
+                }
+            }
+            acc.envelope.push(&r.envelope);
+            if let Some(t_s) = r.diverged_at_s {
+                self.diverged_total += 1;
+                if self.diverged.len() < DIVERGED_LISTED {
+                    let named = |v: &[f64]| {
+                        Ordered(
+                            self.param_names
+                                .iter()
+                                .zip(v)
+                                .map(|(p, x)| (p.clone(), *x))
+                                .collect(),
+                        )
+                    };
+                    self.diverged.push(DivergedRun {
+                        sample: rec.sample,
+                        label: r.label.clone(),
+                        t_s,
+                        why: r.why.clone().unwrap_or_default(),
+                        params: named(&rec.values),
+                        factors: named(&rec.factors),
+                    });
+                }
+            }
+        }
+    }
+
+    /// Samples added.
+    pub fn samples(&self) -> usize {
+        self.n
+    }
+
+    /// Whether any statistic comes from a sketch.
+    pub fn sketched(&self) -> bool {
+        self.n as u64 > self.limit
+    }
+
+    /// `summary.json`.
+    pub fn summary(
+        &self,
+        manifest: &Manifest,
+        scenario: &Scenario,
+        prepared: &Prepared,
+        shard: Option<Shard>,
+    ) -> BatchSummary {
+        let n = self.n;
+        let controllers = scenario
+            .controllers
+            .iter()
+            .zip(&self.per)
+            .map(|(entry, acc)| {
+                let by_t_s = entry.law.specified_time_s().map(|_| acc.by_t_s);
+                ControllerSummary {
+                    label: entry.label.clone(),
+                    display: entry.display_name().to_string(),
+                    law: entry.law.kind().to_string(),
+                    specified_time_s: entry.law.specified_time_s(),
+                    outcomes: Ordered(vec![
+                        ("completed".to_string(), acc.completed),
+                        ("diverged".to_string(), n - acc.completed),
+                    ]),
+                    converged: acc.converged,
+                    fraction_converged: acc.converged as f64 / n as f64,
+                    converged_by_t_s: by_t_s,
+                    fraction_converged_by_t_s: by_t_s.map(|b| b as f64 / n as f64),
+                    convergence_time_s: acc.columns[0].stats(),
+                    iae: acc.columns[1].stats(),
+                    peak_force_n: acc.columns[2].stats(),
+                }
+            })
+            .collect();
+        let sketched = self.sketched();
+        BatchSummary {
+            scenario: scenario.name.clone(),
+            scenario_hash: manifest.scenario_hash.clone(),
+            code_version: manifest.code_version.clone(),
+            seed: manifest.seed,
+            samples: manifest.samples,
+            shard,
+            samples_in_file: n,
+            t_end_s: prepared.sim.t_end_s(),
+            dt_s: prepared.sim.dt_s,
+            position_tol_m: prepared.metrics.position_tol_m,
+            dispersion: scenario.dispersion.clone(),
+            controllers,
+            diverged: self.diverged.clone(),
+            diverged_total: self.diverged_total,
+            quantiles: QuantileMethod {
+                method: if sketched { "ddsketch" } else { "exact" }.to_string(),
+                exact_up_to: self.limit,
+                relative_accuracy: sketched.then_some(SKETCH_ALPHA),
+            },
+            sensitivity: self.sensitivity(scenario),
+        }
+    }
+
+    fn sensitivity(&self, scenario: &Scenario) -> Sensitivity {
+        let params = &scenario.dispersion.params;
+        let left_out = (0..params.len())
+            .filter(|i| !self.used.contains(i))
+            .map(|i| LeftOut {
+                param: params[i].name().to_string(),
+                reason: "nominal value is 0, so its factor has no effect".to_string(),
+            })
+            .collect();
+        let used = &self.used;
+        let controllers = scenario
+            .controllers
+            .iter()
+            .zip(&self.per)
+            .map(|(entry, acc)| ControllerSensitivity {
+                label: entry.label.clone(),
+                metrics: SENSITIVITY_METRICS
+                    .iter()
+                    .zip(&acc.regressions)
+                    .map(|(&metric, reg)| {
+                        let fit = reg.fit();
+                        let src: Vec<(String, Option<f64>)> = used
+                            .iter()
+                            .enumerate()
+                            .map(|(j, &i)| {
+                                (
+                                    params[i].name().to_string(),
+                                    fit.as_ref().and_then(|f| f.coefficients[j]),
+                                )
+                            })
+                            .collect();
+                        // Ties go to the earlier parameter (deterministic).
+                        let most_influential = src
+                            .iter()
+                            .filter_map(|(name, b)| b.map(|b| (name, b.abs())))
+                            .fold(None::<(&String, f64)>, |best, (name, a)| match best {
+                                Some((_, ba)) if ba >= a => best,
+                                _ => Some((name, a)),
+                            })
+                            .map(|(name, _)| name.clone());
+                        MetricSensitivity {
+                            metric: metric.to_string(),
+                            n: reg.len() as usize,
+                            r2: fit.as_ref().map(|f| f.r2),
+                            src: Ordered(src),
+                            most_influential,
+                        }
+                    })
+                    .collect(),
+            })
+            .collect();
+        Sensitivity {
+            method: format!(
+                "standardised regression coefficients: least squares of the z-scored metric on the z-scored \
+                 factors over the runs where the metric counts (convergence time: converged runs; IAE, peak \
+                 force: completed runs); up to {} runs by faer's QR (sequential) of the rows, above from \
+                 co-moments accumulated in sample order (faer's Cholesky of the correlation matrix)",
+                self.limit
+            ),
+            params: used.iter().map(|&i| params[i].name().to_string()).collect(),
+            left_out,
+            controllers,
+        }
+    }
+}
+
+/// Builds `summary.json` from records sorted by sample (a convenience
+/// over [`BatchAcc`] for records in memory).
 pub fn summary(
     manifest: &Manifest,
     scenario: &Scenario,
@@ -191,160 +451,9 @@ pub fn summary(
     shard: Option<Shard>,
     records: &[SampleRecord],
 ) -> BatchSummary {
-    let n = records.len();
-    let params: &[ParamId] = &scenario.dispersion.params;
-    let named = |v: &[f64]| {
-        Ordered(
-            params
-                .iter()
-                .zip(v)
-                .map(|(p, x)| (p.name().to_string(), *x))
-                .collect(),
-        )
-    };
-    let controllers = scenario
-        .controllers
-        .iter()
-        .enumerate()
-        .map(|(c, entry)| {
-            let runs = || records.iter().map(move |r| &r.runs[c]);
-            let completed = runs().filter(|r| r.completed()).count();
-            let converged = runs().filter(|r| r.converged()).count();
-            let by_t_s = entry
-                .law
-                .specified_time_s()
-                .map(|_| runs().filter(|r| r.converged_by_t_s == Some(true)).count());
-            let col = |name: &str| -> Vec<f64> {
-                records
-                    .iter()
-                    .filter_map(|r| metric_of(r, c, name))
-                    .collect()
-            };
-            ControllerSummary {
-                label: entry.label.clone(),
-                display: entry.display_name().to_string(),
-                law: entry.law.kind().to_string(),
-                specified_time_s: entry.law.specified_time_s(),
-                outcomes: Ordered(vec![
-                    ("completed".to_string(), completed),
-                    ("diverged".to_string(), n - completed),
-                ]),
-                converged,
-                fraction_converged: converged as f64 / n as f64,
-                converged_by_t_s: by_t_s,
-                fraction_converged_by_t_s: by_t_s.map(|b| b as f64 / n as f64),
-                convergence_time_s: Stats::of(&col("convergence_time_s")),
-                iae: Stats::of(&col("iae")),
-                peak_force_n: Stats::of(&col("peak_force_n")),
-            }
-        })
-        .collect();
-    let diverged = records
-        .iter()
-        .flat_map(|rec| {
-            rec.runs.iter().filter_map(move |r| {
-                Some(DivergedRun {
-                    sample: rec.sample,
-                    label: r.label.clone(),
-                    t_s: r.diverged_at_s?,
-                    why: r.why.clone().unwrap_or_default(),
-                    params: named(&rec.values),
-                    factors: named(&rec.factors),
-                })
-            })
-        })
-        .collect();
-    BatchSummary {
-        scenario: scenario.name.clone(),
-        scenario_hash: manifest.scenario_hash.clone(),
-        code_version: manifest.code_version.clone(),
-        seed: manifest.seed,
-        samples: manifest.samples,
-        shard,
-        samples_in_file: n,
-        t_end_s: prepared.sim.t_end_s(),
-        dt_s: prepared.sim.dt_s,
-        position_tol_m: prepared.metrics.position_tol_m,
-        dispersion: scenario.dispersion.clone(),
-        controllers,
-        diverged,
-        sensitivity: sensitivity(scenario, records),
-    }
-}
-
-fn sensitivity(scenario: &Scenario, records: &[SampleRecord]) -> Sensitivity {
-    let params = &scenario.dispersion.params;
-    let mut used = Vec::new();
-    let mut left_out = Vec::new();
-    for (i, p) in params.iter().enumerate() {
-        if scenario.airship.get(*p) == 0.0 {
-            left_out.push(LeftOut {
-                param: p.name().to_string(),
-                reason: "nominal value is 0, so its factor has no effect".to_string(),
-            });
-        } else {
-            used.push(i);
-        }
-    }
-    let controllers = scenario
-        .controllers
-        .iter()
-        .enumerate()
-        .map(|(c, entry)| ControllerSensitivity {
-            label: entry.label.clone(),
-            metrics: SENSITIVITY_METRICS
-                .iter()
-                .map(|&metric| {
-                    let rows: Vec<(&SampleRecord, f64)> = records
-                        .iter()
-                        .filter_map(|r| metric_of(r, c, metric).map(|y| (r, y)))
-                        .collect();
-                    let y: Vec<f64> = rows.iter().map(|(_, y)| *y).collect();
-                    let cols: Vec<Vec<f64>> = used
-                        .iter()
-                        .map(|&i| rows.iter().map(|(r, _)| r.factors[i]).collect())
-                        .collect();
-                    let col_refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
-                    let fit = standardized_regression(&col_refs, &y);
-                    let src: Vec<(String, Option<f64>)> = used
-                        .iter()
-                        .enumerate()
-                        .map(|(j, &i)| {
-                            (
-                                params[i].name().to_string(),
-                                fit.as_ref().and_then(|f| f.coefficients[j]),
-                            )
-                        })
-                        .collect();
-                    // Ties go to the earlier parameter (deterministic).
-                    let most_influential = src
-                        .iter()
-                        .filter_map(|(name, b)| b.map(|b| (name, b.abs())))
-                        .fold(None::<(&String, f64)>, |best, (name, a)| match best {
-                            Some((_, ba)) if ba >= a => best,
-                            _ => Some((name, a)),
-                        })
-                        .map(|(name, _)| name.clone());
-                    MetricSensitivity {
-                        metric: metric.to_string(),
-                        n: rows.len(),
-                        r2: fit.as_ref().map(|f| f.r2),
-                        src: Ordered(src),
-                        most_influential,
-                    }
-                })
-                .collect(),
-        })
-        .collect();
-    Sensitivity {
-        method: "standardised regression coefficients: least squares (faer QR, sequential) of the z-scored \
-                 metric on the z-scored factors over the runs where the metric counts (convergence time: \
-                 converged runs; IAE, peak force: completed runs)"
-            .to_string(),
-        params: used.iter().map(|&i| params[i].name().to_string()).collect(),
-        left_out,
-        controllers,
-    }
+    let mut acc = BatchAcc::new(scenario, manifest.exact_up_to);
+    records.iter().for_each(|r| acc.push(r));
+    acc.summary(manifest, scenario, prepared, shard)
 }
 
 /// The columns of `samples.csv`.
@@ -386,27 +495,42 @@ pub fn csv_header(scenario: &Scenario) -> Vec<String> {
     h
 }
 
-/// `samples.csv` as bytes: one row per (sample, controller), samples in
-/// increasing order, controllers in scenario order; floats in shortest
-/// round-trip form; empty cells for absent values.
-pub fn samples_csv(
-    scenario: &Scenario,
+/// Writes `samples.csv` row by row as records come (in sample order), to
+/// a temporary file renamed into place by [`CsvRows::commit`].
+pub(crate) struct CsvRows<W: std::io::Write> {
+    w: csv::Writer<W>,
+    path: PathBuf,
     seed: u64,
-    records: &[SampleRecord],
-) -> Result<Vec<u8>, csv::Error> {
-    let header = csv_header(scenario);
-    let mut w = csv::Writer::from_writer(Vec::with_capacity(
-        records.len() * scenario.controllers.len() * 600,
-    ));
-    w.write_record(&header)?;
-    let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
-    let actuated = !scenario.actuators.is_ideal();
-    let mut row: Vec<String> = Vec::with_capacity(header.len());
-    for rec in records {
+    actuated: bool,
+    row: Vec<String>,
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or(String::new(), |v| v.to_string())
+}
+
+impl<W: std::io::Write> CsvRows<W> {
+    fn new(w: W, path: &Path, scenario: &Scenario, seed: u64) -> Result<Self, MonteCarloError> {
+        let header = csv_header(scenario);
+        let mut w = csv::Writer::from_writer(w);
+        w.write_record(&header)
+            .map_err(|e| MonteCarloError::output(path, e))?;
+        Ok(CsvRows {
+            w,
+            path: path.to_path_buf(),
+            seed,
+            actuated: !scenario.actuators.is_ideal(),
+            row: Vec::with_capacity(header.len()),
+        })
+    }
+
+    /// The rows of one record.
+    pub(crate) fn push(&mut self, rec: &SampleRecord) -> Result<(), MonteCarloError> {
         for r in &rec.runs {
+            let row = &mut self.row;
             row.clear();
             row.push(rec.sample.to_string());
-            row.push(seed.to_string());
+            row.push(self.seed.to_string());
             row.push(r.label.clone());
             row.push(r.controller.clone());
             row.push(r.outcome.clone());
@@ -423,16 +547,114 @@ pub fn samples_csv(
             row.push(r.guard_activations.to_string());
             row.push(r.final_position_error_m.to_string());
             row.push(r.steps.to_string());
-            if actuated {
+            if self.actuated {
                 row.push(opt(r.mean_residual));
                 row.push(opt(r.time_at_limits_s));
             }
             row.extend(rec.values.iter().map(|v| v.to_string()));
             row.extend(rec.factors.iter().map(|v| v.to_string()));
-            w.write_record(&row)?;
+            self.w
+                .write_record(&*row)
+                .map_err(|e| MonteCarloError::output(&self.path, e))?;
         }
+        Ok(())
     }
-    w.into_inner().map_err(|e| e.into_error().into())
+
+    fn finish(self) -> Result<W, MonteCarloError> {
+        let path = self.path;
+        self.w
+            .into_inner()
+            .map_err(|e| MonteCarloError::output(&path, e.into_error()))
+    }
+}
+
+impl CsvRows<AtomicFile> {
+    /// Starts `samples.csv` at `path`.
+    pub(crate) fn create(
+        path: &Path,
+        scenario: &Scenario,
+        seed: u64,
+    ) -> Result<Self, MonteCarloError> {
+        let f = AtomicFile::create(path).map_err(|e| MonteCarloError::output(path, e))?;
+        CsvRows::new(f, path, scenario, seed)
+    }
+
+    /// Flushes and renames into place.
+    pub(crate) fn commit(self) -> Result<(), MonteCarloError> {
+        let path = self.path.clone();
+        self.finish()?
+            .commit()
+            .map_err(|e| MonteCarloError::output(&path, e))
+    }
+}
+
+/// `samples.csv` of `records` (sorted by sample) in memory.
+pub fn samples_csv(
+    scenario: &Scenario,
+    seed: u64,
+    records: &[SampleRecord],
+) -> Result<Vec<u8>, MonteCarloError> {
+    let path = Path::new("samples.csv");
+    let mut rows = CsvRows::new(Vec::new(), path, scenario, seed)?;
+    for r in records {
+        rows.push(r)?;
+    }
+    rows.finish()
+}
+
+/// Writes `diverged.csv`: every diverged run (`summary.json` lists the
+/// first [`DIVERGED_LISTED`]), streamed: `sample`, `label`, `t_s`, `why`,
+/// then each dispersion parameter's true value and factor.
+pub(crate) struct DivergedRows {
+    w: csv::Writer<AtomicFile>,
+    path: PathBuf,
+}
+
+impl DivergedRows {
+    /// Starts `diverged.csv` at `path`.
+    pub(crate) fn create(path: &Path, scenario: &Scenario) -> Result<Self, MonteCarloError> {
+        let f = AtomicFile::create(path).map_err(|e| MonteCarloError::output(path, e))?;
+        let mut w = csv::Writer::from_writer(f);
+        let params = &scenario.dispersion.params;
+        let mut h: Vec<String> = ["sample", "label", "t_s", "why"].map(String::from).to_vec();
+        h.extend(params.iter().map(|p| p.name().to_string()));
+        h.extend(params.iter().map(|p| format!("f_{}", p.name())));
+        w.write_record(&h)
+            .map_err(|e| MonteCarloError::output(path, e))?;
+        Ok(DivergedRows {
+            w,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// The record's diverged runs.
+    pub(crate) fn push(&mut self, rec: &SampleRecord) -> Result<(), MonteCarloError> {
+        for r in &rec.runs {
+            let Some(t_s) = r.diverged_at_s else { continue };
+            let mut row = vec![
+                rec.sample.to_string(),
+                r.label.clone(),
+                t_s.to_string(),
+                r.why.clone().unwrap_or_default(),
+            ];
+            row.extend(rec.values.iter().map(|v| v.to_string()));
+            row.extend(rec.factors.iter().map(|v| v.to_string()));
+            self.w
+                .write_record(&row)
+                .map_err(|e| MonteCarloError::output(&self.path, e))?;
+        }
+        Ok(())
+    }
+
+    /// Flushes and renames into place.
+    pub(crate) fn commit(self) -> Result<(), MonteCarloError> {
+        let path = self.path;
+        self.w
+            .into_inner()
+            .map_err(|e| MonteCarloError::output(&path, e.into_error()))?
+            .commit()
+            .map_err(|e| MonteCarloError::output(&path, e))
+    }
 }
 
 /// The per-controller table `cargo xtask montecarlo` prints.

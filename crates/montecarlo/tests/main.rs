@@ -38,8 +38,9 @@ fn cfg(out: &Path, samples: u64, jobs: usize) -> BatchConfig {
 }
 
 /// Every final file of a batch folder.
-const FINAL_FILES: [&str; 8] = [
+const FINAL_FILES: [&str; 9] = [
     "samples.csv",
+    "diverged.csv",
     "summary.json",
     "convergence_histogram.svg",
     "convergence_histogram.png",
@@ -63,6 +64,7 @@ fn assert_same_files(a: &Path, b: &Path) {
 }
 
 mod hardening;
+mod scale;
 mod verify;
 
 mod batch {

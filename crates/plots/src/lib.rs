@@ -151,15 +151,24 @@ pub fn render_histogram_sized(
         .groups
         .iter()
         .enumerate()
-        .map(|(i, (label, values))| BarGroup {
-            label: label.clone(),
-            color: Color::palette(i),
-            bars: bin_counts(values, h.bins, range)
-                .iter()
-                .enumerate()
-                .filter(|&(_, &n)| n > 0)
-                .map(|(j, &n)| (edges[j], edges[j + 1], n as f64))
-                .collect(),
+        .map(|(i, (label, values))| {
+            let counts: Vec<f64> = match h.weights.get(i) {
+                Some(w) if !w.is_empty() => hist::bin_weights(values, w, h.bins, range),
+                _ => bin_counts(values, h.bins, range)
+                    .iter()
+                    .map(|&n| n as f64)
+                    .collect(),
+            };
+            BarGroup {
+                label: label.clone(),
+                color: Color::palette(i),
+                bars: counts
+                    .iter()
+                    .enumerate()
+                    .filter(|&(_, &n)| n > 0.0)
+                    .map(|(j, &n)| (edges[j], edges[j + 1], n))
+                    .collect(),
+            }
         })
         .collect();
     let max_count = groups

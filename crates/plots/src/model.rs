@@ -331,6 +331,10 @@ pub struct Histogram {
     pub y_label: String,
     /// `(legend label, values)`; non-finite values are skipped.
     pub groups: Vec<(String, Vec<f64>)>,
+    /// Each group's weights, as long as its values (empty: each value
+    /// counts once); for a histogram drawn from a summary of the data
+    /// rather than the data.
+    pub weights: Vec<Vec<f64>>,
     /// Number of equal bins over the range (shared by all groups), >= 1.
     pub bins: usize,
     /// Bin range; `None` spans the finite values of all groups.
@@ -351,6 +355,7 @@ impl Histogram {
             x_label: x_label.into(),
             y_label: y_label.into(),
             groups: Vec::new(),
+            weights: Vec::new(),
             bins,
             range: None,
         }
@@ -359,6 +364,25 @@ impl Histogram {
     #[must_use]
     pub fn with_group(mut self, label: impl Into<String>, values: Vec<f64>) -> Self {
         self.groups.push((label.into(), values));
+        self.weights.push(Vec::new());
+        self
+    }
+    /// Add a group of weighted values (`weights[i]` counts for
+    /// `values[i]`; a length mismatch counts each value once).
+    #[must_use]
+    pub fn with_weighted_group(
+        mut self,
+        label: impl Into<String>,
+        values: Vec<f64>,
+        weights: Vec<f64>,
+    ) -> Self {
+        let weights = if weights.len() == values.len() {
+            weights
+        } else {
+            Vec::new()
+        };
+        self.groups.push((label.into(), values));
+        self.weights.push(weights);
         self
     }
     /// Fix the bin range.

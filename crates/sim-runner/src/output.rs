@@ -30,6 +30,72 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ScenarioError> {
     })
 }
 
+/// A file written atomically as a stream: bytes go to a temporary file
+/// in the same folder (named as [`write_atomic`] names it, so
+/// [`remove_stale_temporaries`] clears one a kill left), and
+/// [`AtomicFile::commit`] flushes it to disk and renames it over the
+/// target. Dropped without a commit, the temporary file is removed and the
+/// old file stays.
+pub struct AtomicFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    file: Option<std::io::BufWriter<std::fs::File>>,
+}
+
+impl AtomicFile {
+    /// Starts writing `path`.
+    pub fn create(path: &Path) -> Result<AtomicFile, ScenarioError> {
+        let file_name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = path.with_file_name(format!(".{file_name}.tmp-{}", std::process::id()));
+        let file = std::fs::File::create(&tmp).map_err(|e| ScenarioError::io(path, e))?;
+        Ok(AtomicFile {
+            path: path.to_path_buf(),
+            tmp,
+            file: Some(std::io::BufWriter::with_capacity(1 << 16, file)),
+        })
+    }
+
+    /// The target.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Flushes to disk and renames over the target.
+    pub fn commit(mut self) -> Result<(), ScenarioError> {
+        let result = (|| {
+            let file = self.file.take().expect("committed once");
+            let file = file.into_inner().map_err(|e| e.into_error())?;
+            file.sync_all()?;
+            std::fs::rename(&self.tmp, &self.path)
+        })();
+        result.map_err(|e| {
+            let _ = std::fs::remove_file(&self.tmp);
+            ScenarioError::io(&self.path, e)
+        })
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.file.as_mut().expect("not committed").write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.as_mut().expect("not committed").flush()
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.file.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
 /// One controller's results, as in `summary.json`'s `runs` array.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ComparisonRun {

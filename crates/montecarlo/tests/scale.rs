@@ -1,0 +1,240 @@
+//! Batches whose memory does not grow with their size (issue 17): the
+//! accumulators against exact statistics, and the determinism of jobs,
+//! shards and resume at sizes where the sketches are in use.
+
+use montecarlo::accum::{Column, RegressionAcc};
+use montecarlo::{SKETCH_ALPHA, merge, run_batch_file};
+
+use super::*;
+
+/// A portable stream of uniforms in [0, 1).
+struct Xs(u64);
+
+impl Xs {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// The order statistic a sketched quantile approximates:
+/// rank `floor(q (n - 1))` of the sorted values.
+fn order_statistic(sorted: &[f64], q: f64) -> f64 {
+    sorted[(q * (sorted.len() - 1) as f64) as usize]
+}
+
+/// Past its exact limit a column's quantiles are within the sketch's
+/// relative accuracy of the order statistics, and its count, mean,
+/// standard deviation, minimum and maximum are those of all the values.
+#[test]
+fn sketched_columns_keep_their_stated_accuracy() {
+    for (seed, limit) in [(1u64, 1000u64), (7, 0), (99, 20_000)] {
+        let mut g = Xs(0x9E37_79B9_7F4A_7C15 ^ seed);
+        // Long-tailed and spanning decades, like convergence times and
+        // energies: exp of a uniform over [-3, 9].
+        let values: Vec<f64> = (0..50_000).map(|_| (12.0 * g.next() - 3.0).exp()).collect();
+        let mut c = Column::new(limit);
+        values.iter().for_each(|v| c.push(*v));
+        c.push(f64::NAN);
+        assert_eq!(c.sketched(), limit < 50_000);
+        let mut sorted = values.clone();
+        sorted.sort_by(f64::total_cmp);
+        let st = c.stats().unwrap();
+        let exact = montecarlo::stats::Stats::of(&values).unwrap();
+        assert_eq!((st.n, st.min, st.max), (exact.n, exact.min, exact.max));
+        assert!((st.mean - exact.mean).abs() <= 1e-12 * exact.mean.abs());
+        assert!((st.std.unwrap() - exact.std.unwrap()).abs() <= 1e-9 * exact.std.unwrap());
+        for q in [0.01, 0.05, 0.25, 0.5, 0.75, 0.95, 0.99] {
+            let got = c.quantile(q).unwrap();
+            if c.sketched() {
+                let want = order_statistic(&sorted, q);
+                assert!(
+                    (got - want).abs() <= SKETCH_ALPHA * want.abs(),
+                    "q = {q}: {got} against {want}"
+                );
+            } else {
+                assert_eq!(got, montecarlo::quantile_sorted(&sorted, q).unwrap());
+            }
+        }
+        // The histogram's points weigh as many values as there are.
+        let (_, w) = c.histogram_points();
+        if c.sketched() {
+            assert!((w.iter().sum::<f64>() - 50_000.0).abs() < 1e-6);
+        }
+    }
+}
+
+/// The regression from accumulated co-moments equals faer's QR of the
+/// rows it never kept: coefficients and R², a regressor without variance
+/// left out, a rank-deficient design undetermined.
+#[test]
+fn regression_from_moments_equals_the_qr_of_the_rows() {
+    let mut g = Xs(42);
+    let n = 800;
+    let rows: Vec<[f64; 4]> = (0..n)
+        .map(|_| {
+            [
+                1.0 + 0.3 * (g.next() - 0.5),
+                1.0 + 0.3 * (g.next() - 0.5),
+                1.0,
+                1.0 + 0.3 * (g.next() - 0.5),
+            ]
+        })
+        .collect();
+    let y: Vec<f64> = rows
+        .iter()
+        .map(|x| 2.0 * x[0] - x[3] + 0.05 * (g.next() - 0.5))
+        .collect();
+    let fit = |limit: u64, dup: bool| {
+        let mut acc = RegressionAcc::new(4, limit);
+        for (x, y) in rows.iter().zip(&y) {
+            let mut x = *x;
+            if dup {
+                x[1] = x[0];
+            }
+            acc.push(x.into_iter(), *y);
+        }
+        acc.fit()
+    };
+    let (qr, mom) = (fit(u64::MAX, false).unwrap(), fit(0, false).unwrap());
+    assert_eq!((qr.n, mom.n), (n, n));
+    assert!((qr.r2 - mom.r2).abs() < 1e-9, "{} {}", qr.r2, mom.r2);
+    assert!(qr.r2 > 0.99);
+    for (a, b) in qr.coefficients.iter().zip(&mom.coefficients) {
+        match (a, b) {
+            (Some(a), Some(b)) => assert!((a - b).abs() < 1e-9, "{a} {b}"),
+            (None, None) => {}
+            other => panic!("{other:?}"),
+        }
+    }
+    assert_eq!(mom.coefficients[2], None, "the constant regressor");
+    assert!(
+        fit(u64::MAX, true).is_none() && fit(0, true).is_none(),
+        "rank deficient"
+    );
+}
+
+/// At a size where the quantiles, the envelope and the regression come from
+/// the accumulators (exact statistics up to 8 samples, 24 flown): one and
+/// two workers, three shards merged, and a killed batch resumed give the
+/// same bytes; the journal is in sample order; the summary says how its
+/// quantiles were computed and they are within the stated accuracy.
+#[test]
+fn at_sketch_sizes_jobs_shards_and_resume_give_the_same_bytes() {
+    let root = temp_dir("sketch-sizes");
+    let scenario = short_paper(&root, 35.0);
+    let n = 24;
+    let small = |dir: &Path, jobs: usize| {
+        let mut c = cfg(dir, n, jobs);
+        c.exact_up_to = 8;
+        c
+    };
+    let one = run_batch_file(&scenario, &small(&root.join("one"), 1)).unwrap();
+    run_batch_file(&scenario, &small(&root.join("two"), 2)).unwrap();
+    assert_same_files(&root.join("one"), &root.join("two"));
+    let s = one.summary.unwrap();
+    assert_eq!(s.quantiles.method, "ddsketch");
+    assert_eq!(s.quantiles.relative_accuracy, Some(SKETCH_ALPHA));
+    // Shards of the same batch, merged.
+    let dirs: Vec<PathBuf> = (0..3).map(|i| root.join(format!("s{i}"))).collect();
+    for (i, d) in dirs.iter().enumerate() {
+        let mut c = small(d, 1).shard(Shard::new(i as u64, 3).unwrap());
+        c.exact_up_to = 8;
+        run_batch_file(&scenario, &c).unwrap();
+    }
+    merge(&dirs, &root.join("merged"), Progress::Off).unwrap();
+    assert_same_files(&root.join("one"), &root.join("merged"));
+    // Killed after 10 samples, resumed.
+    let killed = root.join("killed");
+    let mut c = small(&killed, 2);
+    c.stop_after = Some(10);
+    assert!(!run_batch_file(&scenario, &c).unwrap().complete);
+    c.stop_after = None;
+    assert_eq!(run_batch_file(&scenario, &c).unwrap().reused, 10);
+    assert_same_files(&root.join("one"), &killed);
+    // The journal of two workers is in sample order.
+    let journal = std::fs::read_to_string(root.join("two/journal/samples.jsonl")).unwrap();
+    let order: Vec<u64> = journal
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<montecarlo::SampleRecord>(l)
+                .unwrap()
+                .sample
+        })
+        .collect();
+    assert_eq!(order, (0..n).collect::<Vec<_>>());
+    // The sketched quantiles against the exact ones of samples.csv.
+    let csv = std::fs::read_to_string(root.join("one/samples.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    for (c, cs) in s.controllers.iter().enumerate() {
+        let mut t: Vec<f64> = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|r| r[col("label")] == cs.label)
+            .filter_map(|r| r[col("convergence_time_s")].parse().ok())
+            .collect();
+        t.sort_by(f64::total_cmp);
+        let st = cs.convergence_time_s.unwrap();
+        assert_eq!(st.n, t.len(), "controller {c}");
+        for (q, got) in [(0.05, st.p5), (0.5, st.p50), (0.95, st.p95)] {
+            let want = order_statistic(&t, q);
+            assert!(
+                (got - want).abs() <= SKETCH_ALPHA * want,
+                "{q}: {got} {want}"
+            );
+        }
+    }
+    // A journal out of order is refused, naming the line.
+    let mut lines: Vec<&str> = journal.lines().collect();
+    lines.swap(3, 4);
+    let bad = root.join("bad");
+    std::fs::create_dir_all(bad.join("journal")).unwrap();
+    std::fs::copy(
+        root.join("two/journal/manifest.json"),
+        bad.join("journal/manifest.json"),
+    )
+    .unwrap();
+    std::fs::write(bad.join("journal/samples.jsonl"), lines.join("\n") + "\n").unwrap();
+    let e = run_batch_file(&scenario, &small(&bad, 1))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(":4") || e.contains("line 4") || e.contains("4:"),
+        "names the line: {e}"
+    );
+    assert!(e.contains("sample 4 where sample 3 belongs"), "{e}");
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// `diverged.csv` lists every diverged run (the NTSMC with the paper's
+/// gains diverges on some airships within 15 s); `summary.json` counts them
+/// and lists the same ones.
+#[test]
+fn every_diverged_run_is_listed_in_its_file() {
+    let root = temp_dir("diverged");
+    let mut s = Scenario::paper();
+    s.name = "paper-ntsmc".into();
+    s.sim.t_end_s = 15.0;
+    s.controllers.truncate(1);
+    let path = root.join("ntsmc.ron");
+    std::fs::write(&path, s.to_ron()).unwrap();
+    let r = run_batch_file(&path, &cfg(&root.join("b"), 24, 2)).unwrap();
+    let summary = r.summary.unwrap();
+    let csv = std::fs::read_to_string(root.join("b/diverged.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert!(summary.diverged_total > 0, "some airship diverges");
+    assert_eq!(rows.len(), summary.diverged_total);
+    assert_eq!(summary.diverged.len(), summary.diverged_total);
+    for (row, d) in rows.iter().zip(&summary.diverged) {
+        assert!(
+            row.starts_with(&format!("{},{},", d.sample, d.label)),
+            "{row}"
+        );
+    }
+    assert!(csv.starts_with("sample,label,t_s,why,"));
+    let _ = std::fs::remove_dir_all(&root);
+}
