@@ -19,6 +19,7 @@
 //! Everything is fed in sample order, one pass, so the bytes do not depend
 //! on `--jobs` or the shard layout: floating sums run in one order.
 
+use serde::{Deserialize, Serialize};
 use sketches_ddsketch::{Config, DDSketch};
 
 use crate::sample::SampleRecord;
@@ -27,6 +28,11 @@ use crate::stats::{Regression, Stats, quantile_sorted, standardized_regression};
 /// Samples up to which every statistic is computed from all the values
 /// (exactly as a small batch always was); above it, from sketches.
 pub const EXACT_UP_TO: u64 = 10_000;
+
+/// Samples up to which the error envelope is exact (at most; never above
+/// [`EXACT_UP_TO`]'s setting): its state is checkpointed with the journal,
+/// and 1,000 exact envelopes of three laws are 2.4 MB.
+pub const ENVELOPE_EXACT_UP_TO: u64 = 1_000;
 
 /// Relative accuracy of a sketched quantile (1 %).
 pub const SKETCH_ALPHA: f64 = 0.01;
@@ -43,9 +49,16 @@ fn sketch() -> DDSketch {
     DDSketch::new(Config::new(SKETCH_ALPHA, SKETCH_BINS, 1e-12))
 }
 
-/// The quantile `q` of a sketch (it holds at least one value).
+/// The quantile `q` of a sketch (it holds at least one value), within the
+/// values' range: a bin's representative can lie just outside it (a
+/// quantile of values that all sit near one bin's edge), and the true
+/// quantile never does, so clamping only brings the answer closer.
 fn sketch_q(s: &DDSketch, q: f64) -> f64 {
-    s.quantile(q).ok().flatten().unwrap_or(f64::NAN)
+    let v = s.quantile(q).ok().flatten().unwrap_or(f64::NAN);
+    match (s.min(), s.max()) {
+        (Some(lo), Some(hi)) if lo <= hi => v.clamp(lo, hi),
+        _ => v,
+    }
 }
 
 /// One metric's finite values over the batch.
@@ -164,8 +177,9 @@ impl Column {
     }
 }
 
-/// One controller's error envelope: `||e_pos||` per time bin.
-#[derive(Clone)]
+/// One controller's error envelope: `||e_pos||` per time bin. Its state is
+/// what a batch checkpoints beside its journal (serde).
+#[derive(Clone, Serialize, Deserialize)]
 pub struct Envelope {
     /// Per bin, exact (`f32`, as recorded) until the limit.
     exact: Vec<Vec<f32>>,
@@ -176,15 +190,63 @@ pub struct Envelope {
 }
 
 impl Envelope {
-    /// `bins` time bins, exact up to `limit` samples; values below
-    /// `floor_m` count as `floor_m` (the figure's log scale).
+    /// `bins` time bins, exact up to `limit` samples (at most
+    /// [`ENVELOPE_EXACT_UP_TO`]); values below `floor_m` count as `floor_m`
+    /// (the figure's log scale).
     pub fn new(bins: usize, limit: u64, floor_m: f64) -> Self {
         Envelope {
             exact: vec![Vec::new(); bins],
             sketches: None,
-            limit,
+            limit: limit.min(ENVELOPE_EXACT_UP_TO),
             samples: 0,
             floor: floor_m,
+        }
+    }
+
+    /// Runs added.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    fn sketch_all(&mut self) {
+        if self.sketches.is_some() {
+            return;
+        }
+        let floor = self.floor;
+        let s: Vec<DDSketch> = self
+            .exact
+            .iter()
+            .map(|b| {
+                let mut s = sketch();
+                b.iter().for_each(|e| s.add(f64::from(*e).max(floor)));
+                s
+            })
+            .collect();
+        self.exact = vec![Vec::new(); s.len()];
+        self.sketches = Some(s);
+    }
+
+    /// Adds `other`'s runs (another shard's): the result is what adding its
+    /// runs one by one gives, whatever the order (exact values are sorted
+    /// before any quantile; sketch bins are counts).
+    pub fn merge(&mut self, mut other: Envelope) {
+        self.samples += other.samples;
+        if self.samples > self.limit {
+            self.sketch_all();
+            other.sketch_all();
+        }
+        match (&mut self.sketches, other.sketches) {
+            (Some(a), Some(b)) => {
+                for (x, y) in a.iter_mut().zip(&b) {
+                    // Same configuration by construction: never an error.
+                    let _ = x.merge(y);
+                }
+            }
+            _ => {
+                for (x, y) in self.exact.iter_mut().zip(other.exact) {
+                    x.extend(y);
+                }
+            }
         }
     }
 
@@ -203,18 +265,7 @@ impl Envelope {
                     b.push(*e);
                 }
                 if self.samples > self.limit {
-                    let floor = self.floor;
-                    let s: Vec<DDSketch> = self
-                        .exact
-                        .iter()
-                        .map(|b| {
-                            let mut s = sketch();
-                            b.iter().for_each(|e| s.add(f64::from(*e).max(floor)));
-                            s
-                        })
-                        .collect();
-                    self.exact = vec![Vec::new(); s.len()];
-                    self.sketches = Some(s);
+                    self.sketch_all();
                 }
             }
         }

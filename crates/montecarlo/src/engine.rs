@@ -10,10 +10,12 @@ use rayon::prelude::*;
 use sim_runner::output::write_atomic;
 use sim_runner::{Limits, Scenario};
 
+use crate::accum::Envelope;
 use crate::figures::write_figures;
 use crate::journal::{
-    JournalReader, JournalWriter, Manifest, has_records, journal_dir, read_journal, read_manifest,
-    samples_path, write_journal, write_manifest,
+    CHECKPOINT_EVERY_S, Checkpoint, JournalReader, JournalWriter, Manifest, has_records,
+    journal_dir, read_checkpoint, read_journal, read_manifest, samples_path, write_checkpoint,
+    write_journal, write_manifest,
 };
 use crate::progress::Reporter;
 use crate::report::{BatchAcc, BatchSummary, CsvRows, DivergedRows};
@@ -191,8 +193,16 @@ pub fn run_batch(
             // batch's manifest with no sample behind it: nothing to lose.
             if existing != manifest {
                 if !d.is_empty() {
-                    // A torn fragment of the other batch's first record.
+                    // A torn fragment of the other batch's first record,
+                    // and its state (of no record).
                     JournalWriter::open(out, 0, 0)?;
+                    let state = crate::journal::state_path(out);
+                    match std::fs::remove_file(&state) {
+                        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                            return Err(MonteCarloError::io(state, e));
+                        }
+                        _ => {}
+                    }
                 }
                 write_manifest(out, &manifest)?;
             }
@@ -212,7 +222,27 @@ pub fn run_batch(
         }
     }
     let scan = read_journal(out, cfg.samples, shard, |_| {})?;
-    let reused = scan.done;
+    // What the checkpoint covers is reused; records journalled after it
+    // (their envelopes were not saved) are cut and flown again.
+    let (reused, valid_len, envelopes) = match read_checkpoint(out)? {
+        Some(c) if c.done <= scan.done && c.envelopes.len() == scenario.controllers.len() => {
+            (c.done, c.journal_len, c.envelopes)
+        }
+        Some(c) => {
+            return Err(MonteCarloError::Journal {
+                path: crate::journal::state_path(out),
+                line: None,
+                message: format!(
+                    "the batch state covers {} samples of {} controllers, but the journal holds {} samples of {}: not this batch's state",
+                    c.done,
+                    c.envelopes.len(),
+                    scan.done,
+                    scenario.controllers.len()
+                ),
+            });
+        }
+        None => (0, 0, BatchAcc::new_envelopes(scenario, cfg.exact_up_to)),
+    };
     let samples_in_shard = shard.len(cfg.samples);
     let limit = cfg.stop_after.map_or(u64::MAX, |n| n as u64);
     let to_run = (samples_in_shard - reused).min(limit);
@@ -230,11 +260,16 @@ pub fn run_batch(
     // the final pass = one read in order). It holds the records that
     // finished ahead of a slower group: a few groups per worker, whatever
     // the batch's size.
-    let writer = Mutex::new(InOrder {
-        journal: JournalWriter::open(out, scan.valid_len, reused)?,
+    let mut in_order = InOrder {
+        journal: JournalWriter::open(out, valid_len, reused)?,
         next: missing().peekable(),
         waiting: BTreeMap::new(),
-    });
+        envelopes,
+        dir: out.clone(),
+        saved: Instant::now(),
+    };
+    in_order.checkpoint()?;
+    let writer = Mutex::new(in_order);
     let what = match cfg.shard {
         Some(s) => format!("montecarlo {s}"),
         None => "montecarlo".to_string(),
@@ -266,15 +301,9 @@ pub fn run_batch(
             match run_samples(scenario, &prepared, cfg.seed, &group, cfg.isa) {
                 Ok(recs) => {
                     let mut w = writer.lock().unwrap_or_else(|p| p.into_inner());
-                    let InOrder {
-                        journal,
-                        next,
-                        waiting,
-                    } = &mut *w;
-                    waiting.extend(recs.into_iter().map(|r| (r.sample, r)));
-                    while let Some(rec) = next.peek().and_then(|k| waiting.remove(k)) {
-                        next.next();
-                        if let Err(e) = journal.append(&rec) {
+                    w.waiting.extend(recs.into_iter().map(|r| (r.sample, r)));
+                    while let Some(rec) = w.next_ready() {
+                        if let Err(e) = w.append(rec) {
                             // Under the writer's lock: the first failure
                             // is the one reported.
                             return fail(e);
@@ -282,21 +311,31 @@ pub fn run_batch(
                         computed.fetch_add(1, Ordering::SeqCst);
                         reporter.inc(&what);
                     }
+                    if w.saved.elapsed().as_secs_f64() >= CHECKPOINT_EVERY_S
+                        && let Err(e) = w.checkpoint()
+                    {
+                        fail(e);
+                    }
                 }
                 Err(e) => fail(e),
             }
         });
     });
     reporter.finish();
-    drop(writer);
+    let mut w = writer.into_inner().unwrap_or_else(|p| p.into_inner());
+    // The state of what was journalled, whatever stopped the run (after a
+    // failed write too: the journal was rolled back to its last record).
+    let saved = w.checkpoint();
     if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e);
     }
+    saved?;
+    let envelopes = w.envelopes;
     let computed = computed.into_inner();
     let complete = reused + computed == samples_in_shard;
     let (summary, files) = if complete {
         let records = JournalReader::open(out, cfg.samples, shard)?;
-        let (s, f) = write_outputs(out, &manifest, records)?;
+        let (s, f) = write_outputs(out, &manifest, records, envelopes)?;
         (Some(s), f)
     } else {
         (None, Vec::new())
@@ -314,12 +353,53 @@ pub fn run_batch(
     })
 }
 
-/// The journal's writer and the records waiting for an earlier sample.
+/// The journal's writer, the records waiting for an earlier sample, and
+/// the envelopes of the records journalled.
 struct InOrder<I: Iterator<Item = u64>> {
     journal: JournalWriter,
     /// The samples still to append, in order.
     next: std::iter::Peekable<I>,
     waiting: BTreeMap<u64, SampleRecord>,
+    envelopes: Vec<Envelope>,
+    dir: PathBuf,
+    saved: Instant,
+}
+
+impl<I: Iterator<Item = u64>> InOrder<I> {
+    /// The next record in sample order, if it has finished.
+    fn next_ready(&mut self) -> Option<SampleRecord> {
+        let rec = self.next.peek().and_then(|k| self.waiting.remove(k))?;
+        self.next.next();
+        Some(rec)
+    }
+
+    /// Journals `rec` without its envelopes, which go into the
+    /// accumulators once the record is on disk.
+    fn append(&mut self, mut rec: SampleRecord) -> Result<(), MonteCarloError> {
+        let env: Vec<Vec<f32>> = rec
+            .runs
+            .iter_mut()
+            .map(|r| std::mem::take(&mut r.envelope))
+            .collect();
+        self.journal.append(&rec)?;
+        for (acc, e) in self.envelopes.iter_mut().zip(&env) {
+            acc.push(e);
+        }
+        Ok(())
+    }
+
+    /// Saves the state of the records journalled so far.
+    fn checkpoint(&mut self) -> Result<(), MonteCarloError> {
+        self.saved = Instant::now();
+        write_checkpoint(
+            &self.dir,
+            &Checkpoint {
+                done: self.journal.records(),
+                journal_len: self.journal.len(),
+                envelopes: self.envelopes.clone(),
+            },
+        )
+    }
 }
 
 /// Writes `samples.csv`, `diverged.csv`, `summary.json` and the figures
@@ -331,6 +411,7 @@ fn write_outputs(
     dir: &Path,
     manifest: &Manifest,
     records: impl IntoIterator<Item = Result<SampleRecord, MonteCarloError>>,
+    envelopes: Vec<Envelope>,
 ) -> Result<(BatchSummary, Vec<PathBuf>), MonteCarloError> {
     let scenario = Scenario::from_ron_with(
         &manifest.scenario_ron,
@@ -347,7 +428,7 @@ fn write_outputs(
     let mut csv = CsvRows::create(&csv_path, &scenario, manifest.seed)?;
     let div_path = dir.join("diverged.csv");
     let mut div = DivergedRows::create(&div_path, &scenario)?;
-    let mut acc = BatchAcc::new(&scenario, manifest.exact_up_to);
+    let mut acc = BatchAcc::new(&scenario, manifest.exact_up_to).with_envelopes(envelopes);
     for rec in records {
         let rec = rec?;
         csv.push(&rec)?;
@@ -469,6 +550,13 @@ pub fn merge(
         if sh.count != k0 {
             return Err(what("shard count", sh.count.to_string(), k0.to_string()));
         }
+        if m.exact_up_to != m0.exact_up_to {
+            return Err(what(
+                "exact statistics up to",
+                m.exact_up_to.to_string(),
+                m0.exact_up_to.to_string(),
+            ));
+        }
     }
     let mut by_index: BTreeMap<u64, usize> = BTreeMap::new();
     for (i, m) in manifests.iter().enumerate() {
@@ -514,15 +602,33 @@ pub fn merge(
     // First pass: every shard complete (each journal read through once,
     // record by record: nothing of its size is held).
     let mut total = 0u64;
+    // The shards' envelopes, merged as they are read (one state in memory
+    // at a time): bin counts and sorted exact values do not depend on how
+    // the samples were split.
+    let scenario = Scenario::from_ron_with(
+        &m0.scenario_ron,
+        Path::new(&m0.scenario_file),
+        &Limits::NONE,
+    )
+    .map_err(scenario_error(&m0.scenario_file))?;
+    let mut envelopes = BatchAcc::new_envelopes(&scenario, m0.exact_up_to);
     for (&index, &i) in &by_index {
         let sh = Shard { index, count: k0 };
         let scan = read_journal(&dirs[i], samples, sh, |_| {})?;
         total += scan.done;
-        let lacking = sh.len(samples) - scan.done;
+        // What the shard's state covers is what it holds.
+        let state = read_checkpoint(&dirs[i])?.filter(|c| c.done <= scan.done);
+        let covered = state.as_ref().map_or(0, |c| c.done);
+        if let Some(state) = state {
+            for (acc, e) in envelopes.iter_mut().zip(state.envelopes) {
+                acc.merge(e);
+            }
+        }
+        let lacking = sh.len(samples) - covered;
         if lacking > 0 {
             let first: Vec<u64> = sh
                 .samples(samples)
-                .skip(usize::try_from(scan.done).unwrap_or(usize::MAX))
+                .skip(usize::try_from(covered).unwrap_or(usize::MAX))
                 .take(10)
                 .collect();
             return Err(MonteCarloError::merge(
@@ -579,8 +685,19 @@ pub fn merge(
     });
     write_manifest(out, &manifest)?;
     write_journal(out, interleaved)?;
+    let journal_len = std::fs::metadata(samples_path(out))
+        .map_err(|e| MonteCarloError::io(samples_path(out), e))?
+        .len();
+    write_checkpoint(
+        out,
+        &Checkpoint {
+            done: total,
+            journal_len,
+            envelopes: envelopes.clone(),
+        },
+    )?;
     let merged = JournalReader::open(out, samples, Shard::WHOLE)?;
-    let (summary, files) = write_outputs(out, &manifest, merged)?;
+    let (summary, files) = write_outputs(out, &manifest, merged, envelopes)?;
     Ok(MergeReport {
         dir: out.to_path_buf(),
         summary,

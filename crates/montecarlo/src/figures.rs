@@ -36,12 +36,17 @@ pub fn write_figures(
 ) -> Result<Vec<PathBuf>, MonteCarloError> {
     let mut files = Vec::new();
     let n = acc.n;
-    // Above `exact_up_to` samples the figures say what they are drawn from.
-    let from = if acc.sketched() {
-        format!(" (DDSketch, {} % accuracy)", SKETCH_ALPHA * 100.0)
-    } else {
-        String::new()
+    // Drawn from sketches (above `exact_up_to` samples; the envelope above
+    // `ENVELOPE_EXACT_UP_TO`), a figure says so.
+    let sketch_note = |sketched: bool| {
+        if sketched {
+            format!(" (DDSketch, {} % accuracy)", SKETCH_ALPHA * 100.0)
+        } else {
+            String::new()
+        }
     };
+    let from = sketch_note(acc.sketched());
+    let envelope_from = sketch_note(acc.per.iter().any(|c| c.envelope.sketched()));
 
     // Convergence-time histogram, one group per controller.
     let stem = dir.join("convergence_histogram");
@@ -77,7 +82,7 @@ pub fn write_figures(
     let tol = prepared.metrics.position_tol_m.log10();
     let (cols, w, hgt) = grid(3, scenario.controllers.len());
     let mut fig = Figure::new(
-        format!("Position-error envelope over {n} samples (p5-p95 band, median){from}"),
+        format!("Position-error envelope over {n} samples (p5-p95 band, median){envelope_from}"),
         cols,
         w,
         hgt,

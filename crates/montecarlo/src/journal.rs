@@ -253,6 +253,54 @@ pub fn write_manifest(dir: &Path, m: &Manifest) -> Result<(), MonteCarloError> {
     write_atomic(&path, &json).map_err(|e| MonteCarloError::output(&path, e))
 }
 
+/// `journal/state.ron`: what a resume and a merge need that the records do
+/// not hold, for the journal's first `done` records (`journal_len` bytes):
+/// each controller's error envelope so far. Written atomically when the
+/// batch starts, every [`CHECKPOINT_EVERY_S`] while it runs, and when it
+/// stops; a resume cuts the journal back to the state's length, so a kill
+/// loses at most that much work.
+#[derive(Clone, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// Records covered.
+    pub done: u64,
+    /// Bytes of the journal they take.
+    pub journal_len: u64,
+    /// Each controller's envelope over those records.
+    pub envelopes: Vec<crate::accum::Envelope>,
+}
+
+/// Seconds between checkpoints of a running batch.
+pub const CHECKPOINT_EVERY_S: f64 = 10.0;
+
+/// `DIR/journal/state.ron`.
+pub fn state_path(dir: &Path) -> PathBuf {
+    journal_dir(dir).join("state.ron")
+}
+
+/// The checkpoint of `dir`, if any.
+pub fn read_checkpoint(dir: &Path) -> Result<Option<Checkpoint>, MonteCarloError> {
+    let path = state_path(dir);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(MonteCarloError::io(path, e)),
+    };
+    ron::from_str(&text)
+        .map(Some)
+        .map_err(|e| MonteCarloError::Journal {
+            path,
+            line: Some(e.span.start.line),
+            message: format!("unreadable batch state: {}", e.code),
+        })
+}
+
+/// Writes `dir`'s checkpoint atomically.
+pub fn write_checkpoint(dir: &Path, c: &Checkpoint) -> Result<(), MonteCarloError> {
+    let path = state_path(dir);
+    let text = ron::to_string(c).map_err(|e| MonteCarloError::output(&path, e))?;
+    write_atomic(&path, text.as_bytes()).map_err(|e| MonteCarloError::output(&path, e))
+}
+
 /// What [`read_journal`] found.
 #[derive(Debug, Default)]
 pub struct JournalScan {
@@ -456,6 +504,21 @@ impl JournalWriter {
             records,
             failed: None,
         })
+    }
+
+    /// Bytes of complete records.
+    pub fn len(&self) -> u64 {
+        self.len
+    }
+
+    /// Whether the journal holds no record.
+    pub fn is_empty(&self) -> bool {
+        self.records == 0
+    }
+
+    /// Records in the file.
+    pub fn records(&self) -> u64 {
+        self.records
     }
 
     /// Appends one record as one line and waits until it is on disk. On

@@ -33,14 +33,17 @@
 //! ## Journal and resume
 //! `DIR/journal/manifest.json` records the batch identity: the scenario's
 //! canonical RON text and its FNV-1a hash, the seed, `N` and the shard.
-//! `DIR/journal/samples.jsonl` holds one JSON line per finished sample (all
-//! its controllers' metrics, its factors and parameter values, and its
-//! envelope data), appended and flushed with `sync_data` as each sample
-//! completes; floats are strings in shortest round-trip form, read back
-//! exactly. A rerun with the same arguments reads the journal, drops a torn
-//! last line (a write cut short by a kill), computes only the missing
-//! samples, and, once the shard is complete, writes the final files from the
-//! journal alone, so they equal those of an uninterrupted run. A rerun into
+//! `DIR/journal/samples.jsonl` holds one JSON line per finished sample, in
+//! sample order (all its controllers' metrics, its factors and parameter
+//! values), appended and flushed with `sync_data` as each sample completes;
+//! floats are strings in shortest round-trip form, read back exactly.
+//! `DIR/journal/state.ron` ([`journal::Checkpoint`]) holds what the lines do
+//! not: each controller's error envelope over the journal's first records,
+//! saved when the batch starts, every 10 s and when it stops. A rerun with
+//! the same arguments cuts the journal back to what the state covers (a
+//! torn last line with it), computes only the missing samples, and, once
+//! the shard is complete, writes the final files from the journal and the
+//! state alone, so they equal those of an uninterrupted run. A rerun into
 //! the same folder with a different scenario, seed, sample count or shard is
 //! refused ([`MonteCarloError::BatchMismatch`]). Memory stays flat, running
 //! and writing the final files alike: records go to the journal, the final

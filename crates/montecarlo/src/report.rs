@@ -224,6 +224,9 @@ pub struct BatchAcc {
     diverged: Vec<DivergedRun>,
     diverged_total: usize,
     param_names: Vec<String>,
+    /// The envelopes were accumulated elsewhere (as the batch journalled
+    /// its records, which then hold none) and set here.
+    envelopes_given: bool,
 }
 
 /// The floor of the envelope's log scale, m.
@@ -261,7 +264,29 @@ impl BatchAcc {
             diverged: Vec::new(),
             diverged_total: 0,
             param_names: params.iter().map(|p| p.name().to_string()).collect(),
+            envelopes_given: false,
         }
+    }
+
+    /// The controllers' envelopes, accumulated as the records were
+    /// journalled; records pushed afterwards bring none.
+    #[must_use]
+    pub fn with_envelopes(mut self, envelopes: Vec<Envelope>) -> Self {
+        for (acc, e) in self.per.iter_mut().zip(envelopes) {
+            acc.envelope = e;
+        }
+        self.envelopes_given = true;
+        self
+    }
+
+    /// Empty envelopes for `scenario`'s controllers, exact up to
+    /// `exact_up_to` samples (at most [`crate::accum::ENVELOPE_EXACT_UP_TO`]).
+    pub fn new_envelopes(scenario: &Scenario, exact_up_to: u64) -> Vec<Envelope> {
+        scenario
+            .controllers
+            .iter()
+            .map(|_| Envelope::new(ENVELOPE_INTERVALS + 1, exact_up_to, LOG_FLOOR_M))
+            .collect()
     }
 
     /// Adds the next record (records come in sample order).
@@ -281,7 +306,9 @@ impl BatchAcc {
                     }
                 }
             }
-            acc.envelope.push(&r.envelope);
+            if !self.envelopes_given {
+                acc.envelope.push(&r.envelope);
+            }
             if let Some(t_s) = r.diverged_at_s {
                 self.diverged_total += 1;
                 if self.diverged.len() < DIVERGED_LISTED {

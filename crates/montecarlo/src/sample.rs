@@ -69,8 +69,10 @@ pub struct SampleRun {
     #[serde(default, with = "real::opt", skip_serializing_if = "Option::is_none")]
     pub time_at_limits_s: Option<f64>,
     /// `||e_pos||` (m, as `f32`) at the grid times `j * t_end / 200`,
-    /// `j = 0..=200`; shorter when the run diverged.
-    #[serde(with = "real::vec32")]
+    /// `j = 0..=200`; shorter when the run diverged. Not in the journal:
+    /// the batch accumulates it as it journals the record
+    /// (`journal/state.ron`), so a record read back has none.
+    #[serde(default, with = "real::vec32", skip_serializing_if = "Vec::is_empty")]
     pub envelope: Vec<f32>,
 }
 

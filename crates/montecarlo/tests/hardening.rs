@@ -140,12 +140,13 @@ fn a_transient_full_disk_never_corrupts_the_journal() {
 
 /// 1: the same through a whole batch on a full disk: the error says what
 /// happened and what to do, the journal is resumable, and once space is
-/// back the rerun gives the bytes of an uninterrupted batch.
+/// back the rerun gives the bytes of an uninterrupted batch (it keeps what
+/// the last checkpoint that fitted on the disk covers, and flies the rest).
 #[test]
 fn a_batch_on_a_full_disk_resumes_to_the_same_bytes() {
     let root = temp_dir("enospc-batch");
     let scenario = short_paper(&root, 2.0);
-    let n = 60;
+    let n = 200;
     run_batch_file(&scenario, &cfg(&root.join("straight"), n, 2)).unwrap();
     let Some(fs) = Tmpfs::mount(
         &root.join("fs"),
@@ -166,8 +167,11 @@ fn a_batch_on_a_full_disk_resumes_to_the_same_bytes() {
         "a fragment was left"
     );
     fs.resize("16m");
+    let covered = montecarlo::journal::read_checkpoint(&dir)
+        .unwrap()
+        .map_or(0, |c| c.done);
     let r = run_batch_file(&scenario, &cfg(&dir, n, 2)).unwrap();
-    assert!(r.complete && r.reused > 0, "{r:?}");
+    assert!(r.complete && r.reused == covered, "{r:?}");
     assert_same_files(&root.join("straight"), &dir);
 }
 

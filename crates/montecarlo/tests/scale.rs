@@ -238,3 +238,66 @@ fn every_diverged_run_is_listed_in_its_file() {
     assert!(csv.starts_with("sample,label,t_s,why,"));
     let _ = std::fs::remove_dir_all(&root);
 }
+
+/// The journal holds no envelope; the batch state beside it does. A
+/// journal that runs past its state (a kill between two checkpoints) is
+/// cut back to it and the rest flown again, to the same bytes; a state
+/// that covers more than the journal is refused.
+#[test]
+fn a_journal_past_its_state_is_cut_back_and_resumed() {
+    let root = temp_dir("state");
+    let scenario = short_paper(&root, 35.0);
+    let n = 12;
+    run_batch_file(&scenario, &cfg(&root.join("whole"), n, 2)).unwrap();
+    let dir = root.join("b");
+    let state = dir.join("journal/state.ron");
+    let mut c = cfg(&dir, n, 2);
+    c.stop_after = Some(4);
+    run_batch_file(&scenario, &c).unwrap();
+    let at4 = std::fs::read(&state).unwrap();
+    c.stop_after = Some(5);
+    run_batch_file(&scenario, &c).unwrap();
+    let journal = std::fs::read_to_string(dir.join("journal/samples.jsonl")).unwrap();
+    assert_eq!(journal.lines().count(), 9);
+    assert!(!journal.contains("envelope"), "no envelope in the journal");
+    // Killed after sample 8 was journalled but before the state said so.
+    std::fs::write(&state, &at4).unwrap();
+    c.stop_after = None;
+    let r = run_batch_file(&scenario, &c).unwrap();
+    assert_eq!((r.reused, r.computed), (4, 8));
+    assert_same_files(&root.join("whole"), &dir);
+    // A state ahead of its journal is another batch's.
+    let other = root.join("other");
+    let mut c = cfg(&other, n, 1);
+    c.stop_after = Some(2);
+    run_batch_file(&scenario, &c).unwrap();
+    std::fs::copy(
+        dir.join("journal/state.ron"),
+        other.join("journal/state.ron"),
+    )
+    .unwrap();
+    let e = run_batch_file(&scenario, &cfg(&other, n, 1))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("state covers 12 samples") && e.contains("journal holds 2"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// Values that all sit near one bin's edge: the sketched quantiles stay
+/// within the values' range (a bin's representative alone would fall below
+/// the minimum).
+#[test]
+fn sketched_quantiles_stay_within_the_values() {
+    let mut c = Column::new(0);
+    for i in 0..1000 {
+        c.push(0.707_518_1 + 1e-12 * i as f64);
+    }
+    let st = c.stats().unwrap();
+    assert!(
+        st.min <= st.p5 && st.p5 <= st.p50 && st.p50 <= st.p95 && st.p95 <= st.max,
+        "{st:?}"
+    );
+}
