@@ -45,6 +45,9 @@ const SKETCH_BINS: u32 = 4096;
 /// middle of one of as many equal rank intervals).
 const HISTOGRAM_RANKS: usize = 2000;
 
+/// Points each sketch bin's weight is spread over in a histogram.
+const SPREAD: usize = 16;
+
 fn sketch() -> DDSketch {
     DDSketch::new(Config::new(SKETCH_ALPHA, SKETCH_BINS, 1e-12))
 }
@@ -162,18 +165,43 @@ impl Column {
     }
 
     /// What a histogram of the column is drawn from: the values (weights
-    /// empty: each counts once), or the sketch's quantiles at
-    /// [`HISTOGRAM_RANKS`] equal rank steps, each weighing as many values.
+    /// empty: each counts once), or, from the sketch, its quantiles at
+    /// [`HISTOGRAM_RANKS`] equal rank steps, each value's weight spread
+    /// evenly over the sketch bin it stands for (a histogram finer than
+    /// the sketch's 2 % bins would otherwise be a comb).
     pub fn histogram_points(&self) -> (Vec<f64>, Vec<f64>) {
-        match &self.sketch {
-            None => (self.exact.clone(), Vec::new()),
-            Some(s) => {
-                let w = self.n as f64 / HISTOGRAM_RANKS as f64;
-                (0..HISTOGRAM_RANKS)
-                    .map(|i| (sketch_q(s, (i as f64 + 0.5) / HISTOGRAM_RANKS as f64), w))
-                    .unzip()
+        let Some(s) = &self.sketch else {
+            return (self.exact.clone(), Vec::new());
+        };
+        // Each distinct representative with the weight of its ranks.
+        let w = self.n as f64 / HISTOGRAM_RANKS as f64;
+        let mut reps: Vec<(f64, f64)> = Vec::new();
+        for i in 0..HISTOGRAM_RANKS {
+            let q = (i as f64 + 0.5) / HISTOGRAM_RANKS as f64;
+            let v = s.quantile(q).ok().flatten().unwrap_or(f64::NAN);
+            match reps.last_mut() {
+                Some((last, weight)) if last.to_bits() == v.to_bits() => *weight += w,
+                _ => reps.push((v, w)),
             }
         }
+        // A positive representative `v` stands for the bin
+        // `[v (1 + g) / (2 g), v (1 + g) / 2)` (`g` the sketch's gamma),
+        // cut to the values' range.
+        let g = (1.0 + SKETCH_ALPHA) / (1.0 - SKETCH_ALPHA);
+        let (mut values, mut weights) = (Vec::new(), Vec::new());
+        for (v, weight) in reps {
+            let (lo, hi) = if v > 0.0 {
+                (v * (1.0 + g) / (2.0 * g), v * (1.0 + g) / 2.0)
+            } else {
+                (v, v)
+            };
+            let (lo, hi) = (lo.clamp(self.min, self.max), hi.clamp(self.min, self.max));
+            for k in 0..SPREAD {
+                values.push(lo + (hi - lo) * (k as f64 + 0.5) / SPREAD as f64);
+                weights.push(weight / SPREAD as f64);
+            }
+        }
+        (values, weights)
     }
 }
 
@@ -226,10 +254,28 @@ impl Envelope {
         self.sketches = Some(s);
     }
 
+    /// Whether `other` has the same bins, exact limit and floor (a state
+    /// of the same batch).
+    pub fn same_shape(&self, other: &Envelope) -> bool {
+        self.exact.len() == other.exact.len()
+            && self.limit == other.limit
+            && self.floor.to_bits() == other.floor.to_bits()
+    }
+
     /// Adds `other`'s runs (another shard's): the result is what adding its
     /// runs one by one gives, whatever the order (exact values are sorted
-    /// before any quantile; sketch bins are counts).
-    pub fn merge(&mut self, mut other: Envelope) {
+    /// before any quantile; sketch bins are counts). Refuses an envelope
+    /// of another shape.
+    pub fn merge(&mut self, mut other: Envelope) -> Result<(), String> {
+        if !self.same_shape(&other) {
+            return Err(format!(
+                "an envelope of {} bins, exact up to {} samples, where {} bins up to {} were expected",
+                other.exact.len(),
+                other.limit,
+                self.exact.len(),
+                self.limit
+            ));
+        }
         self.samples += other.samples;
         if self.samples > self.limit {
             self.sketch_all();
@@ -238,8 +284,8 @@ impl Envelope {
         match (&mut self.sketches, other.sketches) {
             (Some(a), Some(b)) => {
                 for (x, y) in a.iter_mut().zip(&b) {
-                    // Same configuration by construction: never an error.
-                    let _ = x.merge(y);
+                    x.merge(y)
+                        .map_err(|e| format!("sketches of another configuration: {e}"))?;
                 }
             }
             _ => {
@@ -248,6 +294,7 @@ impl Envelope {
                 }
             }
         }
+        Ok(())
     }
 
     /// Adds one run's envelope (shorter when it diverged: it drops out of
@@ -426,11 +473,16 @@ impl RegressionAcc {
         let a = faer::Mat::<f64>::from_fn(k, k, |r, c| corr(used[r], used[c]));
         let rhs = faer::Mat::<f64>::from_fn(k, 1, |r, _| corr(used[r], p));
         let llt = a.llt(faer::Side::Lower).ok()?;
-        // Rank check on the Cholesky factor's diagonal, as on R of the QR
-        // (`L = R / sqrt(n - 1)` for the z-scored design).
+        // Rank check on the Cholesky factor's diagonal. `L = R / sqrt(n -
+        // 1)` for the QR of the z-scored design, but forming the Gram
+        // matrix squares the conditioning: a dependent design leaves
+        // `L_jj ~ sqrt(eps)`, not `eps`. So the test is on `L_jj²`, at the
+        // QR's 1e-10 (designs conditioned worse than 1e5 are undetermined).
         let l = llt.L();
         let lmax = (0..k).map(|j| l[(j, j)].abs()).fold(0.0_f64, f64::max);
-        if !(lmax.is_finite() && lmax > 0.0) || (0..k).any(|j| l[(j, j)].abs() <= 1e-10 * lmax) {
+        if !(lmax.is_finite() && lmax > 0.0)
+            || (0..k).any(|j| l[(j, j)].powi(2) <= 1e-10 * lmax * lmax)
+        {
             return None;
         }
         use faer::linalg::solvers::Solve;

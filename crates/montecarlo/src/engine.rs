@@ -196,13 +196,7 @@ pub fn run_batch(
                     // A torn fragment of the other batch's first record,
                     // and its state (of no record).
                     JournalWriter::open(out, 0, 0)?;
-                    let state = crate::journal::state_path(out);
-                    match std::fs::remove_file(&state) {
-                        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                            return Err(MonteCarloError::io(state, e));
-                        }
-                        _ => {}
-                    }
+                    remove_state(out)?;
                 }
                 write_manifest(out, &manifest)?;
             }
@@ -218,14 +212,22 @@ pub fn run_batch(
                             .into(),
                 });
             }
+            // A state with no manifest is no batch's.
+            remove_state(out)?;
             write_manifest(out, &manifest)?;
         }
     }
     let scan = read_journal(out, cfg.samples, shard, |_| {})?;
     // What the checkpoint covers is reused; records journalled after it
     // (their envelopes were not saved) are cut and flown again.
+    let fresh = BatchAcc::new_envelopes(scenario, cfg.exact_up_to);
     let (reused, valid_len, envelopes) = match read_checkpoint(out)? {
-        Some(c) if c.done <= scan.done && c.envelopes.len() == scenario.controllers.len() => {
+        Some(c)
+            if c.done <= scan.done
+                && c.journal_len <= scan.valid_len
+                && c.envelopes.len() == fresh.len()
+                && c.envelopes.iter().zip(&fresh).all(|(a, b)| a.same_shape(b)) =>
+        {
             (c.done, c.journal_len, c.envelopes)
         }
         Some(c) => {
@@ -241,7 +243,19 @@ pub fn run_batch(
                 ),
             });
         }
-        None => (0, 0, BatchAcc::new_envelopes(scenario, cfg.exact_up_to)),
+        // Every batch saves its state before its first record: records
+        // without one are not to be thrown away unasked.
+        None if scan.done > 0 => {
+            return Err(MonteCarloError::Journal {
+                path: crate::journal::state_path(out),
+                line: None,
+                message: format!(
+                    "missing, but the journal holds {} samples: the batch cannot resume without it (a merge killed before it finished? rerun the merge; else move the journal away to start over)",
+                    scan.done
+                ),
+            });
+        }
+        None => (0, 0, fresh),
     };
     let samples_in_shard = shard.len(cfg.samples);
     let limit = cfg.stop_after.map_or(u64::MAX, |n| n as u64);
@@ -270,6 +284,12 @@ pub fn run_batch(
     };
     in_order.checkpoint()?;
     let writer = Mutex::new(in_order);
+    // Records waiting for an earlier sample are capped: a worker whose
+    // group is not the next to be written waits while the buffer is full
+    // (the next group is being flown by another worker, which never
+    // waits), so a slow group cannot make memory grow.
+    let max_waiting = 16 * jobs * cfg.isa.lanes();
+    let room = std::sync::Condvar::new();
     let what = match cfg.shard {
         Some(s) => format!("montecarlo {s}"),
         None => "montecarlo".to_string(),
@@ -298,6 +318,15 @@ pub fn run_batch(
             if stop.load(Ordering::SeqCst) {
                 return;
             }
+            {
+                let mut w = writer.lock().unwrap_or_else(|p| p.into_inner());
+                while w.waiting.len() >= max_waiting
+                    && w.next.peek().is_some_and(|k| *k < group[0])
+                    && !stop.load(Ordering::SeqCst)
+                {
+                    w = room.wait(w).unwrap_or_else(|p| p.into_inner());
+                }
+            }
             match run_samples(scenario, &prepared, cfg.seed, &group, cfg.isa) {
                 Ok(recs) => {
                     let mut w = writer.lock().unwrap_or_else(|p| p.into_inner());
@@ -316,8 +345,12 @@ pub fn run_batch(
                     {
                         fail(e);
                     }
+                    room.notify_all();
                 }
-                Err(e) => fail(e),
+                Err(e) => {
+                    fail(e);
+                    room.notify_all();
+                }
             }
         });
     });
@@ -447,6 +480,15 @@ fn write_outputs(
     files.push(path);
     files.extend(write_figures(dir, &scenario, &prepared, &s, &acc)?);
     Ok((s, files))
+}
+
+/// Removes `dir`'s batch state (another batch's, or no batch's).
+fn remove_state(dir: &Path) -> Result<(), MonteCarloError> {
+    let state = crate::journal::state_path(dir);
+    match std::fs::remove_file(&state) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(MonteCarloError::io(state, e)),
+        _ => Ok(()),
+    }
 }
 
 /// Lists the first sample indices of `total`, then how many more.
@@ -602,6 +644,7 @@ pub fn merge(
     // First pass: every shard complete (each journal read through once,
     // record by record: nothing of its size is held).
     let mut total = 0u64;
+    let mut journal_len = 0u64;
     // The shards' envelopes, merged as they are read (one state in memory
     // at a time): bin counts and sorted exact values do not depend on how
     // the samples were split.
@@ -616,12 +659,29 @@ pub fn merge(
         let sh = Shard { index, count: k0 };
         let scan = read_journal(&dirs[i], samples, sh, |_| {})?;
         total += scan.done;
+        journal_len += scan.valid_len;
         // What the shard's state covers is what it holds.
         let state = read_checkpoint(&dirs[i])?.filter(|c| c.done <= scan.done);
         let covered = state.as_ref().map_or(0, |c| c.done);
         if let Some(state) = state {
+            if state.envelopes.len() != envelopes.len() {
+                return Err(MonteCarloError::merge(
+                    format!(
+                        "shard {sh} ({}) has a state of {} controllers, the batch has {}",
+                        dirs[i].display(),
+                        state.envelopes.len(),
+                        envelopes.len()
+                    ),
+                    Some((index, k0)),
+                ));
+            }
             for (acc, e) in envelopes.iter_mut().zip(state.envelopes) {
-                acc.merge(e);
+                acc.merge(e).map_err(|why| {
+                    MonteCarloError::merge(
+                        format!("shard {sh} ({}): {why}", dirs[i].display()),
+                        Some((index, k0)),
+                    )
+                })?;
             }
         }
         let lacking = sh.len(samples) - covered;
@@ -683,11 +743,11 @@ pub fn merge(
             ))
         })
     });
+    // The state first: a merge killed before its journal is complete
+    // leaves a state that covers more than the journal, which a rerun in
+    // this folder refuses (rerunning the merge writes both again).
+    // (The merged journal is the shards' lines, interleaved.)
     write_manifest(out, &manifest)?;
-    write_journal(out, interleaved)?;
-    let journal_len = std::fs::metadata(samples_path(out))
-        .map_err(|e| MonteCarloError::io(samples_path(out), e))?
-        .len();
     write_checkpoint(
         out,
         &Checkpoint {
@@ -696,6 +756,7 @@ pub fn merge(
             envelopes: envelopes.clone(),
         },
     )?;
+    write_journal(out, interleaved)?;
     let merged = JournalReader::open(out, samples, Shard::WHOLE)?;
     let (summary, files) = write_outputs(out, &manifest, merged, envelopes)?;
     Ok(MergeReport {

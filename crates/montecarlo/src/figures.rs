@@ -45,8 +45,8 @@ pub fn write_figures(
             String::new()
         }
     };
-    let from = sketch_note(acc.sketched());
-    let envelope_from = sketch_note(acc.per.iter().any(|c| c.envelope.sketched()));
+    let from = sketch_note(acc.per.iter().any(|c| c.columns[0].sketched()));
+    let envelope_from = sketch_note(acc.envelope_sketched());
 
     // Convergence-time histogram, one group per controller.
     let stem = dir.join("convergence_histogram");

@@ -12,7 +12,7 @@ use crate::sample::{ENVELOPE_INTERVALS, SampleRecord};
 use crate::{MonteCarloError, Shard};
 
 /// The manifest's format tag; a different one is refused.
-pub const FORMAT: &str = "airship-smc montecarlo journal v1";
+pub const FORMAT: &str = "airship-smc montecarlo journal v2";
 
 pub use sim_runner::fnv1a64;
 

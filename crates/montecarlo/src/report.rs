@@ -80,11 +80,16 @@ pub struct BatchSummary {
 /// Diverged runs `summary.json` lists one by one.
 pub const DIVERGED_LISTED: usize = 1000;
 
-/// How a batch's quantiles (summary, histogram, envelope) were computed.
+/// How a batch's quantiles were computed.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct QuantileMethod {
-    /// `exact` (every value) or `ddsketch`.
+    /// The metrics' (summary, histogram): `exact` (every value), or
+    /// `ddsketch` when any metric of any controller has more values than
+    /// `exact_up_to`.
     pub method: String,
+    /// The error envelope's (its figure): `exact` up to
+    /// `min(exact_up_to, 1000)` samples, else `ddsketch`.
+    pub envelope: String,
     /// Samples up to which every statistic is exact.
     pub exact_up_to: u64,
     /// A sketched quantile's relative accuracy (it is within this fraction
@@ -339,9 +344,16 @@ impl BatchAcc {
         self.n
     }
 
-    /// Whether any statistic comes from a sketch.
+    /// Whether any metric's quantiles come from a sketch.
     pub fn sketched(&self) -> bool {
-        self.n as u64 > self.limit
+        self.per
+            .iter()
+            .any(|c| c.columns.iter().any(Column::sketched))
+    }
+
+    /// Whether any envelope comes from sketches.
+    pub fn envelope_sketched(&self) -> bool {
+        self.per.iter().any(|c| c.envelope.sketched())
     }
 
     /// `summary.json`.
@@ -396,8 +408,14 @@ impl BatchAcc {
             diverged_total: self.diverged_total,
             quantiles: QuantileMethod {
                 method: if sketched { "ddsketch" } else { "exact" }.to_string(),
+                envelope: if self.envelope_sketched() {
+                    "ddsketch"
+                } else {
+                    "exact"
+                }
+                .to_string(),
                 exact_up_to: self.limit,
-                relative_accuracy: sketched.then_some(SKETCH_ALPHA),
+                relative_accuracy: (sketched || self.envelope_sketched()).then_some(SKETCH_ALPHA),
             },
             sensitivity: self.sensitivity(scenario),
         }

@@ -117,7 +117,7 @@ fn regression_from_moments_equals_the_qr_of_the_rows() {
 }
 
 /// At a size where the quantiles, the envelope and the regression come from
-/// the accumulators (exact statistics up to 8 samples, 24 flown): one and
+/// the accumulators (exact statistics up to 2 samples, 24 flown): one and
 /// two workers, three shards merged, and a killed batch resumed give the
 /// same bytes; the journal is in sample order; the summary says how its
 /// quantiles were computed and they are within the stated accuracy.
@@ -126,9 +126,10 @@ fn at_sketch_sizes_jobs_shards_and_resume_give_the_same_bytes() {
     let root = temp_dir("sketch-sizes");
     let scenario = short_paper(&root, 35.0);
     let n = 24;
+    // Exact up to 2 samples: every shard of 8 is sketched before the merge.
     let small = |dir: &Path, jobs: usize| {
         let mut c = cfg(dir, n, jobs);
-        c.exact_up_to = 8;
+        c.exact_up_to = 2;
         c
     };
     let one = run_batch_file(&scenario, &small(&root.join("one"), 1)).unwrap();
@@ -140,9 +141,13 @@ fn at_sketch_sizes_jobs_shards_and_resume_give_the_same_bytes() {
     // Shards of the same batch, merged.
     let dirs: Vec<PathBuf> = (0..3).map(|i| root.join(format!("s{i}"))).collect();
     for (i, d) in dirs.iter().enumerate() {
-        let mut c = small(d, 1).shard(Shard::new(i as u64, 3).unwrap());
-        c.exact_up_to = 8;
-        run_batch_file(&scenario, &c).unwrap();
+        let c = small(d, 1).shard(Shard::new(i as u64, 3).unwrap());
+        let r = run_batch_file(&scenario, &c).unwrap();
+        let q = r.summary.unwrap().quantiles;
+        assert_eq!(
+            (q.method.as_str(), q.envelope.as_str()),
+            ("ddsketch", "ddsketch")
+        );
     }
     merge(&dirs, &root.join("merged"), Progress::Off).unwrap();
     assert_same_files(&root.join("one"), &root.join("merged"));
@@ -300,4 +305,72 @@ fn sketched_quantiles_stay_within_the_values() {
         st.min <= st.p5 && st.p5 <= st.p50 && st.p50 <= st.p95 && st.p95 <= st.max,
         "{st:?}"
     );
+}
+
+/// A near-dependent design (one factor an affine copy of another, up to
+/// rounding) is undetermined from the moments, as it is for the QR.
+#[test]
+fn a_dependent_design_is_undetermined_from_the_moments() {
+    let mut g = Xs(5);
+    let mut acc = RegressionAcc::new(2, 0);
+    let mut rows = RegressionAcc::new(2, u64::MAX);
+    for _ in 0..500 {
+        let x0 = 1.0 + 0.3 * (g.next() - 0.5);
+        let x1 = 2.0 * x0 - 0.4;
+        let y = x0 + 0.1 * g.next();
+        acc.push([x0, x1].into_iter(), y);
+        rows.push([x0, x1].into_iter(), y);
+    }
+    assert!(rows.fit().is_none(), "the QR");
+    assert!(acc.fit().is_none(), "the moments");
+}
+
+/// A histogram drawn from a sketch is smooth where the data are: values
+/// uniform on [5, 10] fill every one of 60 bins evenly (no comb of the
+/// sketch's 2 % bins).
+#[test]
+fn a_sketched_histogram_has_no_comb() {
+    let mut g = Xs(11);
+    let mut c = Column::new(0);
+    for _ in 0..100_000 {
+        c.push(5.0 + 5.0 * g.next());
+    }
+    let (v, w) = c.histogram_points();
+    let mut bins = [0.0; 60];
+    for (x, w) in v.iter().zip(&w) {
+        bins[(((x - 5.0) / 5.0 * 60.0) as usize).min(59)] += w;
+    }
+    let expect = 100_000.0 / 60.0;
+    assert!(
+        bins.iter().all(|b| (b - expect).abs() < 0.35 * expect),
+        "{bins:?}"
+    );
+}
+
+/// Records without a state are refused, not silently dropped.
+#[test]
+fn a_journal_without_its_state_is_refused() {
+    let root = temp_dir("no-state");
+    let scenario = short_paper(&root, 1.0);
+    let dir = root.join("b");
+    let mut c = cfg(&dir, 6, 1);
+    c.stop_after = Some(3);
+    run_batch_file(&scenario, &c).unwrap();
+    std::fs::remove_file(dir.join("journal/state.ron")).unwrap();
+    let e = run_batch_file(&scenario, &cfg(&dir, 6, 1))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("missing, but the journal holds 3 samples"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("journal/samples.jsonl"))
+            .unwrap()
+            .lines()
+            .count(),
+        3,
+        "nothing cut"
+    );
+    let _ = std::fs::remove_dir_all(&root);
 }

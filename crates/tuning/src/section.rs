@@ -187,57 +187,59 @@ impl TuningFile {
     pub fn spec(&self, args: &TuneArgs) -> Result<(TuneSpec, Option<f64>), TuneError> {
         let none = TuningSection::default();
         let sec = self.section.as_ref().unwrap_or(&none);
-        let mut from_section: BTreeSet<&'static str> = BTreeSet::new();
-        let mut pick = |key: &'static str, flag: bool, field: bool| {
-            if !flag && field {
-                from_section.insert(key);
-            }
-        };
-        pick(
-            "controller",
-            args.controller.is_some(),
-            sec.controller.is_some(),
-        );
-        pick("params", !args.params.is_empty(), !sec.params.is_empty());
-        pick(
-            "objective",
-            args.objective.is_some(),
-            sec.objective.is_some(),
-        );
-        pick(
-            "max_diverged",
-            args.max_diverged.is_some(),
-            sec.max_diverged.is_some(),
-        );
-        pick(
-            "min_converged_by_t_s",
-            args.min_converged_by_t_s.is_some(),
-            sec.min_converged_by_t_s.is_some(),
-        );
-        pick("limits", !args.limits.is_empty(), !sec.limits.is_empty());
-        pick(
-            "optimiser",
-            args.optimiser.is_some(),
-            sec.optimiser.is_some(),
-        );
-        pick("samples", args.samples.is_some(), sec.samples.is_some());
-        pick("seed", args.seed.is_some(), sec.seed.is_some());
-        pick(
-            "holdout_samples",
-            args.holdout_samples.is_some(),
-            sec.holdout_samples.is_some(),
-        );
-        pick(
-            "holdout_seed",
-            args.holdout_seed.is_some(),
-            sec.holdout_seed.is_some(),
-        );
-        pick(
-            "max_evals",
-            args.max_evals.is_some(),
-            sec.max_evals.is_some(),
-        );
-        pick("t_end_s", args.t_end_s.is_some(), sec.t_end_s.is_some());
+        // (field, given by a flag, given by the section)
+        let given = [
+            (
+                "controller",
+                args.controller.is_some(),
+                sec.controller.is_some(),
+            ),
+            ("params", !args.params.is_empty(), !sec.params.is_empty()),
+            (
+                "objective",
+                args.objective.is_some(),
+                sec.objective.is_some(),
+            ),
+            (
+                "max_diverged",
+                args.max_diverged.is_some(),
+                sec.max_diverged.is_some(),
+            ),
+            (
+                "min_converged_by_t_s",
+                args.min_converged_by_t_s.is_some(),
+                sec.min_converged_by_t_s.is_some(),
+            ),
+            ("limits", !args.limits.is_empty(), !sec.limits.is_empty()),
+            (
+                "optimiser",
+                args.optimiser.is_some(),
+                sec.optimiser.is_some(),
+            ),
+            ("samples", args.samples.is_some(), sec.samples.is_some()),
+            ("seed", args.seed.is_some(), sec.seed.is_some()),
+            (
+                "holdout_samples",
+                args.holdout_samples.is_some(),
+                sec.holdout_samples.is_some(),
+            ),
+            (
+                "holdout_seed",
+                args.holdout_seed.is_some(),
+                sec.holdout_seed.is_some(),
+            ),
+            (
+                "max_evals",
+                args.max_evals.is_some(),
+                sec.max_evals.is_some(),
+            ),
+            ("t_end_s", args.t_end_s.is_some(), sec.t_end_s.is_some()),
+        ];
+        let from_section: BTreeSet<&'static str> = given
+            .iter()
+            .filter(|(_, flag, field)| !flag && *field)
+            .map(|(key, ..)| *key)
+            .collect();
 
         let controller = args
             .controller

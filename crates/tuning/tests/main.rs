@@ -575,6 +575,16 @@ fn with_section(dir: &Path, name: &str, section: &str) -> PathBuf {
     path
 }
 
+/// The section error of the tuning `path`'s section describes.
+fn spec_error(path: &Path) -> (usize, usize, String, String) {
+    section_error(
+        TuningFile::load(path)
+            .unwrap()
+            .spec(&TuneArgs::default())
+            .unwrap_err(),
+    )
+}
+
 fn section_error(e: TuneError) -> (usize, usize, String, String) {
     match e {
         TuneError::Section {
@@ -683,12 +693,7 @@ fn a_tuning_section_is_read_overridden_by_flags_and_located_when_wrong() {
         "gain.ron",
         "(\n        controller: \"ntsmc\",\n        params: [\"kappa=1:2\",\n            \"gamma=1:2\"],\n    )",
     );
-    let (line, col, field, message) = section_error(
-        TuningFile::load(&p)
-            .unwrap()
-            .spec(&TuneArgs::default())
-            .unwrap_err(),
-    );
+    let (line, col, field, message) = spec_error(&p);
     assert_eq!(
         (line, field.as_str()),
         (line_of(&p, "gamma=1:2"), "tuning.params[1]")
@@ -719,12 +724,7 @@ fn a_tuning_section_is_read_overridden_by_flags_and_located_when_wrong() {
         "twice.ron",
         "(\n        controller: \"ntsmc\",\n        params: [\"kappa=1:2\",\n            \"c_att=1:2\",\n            \"kappa=1:3\"],\n    )",
     );
-    let (line, _, field, _) = section_error(
-        TuningFile::load(&p)
-            .unwrap()
-            .spec(&TuneArgs::default())
-            .unwrap_err(),
-    );
+    let (line, _, field, _) = spec_error(&p);
     assert_eq!(
         (line, field.as_str()),
         (line_of(&p, "kappa=1:3"), "tuning.params[2]")
@@ -735,12 +735,7 @@ fn a_tuning_section_is_read_overridden_by_flags_and_located_when_wrong() {
         "seed.ron",
         "(\n        controller: \"ntsmc\",\n        params: [\"kappa=1:2\"],\n        seed: 2,\n    )",
     );
-    let (line, _, field, message) = section_error(
-        TuningFile::load(&p)
-            .unwrap()
-            .spec(&TuneArgs::default())
-            .unwrap_err(),
-    );
+    let (line, _, field, message) = spec_error(&p);
     assert_eq!(
         (line, field.as_str()),
         (line_of(&p, "seed: 2"), "tuning.seed")
