@@ -334,8 +334,11 @@ pub fn run_batch(
                     while let Some(rec) = w.next_ready() {
                         if let Err(e) = w.append(rec) {
                             // Under the writer's lock: the first failure
-                            // is the one reported.
-                            return fail(e);
+                            // is the one reported. Workers waiting for
+                            // room are woken to stop.
+                            fail(e);
+                            room.notify_all();
+                            return;
                         }
                         computed.fetch_add(1, Ordering::SeqCst);
                         reporter.inc(&what);
