@@ -201,52 +201,10 @@ enum Task {
         /// The scenario.
         #[arg(long, default_value = "scenarios/paper.ron")]
         scenario: PathBuf,
-        /// The controller's label.
-        #[arg(long)]
-        controller: Option<String>,
-        /// A tuned gain and its bounds, `name=lo:hi` or `name=lo:hi:log`;
-        /// repeat for each (kappa, c_pos, c_att; gamma, lambda1_pos, ...).
-        #[arg(long = "param", value_name = "NAME=LO:HI[:log]")]
-        params: Vec<String>,
-        /// What to minimise: `mean` or `pNN` of convergence_time_s, iae,
-        /// control_energy, peak_force_n or peak_torque_nm
-        /// [default: p95:convergence_time_s].
-        #[arg(long)]
-        objective: Option<String>,
-        /// Constraint: P(diverged) <= EPS on its 95 % upper bound.
-        #[arg(long, value_name = "EPS")]
-        max_diverged: Option<f64>,
-        /// TS-NTSMC constraint: P(converged by t_s) >= 1 - EPS on its lower bound.
-        #[arg(long, value_name = "EPS")]
-        min_converged_by_t_s: Option<f64>,
-        /// Constraint on a statistic, e.g. `p99:peak_force_n<=2000` (the
-        /// demanded wrench within actuator limits); repeat for each.
-        #[arg(long = "limit", value_name = "STAT:METRIC<=MAX")]
-        limits: Vec<String>,
-        /// `nelder-mead` (local, from the scenario's gains), or
-        /// `particle-swarm[:N]` (global, N particles flown together,
-        /// default 12) [default: nelder-mead].
-        #[arg(long)]
-        optimiser: Option<String>,
-        /// Airships every candidate flies [default: 64].
-        #[arg(long)]
-        samples: Option<u64>,
-        /// Their seed [default: 1].
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Held-out airships for the winner and the scenario's own gains
-        /// [default: 256].
-        #[arg(long)]
-        holdout_samples: Option<u64>,
-        /// Their seed (must differ from --seed) [default: 2].
-        #[arg(long)]
-        holdout_seed: Option<u64>,
-        /// Most candidates evaluated [default: 40].
-        #[arg(long)]
-        max_evals: Option<usize>,
-        /// Fly a shorter horizon than the scenario's, s.
-        #[arg(long)]
-        t_end_s: Option<f64>,
+        /// What to tune and under what (each flag overrides its field of
+        /// the scenario's `tuning:` section).
+        #[command(flatten)]
+        args: tuning::TuneArgs,
         /// Worker threads (default: one per core).
         #[arg(long)]
         jobs: Option<usize>,
@@ -383,39 +341,10 @@ fn run(cli: Cli) -> Result<()> {
         }
         Task::Tune {
             scenario,
-            controller,
-            params,
-            objective,
-            max_diverged,
-            min_converged_by_t_s,
-            limits,
-            optimiser,
-            samples,
-            seed,
-            holdout_samples,
-            holdout_seed,
-            max_evals,
-            t_end_s,
+            args,
             jobs,
             out,
-        } => {
-            let args = tuning::TuneArgs {
-                controller,
-                params,
-                objective,
-                max_diverged,
-                min_converged_by_t_s,
-                limits,
-                optimiser,
-                samples,
-                seed,
-                holdout_samples,
-                holdout_seed,
-                max_evals,
-                t_end_s,
-            };
-            tune(&scenario, &args, jobs, out)
-        }
+        } => tune(&scenario, &args, jobs, out),
         Task::Merge { dirs, out } => merge(&dirs, &out),
         Task::Slurm(args) => slurm::run(&args, &workspace_root()),
         Task::Bench {

@@ -231,11 +231,6 @@ impl Envelope {
         }
     }
 
-    /// Runs added.
-    pub fn samples(&self) -> u64 {
-        self.samples
-    }
-
     fn sketch_all(&mut self) {
         if self.sketches.is_some() {
             return;

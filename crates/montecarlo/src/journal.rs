@@ -349,11 +349,6 @@ impl JournalReader {
         })
     }
 
-    /// What has been read so far (all of it once the iterator ended).
-    pub fn scan(&self) -> &JournalScan {
-        &self.scan
-    }
-
     /// The scan, once read.
     pub fn into_scan(self) -> JournalScan {
         self.scan

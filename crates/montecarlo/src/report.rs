@@ -487,20 +487,6 @@ impl BatchAcc {
     }
 }
 
-/// Builds `summary.json` from records sorted by sample (a convenience
-/// over [`BatchAcc`] for records in memory).
-pub fn summary(
-    manifest: &Manifest,
-    scenario: &Scenario,
-    prepared: &Prepared,
-    shard: Option<Shard>,
-    records: &[SampleRecord],
-) -> BatchSummary {
-    let mut acc = BatchAcc::new(scenario, manifest.exact_up_to);
-    records.iter().for_each(|r| acc.push(r));
-    acc.summary(manifest, scenario, prepared, shard)
-}
-
 /// The columns of `samples.csv`.
 pub fn csv_header(scenario: &Scenario) -> Vec<String> {
     let mut h: Vec<String> = [

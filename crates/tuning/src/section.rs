@@ -79,34 +79,57 @@ pub struct TuningSection {
     pub t_end_s: Option<f64>,
 }
 
-/// What the command line gave (`None`, empty: not given).
+/// What the command line gave (`None`, empty: not given). With the `cli`
+/// feature it is the flags themselves (`clap::Args`), so a command
+/// flattens it rather than repeating each.
 #[derive(Clone, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct TuneArgs {
-    /// `--controller`.
+    /// The controller's label.
+    #[cfg_attr(feature = "cli", arg(long))]
     pub controller: Option<String>,
-    /// `--param`.
+    /// A tuned gain and its bounds, `name=lo:hi` or `name=lo:hi:log`;
+    /// repeat for each (kappa, c_pos, c_att; gamma, lambda1_pos, ...).
+    #[cfg_attr(feature = "cli", arg(long = "param", value_name = "NAME=LO:HI[:log]"))]
     pub params: Vec<String>,
-    /// `--objective`.
+    /// What to minimise: `mean` or `pNN` of convergence_time_s, iae,
+    /// control_energy, peak_force_n or peak_torque_nm
+    /// [default: p95:convergence_time_s].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub objective: Option<String>,
-    /// `--max-diverged`.
+    /// Constraint: P(diverged) <= EPS on its 95 % upper bound.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "EPS"))]
     pub max_diverged: Option<f64>,
-    /// `--min-converged-by-t-s`.
+    /// TS-NTSMC constraint: P(converged by t_s) >= 1 - EPS on its lower bound.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "EPS"))]
     pub min_converged_by_t_s: Option<f64>,
-    /// `--limit`.
+    /// Constraint on a statistic, e.g. `p99:peak_force_n<=2000` (the
+    /// demanded wrench within actuator limits); repeat for each.
+    #[cfg_attr(feature = "cli", arg(long = "limit", value_name = "STAT:METRIC<=MAX"))]
     pub limits: Vec<String>,
-    /// `--optimiser`.
+    /// `nelder-mead` (local, from the scenario's gains), or
+    /// `particle-swarm[:N]` (global, N particles flown together,
+    /// default 12) [default: nelder-mead].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub optimiser: Option<String>,
-    /// `--samples`.
+    /// Airships every candidate flies [default: 64].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub samples: Option<u64>,
-    /// `--seed`.
+    /// Their seed [default: 1].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub seed: Option<u64>,
-    /// `--holdout-samples`.
+    /// Held-out airships for the winner and the scenario's own gains
+    /// [default: 256].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub holdout_samples: Option<u64>,
-    /// `--holdout-seed`.
+    /// Their seed (must differ from --seed) [default: 2].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub holdout_seed: Option<u64>,
-    /// `--max-evals`.
+    /// Most candidates evaluated [default: 40].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub max_evals: Option<usize>,
-    /// `--t-end-s`.
+    /// Fly a shorter horizon than the scenario's, s.
+    #[cfg_attr(feature = "cli", arg(long))]
     pub t_end_s: Option<f64>,
 }
 
