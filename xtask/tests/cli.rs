@@ -195,99 +195,34 @@ fn tune_and_verify_check_their_arguments_before_writing() {
     let dir = temp_dir("tune-verify");
     let out = dir.join("out");
     let o = out.to_str().unwrap();
+    // `tune --controller ntsmc ARGS --out OUT`.
+    let tune = |args: &[&'static str]| -> Vec<&str> {
+        let mut v = vec!["tune", "--controller", "ntsmc"];
+        v.extend_from_slice(args);
+        v.extend(["--out", o]);
+        v
+    };
     for (args, want) in [
+        (tune(&["--param", "kappa=3:1"]), "--param kappa=3:1"),
+        (tune(&["--param", "gamma=1:2"]), "Ntsmc has no such gain"),
         (
-            vec![
-                "tune",
-                "--controller",
-                "ntsmc",
-                "--param",
-                "kappa=3:1",
-                "--out",
-                o,
-            ],
-            "--param kappa=3:1",
-        ),
-        (
-            vec![
-                "tune",
-                "--controller",
-                "ntsmc",
-                "--param",
-                "gamma=1:2",
-                "--out",
-                o,
-            ],
-            "Ntsmc has no such gain",
-        ),
-        (
-            vec![
-                "tune",
-                "--controller",
-                "ntsmc",
-                "--param",
-                "kappa=1:3",
-                "--objective",
-                "p95:chattering",
-                "--out",
-                o,
-            ],
+            tune(&["--param", "kappa=1:3", "--objective", "p95:chattering"]),
             "--objective",
         ),
         (
-            vec![
-                "tune",
-                "--controller",
-                "ntsmc",
-                "--param",
-                "kappa=1:3",
-                "--max-diverged",
-                "1.5",
-                "--out",
-                o,
-            ],
+            tune(&["--param", "kappa=1:3", "--max-diverged", "1.5"]),
             "--max-diverged",
         ),
         (
-            vec![
-                "tune",
-                "--controller",
-                "ntsmc",
-                "--param",
-                "kappa=1:3",
-                "--t-end-s",
-                "0",
-                "--out",
-                o,
-            ],
+            tune(&["--param", "kappa=1:3", "--t-end-s", "0"]),
             "--t-end-s",
         ),
         (
-            vec![
-                "tune",
-                "--controller",
-                "ntsmc",
-                "--param",
-                "kappa=1:3",
-                "--limit",
-                "p99:peak_force_n",
-                "--out",
-                o,
-            ],
+            tune(&["--param", "kappa=1:3", "--limit", "p99:peak_force_n"]),
             "--limit",
         ),
         (
-            vec![
-                "tune",
-                "--controller",
-                "ntsmc",
-                "--param",
-                "kappa=1:3",
-                "--optimiser",
-                "pso",
-                "--out",
-                o,
-            ],
+            tune(&["--param", "kappa=1:3", "--optimiser", "pso"]),
             "--optimiser",
         ),
         (
