@@ -11,7 +11,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use controllers::ControllerConfig;
-use montecarlo::{BatchConfig, MonteCarloError, Progress, Shard};
+use montecarlo::{BatchConfig, MonteCarloError, Progress, Shard, TableFormat};
 use sim_runner::{Limits, Scenario, ScenarioError, WriteOptions, output, run_and_write, run_one};
 
 /// A command-line argument out of range: reported like a bad scenario
@@ -144,6 +144,10 @@ enum Task {
         /// relative accuracy and memory stays flat.
         #[arg(long, value_name = "N", default_value_t = montecarlo::EXACT_UP_TO)]
         exact_up_to: u64,
+        /// The per-run table: samples.csv, samples.parquet or both (auto:
+        /// CSV up to 100000 samples, Parquet above).
+        #[arg(long, value_name = "auto|csv|parquet|both", default_value = "auto")]
+        table: TableFormat,
     },
     /// Which t_s the TS-NTSMC can fly on real actuators, verified (SPEC 9.3):
     /// the a-priori answer of `airship-sim feasibility`, then for each t_s a
@@ -240,6 +244,15 @@ enum Task {
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
+        /// The per-run table, as for `montecarlo`.
+        #[arg(long, value_name = "auto|csv|parquet|both", default_value = "auto")]
+        table: TableFormat,
+    },
+    /// Print a batch folder's journal (journal/samples.bin) as JSON lines,
+    /// one sample per line, in sample order (floats as exact strings).
+    Journal {
+        /// The batch folder.
+        dir: PathBuf,
     },
 }
 
@@ -295,6 +308,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
             max_steps,
             exact_up_to,
+            table,
         } => {
             let shard = shard.map(|s| s.parse::<Shard>()).transpose()?;
             let cfg = BatchConfig {
@@ -307,7 +321,9 @@ fn run(cli: Cli) -> Result<()> {
                 isa: sim_runner::Isa::detect(),
                 max_steps,
                 stop_after: None,
+                hold_first_group: None,
                 exact_up_to,
+                table,
             };
             montecarlo(&scenario, &cfg)
         }
@@ -335,7 +351,9 @@ fn run(cli: Cli) -> Result<()> {
                 isa: sim_runner::Isa::detect(),
                 max_steps,
                 stop_after: None,
+                hold_first_group: None,
                 exact_up_to: montecarlo::EXACT_UP_TO,
+                table: TableFormat::Auto,
             };
             verify(&scenario, controller, t_s, eps, [from_s, to_s], count, &cfg)
         }
@@ -345,7 +363,8 @@ fn run(cli: Cli) -> Result<()> {
             jobs,
             out,
         } => tune(&scenario, &args, jobs, out),
-        Task::Merge { dirs, out } => merge(&dirs, &out),
+        Task::Merge { dirs, out, table } => merge(&dirs, &out, table),
+        Task::Journal { dir } => journal(&dir),
         Task::Slurm(args) => slurm::run(&args, &workspace_root()),
         Task::Bench {
             scenario,
@@ -530,15 +549,47 @@ fn montecarlo(scenario_file: &Path, cfg: &BatchConfig) -> Result<()> {
         r.computed as f64 / r.wall_s.max(1e-9),
         peak_rss().unwrap_or_else(|| "unknown".into())
     );
-    println!(
-        "samples.csv, summary.json and figures in {}",
-        r.dir.display()
-    );
+    let (csv, parquet) = cfg.table.files(cfg.samples);
+    let table = match (csv, parquet) {
+        (true, true) => "samples.csv, samples.parquet",
+        (false, true) => "samples.parquet",
+        _ => "samples.csv",
+    };
+    println!("{table}, summary.json and figures in {}", r.dir.display());
     Ok(())
 }
 
-fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
-    let m = montecarlo::merge(dirs, out, Progress::Auto)?;
+/// `cargo xtask journal DIR`: the journal as JSON lines on stdout. A
+/// closed pipe (`| head`) ends it quietly.
+fn journal(dir: &Path) -> Result<()> {
+    use std::io::Write;
+    let manifest = montecarlo::journal::read_manifest(dir)?.with_context(|| {
+        format!(
+            "{} holds no batch (no journal/manifest.json)",
+            dir.display()
+        )
+    })?;
+    let reader =
+        montecarlo::journal::JournalReader::open(dir, manifest.samples, manifest.shard_or_whole())?;
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    let quiet_on_pipe = |e: std::io::Error| -> Result<()> {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            Ok(())
+        } else {
+            Err(e.into())
+        }
+    };
+    for rec in reader {
+        let line = serde_json::to_string(&rec?)?;
+        if let Err(e) = writeln!(out, "{line}") {
+            return quiet_on_pipe(e);
+        }
+    }
+    out.flush().or_else(quiet_on_pipe)
+}
+
+fn merge(dirs: &[PathBuf], out: &Path, table: TableFormat) -> Result<()> {
+    let m = montecarlo::merge(dirs, out, Progress::Auto, table)?;
     print!("{}", montecarlo::batch_table(&m.summary));
     println!("{} files in {}", m.files.len(), m.dir.display());
     Ok(())

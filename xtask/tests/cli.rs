@@ -55,10 +55,10 @@ fn batch_args<'a>(scenario: &'a str, out: &'a str, samples: &'a str) -> Vec<&'a 
     ]
 }
 
+/// Complete records in the journal of `dir` (a torn end is not one).
 fn journal_lines(dir: &Path) -> usize {
-    std::fs::read(dir.join("journal/samples.jsonl"))
-        .map(|b| b.iter().filter(|&&c| c == b'\n').count())
-        .unwrap_or(0)
+    montecarlo::journal::read_journal(dir, u64::MAX, montecarlo::Shard::WHOLE, |_| {})
+        .map_or(0, |s| s.done as usize)
 }
 
 /// A batch killed by SIGKILL mid-batch (a real process, mid-journal) and
@@ -332,6 +332,58 @@ fn tune_and_verify_check_their_arguments_before_writing() {
     assert_eq!(
         report["spec"]["optimiser"]["particle_swarm"]["particles"],
         3
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--table parquet` writes the Parquet table alone and says so;
+/// `cargo xtask journal` prints the binary journal as JSON lines a user
+/// can read with jq, in sample order; a bad `--table` exits with 2.
+#[test]
+fn the_table_flag_and_the_journal_printer() {
+    let dir = temp_dir("table");
+    let scenario = paper_for(&dir, "1.0");
+    let sc = scenario.display().to_string();
+    let out = dir.join("out");
+    let o = out.display().to_string();
+    let mut args = batch_args(&sc, &o, "3");
+    args.extend(["--table", "parquet"]);
+    let run = xtask().args(&args).output().unwrap();
+    assert!(run.status.success(), "{}", text(&run));
+    assert!(
+        text(&run).contains("samples.parquet, summary.json"),
+        "{}",
+        text(&run)
+    );
+    assert!(out.join("samples.parquet").exists() && !out.join("samples.csv").exists());
+    let j = xtask().args(["journal", &o]).output().unwrap();
+    assert!(j.status.success(), "{}", text(&j));
+    let lines: Vec<serde_json::Value> = String::from_utf8(j.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 3);
+    for (k, l) in lines.iter().enumerate() {
+        assert_eq!(l["sample"], k as u64);
+        assert_eq!(l["runs"].as_array().unwrap().len(), 3);
+        let iae: f64 = l["runs"][0]["iae"].as_str().unwrap().parse().unwrap();
+        assert!(iae > 0.0);
+    }
+    let none = xtask()
+        .args(["journal", &dir.display().to_string()])
+        .output()
+        .unwrap();
+    assert!(!none.status.success());
+    assert!(text(&none).contains("holds no batch"), "{}", text(&none));
+    let mut bad = batch_args(&sc, &o, "3");
+    bad.extend(["--table", "xlsx"]);
+    let b = xtask().args(&bad).output().unwrap();
+    assert_eq!(b.status.code(), Some(2), "{}", text(&b));
+    assert!(
+        text(&b).contains("auto, csv, parquet or both"),
+        "{}",
+        text(&b)
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -156,10 +156,18 @@ pub struct BatchConfig {
     /// stop as a kill would (the journal keeps them; no final files are
     /// written unless the batch is then complete).
     pub stop_after: Option<usize>,
+    /// Test hook: the worker flying the first group of missing samples
+    /// waits this long before it starts, as for an airship much slower
+    /// than the others, so the records after it fill the waiting buffer
+    /// ([`BatchReport::peak_waiting`](crate::BatchReport::peak_waiting)).
+    pub hold_first_group: Option<std::time::Duration>,
     /// Samples up to which every statistic is computed from all values;
     /// above, quantiles come from sketches ([`crate::accum`]). Part of the
     /// batch's identity (its manifest), since it changes the outputs.
     pub exact_up_to: u64,
+    /// Which files hold the per-run table (not part of the batch's
+    /// identity: a rerun may ask for another and gets it from the journal).
+    pub table: crate::TableFormat,
 }
 
 impl BatchConfig {
@@ -176,7 +184,9 @@ impl BatchConfig {
             isa: sim_runner::Isa::detect(),
             max_steps: sim_runner::Limits::DEFAULT_MAX_STEPS,
             stop_after: None,
+            hold_first_group: None,
             exact_up_to: crate::accum::EXACT_UP_TO,
+            table: crate::TableFormat::Auto,
         }
     }
 
@@ -205,6 +215,13 @@ impl BatchConfig {
     #[must_use]
     pub fn shard(mut self, shard: Shard) -> Self {
         self.shard = Some(shard);
+        self
+    }
+
+    /// Sets the files of the per-run table.
+    #[must_use]
+    pub fn table(mut self, t: crate::TableFormat) -> Self {
+        self.table = t;
         self
     }
 

@@ -18,8 +18,9 @@ use crate::journal::{
     write_journal, write_manifest,
 };
 use crate::progress::Reporter;
-use crate::report::{BatchAcc, BatchSummary, CsvRows, DivergedRows};
+use crate::report::{BatchAcc, BatchSummary, DivergedRows};
 use crate::sample::{SampleRecord, run_samples};
+use crate::table::{CsvRows, ParquetRows, TableFormat};
 use crate::{BatchConfig, MonteCarloError, Progress, Shard};
 
 /// What [`run_batch`] did.
@@ -44,6 +45,13 @@ pub struct BatchReport {
     pub summary: Option<BatchSummary>,
     /// Files written, when complete.
     pub files: Vec<PathBuf>,
+    /// The most records that waited at once for an earlier sample to be
+    /// journalled: below [`BatchReport::waiting_cap`] plus one group per
+    /// worker, whatever the batch's size.
+    pub peak_waiting: usize,
+    /// The cap on waiting records (16 per worker and lane) beyond which a
+    /// worker whose group is not the next to be written waits.
+    pub waiting_cap: usize,
 }
 
 /// What [`merge`] did.
@@ -278,6 +286,7 @@ pub fn run_batch(
         journal: JournalWriter::open(out, valid_len, reused)?,
         next: missing().peekable(),
         waiting: BTreeMap::new(),
+        peak_waiting: 0,
         envelopes,
         dir: out.clone(),
         saved: Instant::now(),
@@ -289,6 +298,7 @@ pub fn run_batch(
     // (the next group is being flown by another worker, which never
     // waits), so a slow group cannot make memory grow.
     let max_waiting = 16 * jobs * cfg.isa.lanes();
+    let first = missing().next();
     let room = std::sync::Condvar::new();
     let what = match cfg.shard {
         Some(s) => format!("montecarlo {s}"),
@@ -318,6 +328,11 @@ pub fn run_batch(
             if stop.load(Ordering::SeqCst) {
                 return;
             }
+            if let Some(hold) = cfg.hold_first_group
+                && first == Some(group[0])
+            {
+                std::thread::sleep(hold);
+            }
             {
                 let mut w = writer.lock().unwrap_or_else(|p| p.into_inner());
                 while w.waiting.len() >= max_waiting
@@ -331,8 +346,17 @@ pub fn run_batch(
                 Ok(recs) => {
                     let mut w = writer.lock().unwrap_or_else(|p| p.into_inner());
                     w.waiting.extend(recs.into_iter().map(|r| (r.sample, r)));
+                    w.peak_waiting = w.peak_waiting.max(w.waiting.len());
+                    let mut ready = Vec::new();
                     while let Some(rec) = w.next_ready() {
-                        if let Err(e) = w.append(rec) {
+                        ready.push(rec);
+                    }
+                    match w.append(ready) {
+                        Ok(n) => {
+                            computed.fetch_add(n, Ordering::SeqCst);
+                            (0..n).for_each(|_| reporter.inc(&what));
+                        }
+                        Err(e) => {
                             // Under the writer's lock: the first failure
                             // is the one reported. Workers waiting for
                             // room are woken to stop.
@@ -340,8 +364,6 @@ pub fn run_batch(
                             room.notify_all();
                             return;
                         }
-                        computed.fetch_add(1, Ordering::SeqCst);
-                        reporter.inc(&what);
                     }
                     if w.saved.elapsed().as_secs_f64() >= CHECKPOINT_EVERY_S
                         && let Err(e) = w.checkpoint()
@@ -366,12 +388,12 @@ pub fn run_batch(
         return Err(e);
     }
     saved?;
-    let envelopes = w.envelopes;
+    let (envelopes, peak_waiting) = (w.envelopes, w.peak_waiting);
     let computed = computed.into_inner();
     let complete = reused + computed == samples_in_shard;
     let (summary, files) = if complete {
         let records = JournalReader::open(out, cfg.samples, shard)?;
-        let (s, f) = write_outputs(out, &manifest, records, envelopes)?;
+        let (s, f) = write_outputs(out, &manifest, records, envelopes, cfg.table)?;
         (Some(s), f)
     } else {
         (None, Vec::new())
@@ -386,6 +408,8 @@ pub fn run_batch(
         wall_s: start.elapsed().as_secs_f64(),
         summary,
         files,
+        peak_waiting,
+        waiting_cap: max_waiting,
     })
 }
 
@@ -396,6 +420,8 @@ struct InOrder<I: Iterator<Item = u64>> {
     /// The samples still to append, in order.
     next: std::iter::Peekable<I>,
     waiting: BTreeMap<u64, SampleRecord>,
+    /// The most records `waiting` held.
+    peak_waiting: usize,
     envelopes: Vec<Envelope>,
     dir: PathBuf,
     saved: Instant,
@@ -409,19 +435,26 @@ impl<I: Iterator<Item = u64>> InOrder<I> {
         Some(rec)
     }
 
-    /// Journals `rec` without its envelopes, which go into the
-    /// accumulators once the record is on disk.
-    fn append(&mut self, mut rec: SampleRecord) -> Result<(), MonteCarloError> {
-        let env: Vec<Vec<f32>> = rec
-            .runs
+    /// Journals `recs` (the next in sample order) without their
+    /// envelopes, which go into the accumulators once the records are on
+    /// disk; how many were journalled.
+    fn append(&mut self, mut recs: Vec<SampleRecord>) -> Result<u64, MonteCarloError> {
+        let env: Vec<Vec<Vec<f32>>> = recs
             .iter_mut()
-            .map(|r| std::mem::take(&mut r.envelope))
+            .map(|rec| {
+                rec.runs
+                    .iter_mut()
+                    .map(|r| std::mem::take(&mut r.envelope))
+                    .collect()
+            })
             .collect();
-        self.journal.append(&rec)?;
-        for (acc, e) in self.envelopes.iter_mut().zip(&env) {
-            acc.push(e);
+        self.journal.append_all(&recs)?;
+        for e in &env {
+            for (acc, e) in self.envelopes.iter_mut().zip(e) {
+                acc.push(e);
+            }
         }
-        Ok(())
+        Ok(recs.len() as u64)
     }
 
     /// Saves the state of the records journalled so far.
@@ -438,16 +471,19 @@ impl<I: Iterator<Item = u64>> InOrder<I> {
     }
 }
 
-/// Writes `samples.csv`, `diverged.csv`, `summary.json` and the figures
-/// of `records` (in sample order) into `dir`, in one streaming pass: the
-/// CSV rows go to their files as they come, the statistics into
+/// Writes the table (`samples.csv` and/or `samples.parquet`, as `table`
+/// says for the batch's size), `diverged.csv`, `summary.json` and the
+/// figures of `records` (in sample order) into `dir`, in one streaming
+/// pass: the rows go to their files as they come, the statistics into
 /// [`BatchAcc`]. The scenario is rebuilt from the manifest, so a merge and
-/// a run write the same bytes.
+/// a run write the same bytes. A table file of the other format, left by
+/// an earlier run of the batch, is removed: the folder holds one answer.
 fn write_outputs(
     dir: &Path,
     manifest: &Manifest,
     records: impl IntoIterator<Item = Result<SampleRecord, MonteCarloError>>,
     envelopes: Vec<Envelope>,
+    table: TableFormat,
 ) -> Result<(BatchSummary, Vec<PathBuf>), MonteCarloError> {
     let scenario = Scenario::from_ron_with(
         &manifest.scenario_ron,
@@ -460,19 +496,47 @@ fn write_outputs(
         .prepare_with(&Limits::NONE)
         .map_err(scenario_error(&manifest.scenario_file))?;
     let mut files = Vec::new();
+    let (want_csv, want_parquet) = table.files(manifest.samples);
     let csv_path = dir.join("samples.csv");
-    let mut csv = CsvRows::create(&csv_path, &scenario, manifest.seed)?;
+    let pq_path = dir.join("samples.parquet");
+    let mut csv = want_csv
+        .then(|| CsvRows::create(&csv_path, &scenario, manifest.seed))
+        .transpose()?;
+    let mut pq = want_parquet
+        .then(|| ParquetRows::create(&pq_path, &scenario, manifest.seed))
+        .transpose()?;
     let div_path = dir.join("diverged.csv");
     let mut div = DivergedRows::create(&div_path, &scenario)?;
     let mut acc = BatchAcc::new(&scenario, manifest.exact_up_to).with_envelopes(envelopes);
     for rec in records {
         let rec = rec?;
-        csv.push(&rec)?;
+        if let Some(csv) = csv.as_mut() {
+            csv.push(&rec)?;
+        }
+        if let Some(pq) = pq.as_mut() {
+            pq.push(&rec)?;
+        }
         div.push(&rec)?;
         acc.push(&rec);
     }
-    csv.commit()?;
-    files.push(csv_path);
+    for (path, wanted) in [(&csv_path, want_csv), (&pq_path, want_parquet)] {
+        if !wanted {
+            match std::fs::remove_file(path) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(MonteCarloError::io(path, e));
+                }
+                _ => {}
+            }
+        }
+    }
+    if let Some(csv) = csv {
+        csv.commit()?;
+        files.push(csv_path);
+    }
+    if let Some(pq) = pq {
+        pq.commit()?;
+        files.push(pq_path);
+    }
     div.commit()?;
     files.push(div_path);
     let s = acc.summary(manifest, &scenario, &prepared, manifest.shard);
@@ -504,9 +568,10 @@ fn list_samples(first: &[u64], total: u64) -> String {
 }
 
 /// Combines the folders of shards `0/K .. K-1/K` of one batch into `out`:
-/// exactly the `samples.csv`, `summary.json` and figures the unsharded
-/// batch writes, plus a journal (sorted by sample) and a whole-batch
-/// manifest, so `out` is itself a complete batch folder.
+/// exactly the table (`table`, as [`BatchConfig::table`]), `summary.json`
+/// and figures the unsharded batch writes, plus a journal (sorted by
+/// sample) and a whole-batch manifest, so `out` is itself a complete batch
+/// folder.
 ///
 /// Refuses, naming the shard or folder at fault: folders that are not
 /// batches, shards of different scenarios, seeds, sample counts or shard
@@ -516,6 +581,7 @@ pub fn merge(
     dirs: &[PathBuf],
     out: &Path,
     progress: Progress,
+    table: TableFormat,
 ) -> Result<MergeReport, MonteCarloError> {
     if dirs.is_empty() {
         return Err(MonteCarloError::merge("no shard folders given", None));
@@ -761,7 +827,7 @@ pub fn merge(
     )?;
     write_journal(out, interleaved)?;
     let merged = JournalReader::open(out, samples, Shard::WHOLE)?;
-    let (summary, files) = write_outputs(out, &manifest, merged, envelopes)?;
+    let (summary, files) = write_outputs(out, &manifest, merged, envelopes, table)?;
     Ok(MergeReport {
         dir: out.to_path_buf(),
         summary,

@@ -53,8 +53,21 @@ pub enum MonteCarloError {
     Journal {
         /// The file.
         path: PathBuf,
-        /// 1-based line, when one line is at fault.
+        /// 1-based line (of a text file), when one line is at fault.
         line: Option<usize>,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A record of the journal (`journal/samples.bin`) is not one this
+    /// engine writes, or not the one that belongs where it is.
+    #[error("{}: record {record} (byte {offset}): {message}", path.display())]
+    JournalRecord {
+        /// The journal.
+        path: PathBuf,
+        /// 1-based record number.
+        record: u64,
+        /// Byte offset of its frame.
+        offset: u64,
         /// What is wrong with it.
         message: String,
     },

@@ -1,8 +1,23 @@
 //! The durable record of a batch: `journal/manifest.json` (what the batch
-//! is) and `journal/samples.jsonl` (one line per finished sample).
+//! is), `journal/samples.bin` (one frame per finished sample, in sample
+//! order) and `journal/state.ron` (what a resume needs beyond the records).
+//!
+//! # The record frame
+//!
+//! ```text
+//! len: u32 LE | payload: len bytes | crc: u32 LE (CRC-32 of the payload)
+//! ```
+//!
+//! The payload is the [`SampleRecord`] in [postcard](https://docs.rs/postcard)
+//! (varint integers, floats as their eight little-endian bytes, so every
+//! value is exact and the same on every machine). A frame cut short by a
+//! kill, or a last frame whose checksum fails (a write the disk did not
+//! finish), is a torn end: cut, and the sample flown again. A bad frame
+//! with more after it is corruption, refused with its record number and
+//! byte offset. `cargo xtask journal DIR` prints the records as JSON lines.
 
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -12,7 +27,7 @@ use crate::sample::{ENVELOPE_INTERVALS, SampleRecord};
 use crate::{MonteCarloError, Shard};
 
 /// The manifest's format tag; a different one is refused.
-pub const FORMAT: &str = "airship-smc montecarlo journal v2";
+pub const FORMAT: &str = "airship-smc montecarlo journal v3";
 
 pub use sim_runner::fnv1a64;
 
@@ -200,9 +215,9 @@ pub fn manifest_path(dir: &Path) -> PathBuf {
     journal_dir(dir).join("manifest.json")
 }
 
-/// `DIR/journal/samples.jsonl`.
+/// `DIR/journal/samples.bin`.
 pub fn samples_path(dir: &Path) -> PathBuf {
-    journal_dir(dir).join("samples.jsonl")
+    journal_dir(dir).join("samples.bin")
 }
 
 /// Reads `DIR/journal/manifest.json`; `Ok(None)` if there is none.
@@ -301,12 +316,31 @@ pub fn write_checkpoint(dir: &Path, c: &Checkpoint) -> Result<(), MonteCarloErro
     write_atomic(&path, text.as_bytes()).map_err(|e| MonteCarloError::output(&path, e))
 }
 
+/// Bytes around a record's payload: its length before, its CRC-32 after.
+pub const FRAME_OVERHEAD: u64 = 8;
+
+/// Largest record payload read back, bytes. A record is a few hundred
+/// bytes per controller; a length beyond this is not a record's.
+pub const MAX_RECORD_BYTES: u32 = 16 << 20;
+
+/// One record as a journal frame ([module docs](self)).
+pub fn encode_record(rec: &SampleRecord) -> Result<Vec<u8>, postcard::Error> {
+    let mut frame = vec![0; 4];
+    frame = postcard::to_extend(rec, frame)?;
+    let len = (frame.len() - 4) as u32;
+    frame[..4].copy_from_slice(&len.to_le_bytes());
+    let crc = crc32fast::hash(&frame[4..]);
+    frame.extend_from_slice(&crc.to_le_bytes());
+    Ok(frame)
+}
+
 /// What [`read_journal`] found.
 #[derive(Debug, Default)]
 pub struct JournalScan {
-    /// Length of the valid prefix, bytes (everything before a torn last line).
+    /// Length of the valid prefix, bytes (everything before a torn end).
     pub valid_len: u64,
-    /// Whether a torn last line (no newline) was found after `valid_len`.
+    /// Whether a torn end (a frame cut short, or a last frame whose
+    /// checksum fails) was found after `valid_len`.
     pub torn: bool,
     /// Records read: the shard's first `done` samples, in order.
     pub done: u64,
@@ -314,9 +348,9 @@ pub struct JournalScan {
 
 /// A journal read record by record, in file order. The engine writes a
 /// shard's samples in order, each once, so the journal is always the
-/// shard's first `done` samples; any other content (an unreadable line, a
-/// sample out of place, of another shard or recorded twice) is an error
-/// naming the line. A last line without its newline (a write cut short by
+/// shard's first `done` samples; any other content (a corrupt or
+/// unreadable frame, a sample out of place, of another shard or recorded
+/// twice) is an error naming the record. A torn end (a write cut short by
 /// a kill) ends the reading ([`JournalScan::torn`]). A missing journal is
 /// empty.
 pub struct JournalReader {
@@ -325,8 +359,21 @@ pub struct JournalReader {
     samples: u64,
     shard: Shard,
     buf: Vec<u8>,
-    line_no: usize,
     scan: JournalScan,
+}
+
+/// Reads up to `buf.len()` bytes, fewer only at the end of the file.
+fn fill(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut got = 0;
+    while got < buf.len() {
+        match r.read(&mut buf[got..]) {
+            Ok(0) => break,
+            Ok(n) => got += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(got)
 }
 
 impl JournalReader {
@@ -344,7 +391,6 @@ impl JournalReader {
             samples,
             shard,
             buf: Vec::new(),
-            line_no: 0,
             scan: JournalScan::default(),
         })
     }
@@ -354,47 +400,92 @@ impl JournalReader {
         self.scan
     }
 
+    fn torn(&mut self) -> Result<Option<SampleRecord>, MonteCarloError> {
+        self.scan.torn = true;
+        self.reader = None;
+        Ok(None)
+    }
+
     fn read_one(&mut self) -> Result<Option<SampleRecord>, MonteCarloError> {
         let Some(reader) = self.reader.as_mut() else {
             return Ok(None);
         };
-        self.buf.clear();
-        let n = reader
-            .read_until(b'\n', &mut self.buf)
-            .map_err(|e| MonteCarloError::io(&self.path, e))?;
-        if n == 0 {
-            self.reader = None;
-            return Ok(None);
+        let io = |e| MonteCarloError::io(&self.path, e);
+        let mut head = [0u8; 4];
+        match fill(reader, &mut head).map_err(io)? {
+            0 => {
+                self.reader = None;
+                return Ok(None);
+            }
+            4 => {}
+            _ => return self.torn(),
         }
-        self.line_no += 1;
-        if self.buf.last() != Some(&b'\n') {
-            self.scan.torn = true;
-            self.reader = None;
-            return Ok(None);
-        }
-        let bad = |message: String| MonteCarloError::Journal {
-            path: self.path.clone(),
-            line: Some(self.line_no),
+        let record = self.scan.done + 1;
+        let offset = self.scan.valid_len;
+        let bad = |path: &Path, message: String| MonteCarloError::JournalRecord {
+            path: path.to_path_buf(),
+            record,
+            offset,
             message,
         };
-        let rec: SampleRecord = serde_json::from_slice(&self.buf)
-            .map_err(|e| bad(format!("unreadable sample record: {e}")))?;
+        let len = u32::from_le_bytes(head);
+        if len > MAX_RECORD_BYTES {
+            return Err(bad(
+                &self.path,
+                format!("a frame of {len} bytes: not a sample record (the file is corrupt)"),
+            ));
+        }
+        let n = len as usize + 4;
+        self.buf.resize(n, 0);
+        if fill(reader, &mut self.buf).map_err(io)? < n {
+            return self.torn();
+        }
+        let (payload, crc) = self.buf.split_at(len as usize);
+        if crc32fast::hash(payload).to_le_bytes() != crc {
+            // The last frame: a write the disk did not finish. Any other:
+            // corruption, which cutting would silently lose samples to.
+            if reader.fill_buf().map_err(io)?.is_empty() {
+                return self.torn();
+            }
+            return Err(bad(
+                &self.path,
+                "checksum mismatch, with records after it: the file is corrupt".into(),
+            ));
+        }
+        let rec: SampleRecord = match postcard::take_from_bytes(payload) {
+            Ok((rec, [])) => rec,
+            Ok((_, rest)) => {
+                return Err(bad(
+                    &self.path,
+                    format!("{} bytes after the sample record", rest.len()),
+                ));
+            }
+            Err(e) => {
+                return Err(bad(&self.path, format!("unreadable sample record: {e}")));
+            }
+        };
         let (samples, shard) = (self.samples, self.shard);
         if rec.sample >= samples || !shard.contains(rec.sample) {
-            return Err(bad(format!(
-                "sample {} does not belong to this batch ({samples} samples, shard {shard})",
-                rec.sample
-            )));
+            return Err(bad(
+                &self.path,
+                format!(
+                    "sample {} does not belong to this batch ({samples} samples, shard {shard})",
+                    rec.sample
+                ),
+            ));
         }
         let expected = shard.index + self.scan.done * shard.count;
         if rec.sample != expected {
-            return Err(bad(format!(
-                "sample {} where sample {expected} belongs: a journal holds its shard's samples in order, each once",
-                rec.sample
-            )));
+            return Err(bad(
+                &self.path,
+                format!(
+                    "sample {} where sample {expected} belongs: a journal holds its shard's samples in order, each once",
+                    rec.sample
+                ),
+            ));
         }
         self.scan.done += 1;
-        self.scan.valid_len += n as u64;
+        self.scan.valid_len += n as u64 + 4;
         Ok(Some(rec))
     }
 }
@@ -429,8 +520,8 @@ pub fn read_journal(
     Ok(reader.into_scan())
 }
 
-/// Whether the journal of `dir` holds at least one complete record (a
-/// line ending in a newline); a missing journal holds none.
+/// Whether the journal of `dir` holds at least one complete frame (its
+/// length, payload and checksum); a missing journal holds none.
 pub fn has_records(dir: &Path) -> Result<bool, MonteCarloError> {
     let path = samples_path(dir);
     let file = match File::open(&path) {
@@ -438,23 +529,16 @@ pub fn has_records(dir: &Path) -> Result<bool, MonteCarloError> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(false),
         Err(e) => return Err(MonteCarloError::io(path, e)),
     };
-    let mut reader = BufReader::with_capacity(1 << 16, file);
-    loop {
-        let buf = reader
-            .fill_buf()
-            .map_err(|e| MonteCarloError::io(&path, e))?;
-        if buf.is_empty() {
-            return Ok(false);
-        }
-        if buf.contains(&b'\n') {
-            return Ok(true);
-        }
-        let n = buf.len();
-        reader.consume(n);
-    }
+    let len = file
+        .metadata()
+        .map_err(|e| MonteCarloError::io(&path, e))?
+        .len();
+    let mut head = [0u8; 4];
+    let got = fill(&mut &file, &mut head).map_err(|e| MonteCarloError::io(&path, e))?;
+    Ok(got == 4 && len >= u64::from(u32::from_le_bytes(head)) + FRAME_OVERHEAD)
 }
 
-/// The journal opened for appending, after cutting a torn last line.
+/// The journal opened for appending, after cutting a torn end.
 ///
 /// A failed append (a full disk, a quota, an I/O error) is rolled back:
 /// the file is cut to its last complete record, and every later append is
@@ -473,7 +557,7 @@ pub struct JournalWriter {
 
 impl JournalWriter {
     /// Opens (creating) the journal and truncates it to `valid_len` bytes,
-    /// dropping a torn last line so the next record starts on a fresh line;
+    /// dropping a torn end so the next record starts on a frame boundary;
     /// `records` is how many complete records those bytes hold.
     pub fn open(dir: &Path, valid_len: u64, records: u64) -> Result<Self, MonteCarloError> {
         let path = samples_path(dir);
@@ -516,32 +600,44 @@ impl JournalWriter {
         self.records
     }
 
-    /// Appends one record as one line and waits until it is on disk. On
-    /// failure the line is rolled back and the writer refuses any further
-    /// record ([`MonteCarloError::JournalWrite`] says which).
+    /// Appends one record as one frame and waits until it is on disk
+    /// ([`JournalWriter::append_all`]).
     pub fn append(&mut self, rec: &SampleRecord) -> Result<(), MonteCarloError> {
+        self.append_all(std::slice::from_ref(rec))
+    }
+
+    /// Appends records (the next in sample order) as frames in one write,
+    /// and waits until they are on disk: one `sync_data` for the lot, so
+    /// a group of lock-step samples costs one disk flush, not one each. On
+    /// failure all of them are rolled back and the writer refuses any
+    /// further record ([`MonteCarloError::JournalWrite`] says which).
+    pub fn append_all(&mut self, recs: &[SampleRecord]) -> Result<(), MonteCarloError> {
+        let Some(first) = recs.first() else {
+            return Ok(());
+        };
         if let Some(why) = &self.failed {
             return Err(MonteCarloError::JournalStopped {
                 path: self.path.clone(),
-                sample: rec.sample,
+                sample: first.sample,
                 why: why.clone(),
             });
         }
-        let mut line =
-            serde_json::to_vec(rec).map_err(|e| MonteCarloError::output(&self.path, e))?;
-        line.push(b'\n');
+        let mut frames = Vec::new();
+        for rec in recs {
+            frames.extend(encode_record(rec).map_err(|e| MonteCarloError::output(&self.path, e))?);
+        }
         match self
             .file
-            .write_all(&line)
+            .write_all(&frames)
             .and_then(|()| self.file.sync_data())
         {
             Ok(()) => {
-                self.len += line.len() as u64;
-                self.records += 1;
+                self.len += frames.len() as u64;
+                self.records += recs.len() as u64;
                 Ok(())
             }
             Err(source) => {
-                // Cut whatever part of the line reached the file.
+                // Cut whatever part of the frame reached the file.
                 let rolled_back = self
                     .file
                     .set_len(self.len)
@@ -550,7 +646,7 @@ impl JournalWriter {
                 self.failed = Some(source.to_string());
                 Err(MonteCarloError::JournalWrite {
                     path: self.path.clone(),
-                    sample: rec.sample,
+                    sample: first.sample,
                     records: self.records,
                     rolled_back,
                     source,
@@ -569,8 +665,8 @@ pub fn write_journal(
     let path = samples_path(dir);
     let mut f = AtomicFile::create(&path).map_err(|e| MonteCarloError::output(&path, e))?;
     for r in records {
-        serde_json::to_writer(&mut f, &r?).map_err(|e| MonteCarloError::output(&path, e))?;
-        f.write_all(b"\n")
+        let frame = encode_record(&r?).map_err(|e| MonteCarloError::output(&path, e))?;
+        f.write_all(&frame)
             .map_err(|e| MonteCarloError::io(&path, e))?;
     }
     f.commit().map_err(|e| MonteCarloError::output(&path, e))

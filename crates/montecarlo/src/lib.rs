@@ -27,21 +27,24 @@
 //! earlier ones), and every final file is computed in one streaming pass
 //! over the journal, with sums in that order and sequential solves. So `--jobs 1` and `--jobs 8`,
 //! a single run and any sharding merged, and a run resumed after a kill
-//! all write byte-identical `samples.csv`, `summary.json` and figures.
+//! all write byte-identical `samples.csv` (or `samples.parquet`),
+//! `summary.json` and figures.
 //! (No wall-clock time is written to any file.)
 //!
 //! ## Journal and resume
 //! `DIR/journal/manifest.json` records the batch identity: the scenario's
 //! canonical RON text and its FNV-1a hash, the seed, `N` and the shard.
-//! `DIR/journal/samples.jsonl` holds one JSON line per finished sample, in
+//! `DIR/journal/samples.bin` holds one record per finished sample, in
 //! sample order (all its controllers' metrics, its factors and parameter
-//! values), appended and flushed with `sync_data` as each sample completes;
-//! floats are strings in shortest round-trip form, read back exactly.
-//! `DIR/journal/state.ron` ([`journal::Checkpoint`]) holds what the lines do
-//! not: each controller's error envelope over the journal's first records,
-//! saved when the batch starts, every 10 s and when it stops. A rerun with
-//! the same arguments cuts the journal back to what the state covers (a
-//! torn last line with it), computes only the missing samples, and, once
+//! values), appended and flushed with `sync_data` as each sample completes:
+//! a length-prefixed, CRC-32-checked postcard frame ([`journal`]), about
+//! 0.6 kB per sample of three controllers, floats as their exact bits
+//! (`cargo xtask journal DIR` prints the records as JSON lines).
+//! `DIR/journal/state.ron` ([`journal::Checkpoint`]) holds what the records
+//! do not: each controller's error envelope over the journal's first
+//! records, saved when the batch starts, every 10 s and when it stops. A
+//! rerun with the same arguments cuts the journal back to what the state
+//! covers (a torn last frame with it), computes only the missing samples, and, once
 //! the shard is complete, writes the final files from the journal and the
 //! state alone, so they equal those of an uninterrupted run. A rerun into
 //! the same folder with a different scenario, seed, sample count or shard is
@@ -65,7 +68,9 @@
 //!
 //! ## Outputs
 //! Written atomically (temporary file, then rename) into `DIR`:
-//! - `samples.csv`: one row per (sample, controller), samples increasing,
+//! - `samples.csv` and/or `samples.parquet` ([`table`], chosen by
+//!   [`BatchConfig::table`]: CSV up to [`table::PARQUET_ABOVE`] samples,
+//!   Parquet above): one row per (sample, controller), samples increasing,
 //!   controllers in scenario order: `sample`, `seed` (the master seed),
 //!   `label`, `controller` (the law), `outcome` (`completed`/`diverged`),
 //!   `diverged_at_s`, `why`, `convergence_time_s` (empty if never or
@@ -74,7 +79,8 @@
 //!   `ise`, `peak_tau1..6`, `control_energy`, `chattering`,
 //!   `guard_activations`, `final_position_error_m`, `steps`, then the true
 //!   value of each dispersion parameter (`m_kg`, ...) and its factor
-//!   (`f_m_kg`, ...). Floats in shortest round-trip form (`f64::to_string`).
+//!   (`f_m_kg`, ...). Floats in shortest round-trip form (`f64::to_string`)
+//!   in the CSV, `DOUBLE` in Parquet, whose nulls are the CSV's empty cells.
 //! - `summary.json` ([`BatchSummary`]): scenario, file, hash, seed, sample count,
 //!   shard, the dispersion; per controller the outcome counts, converged
 //!   count and fraction, the fraction converged by `t_s` (TS-NTSMC), and
@@ -134,6 +140,7 @@ mod real;
 pub mod report;
 mod sample;
 pub mod stats;
+pub mod table;
 pub mod verify;
 
 pub use accum::{EXACT_UP_TO, SKETCH_ALPHA};
@@ -141,9 +148,8 @@ pub use config::{BatchConfig, MAX_JOBS, Progress, Shard};
 pub use engine::{BatchReport, MergeReport, merge, run_batch, run_batch_file};
 pub use error::MonteCarloError;
 pub use journal::{Manifest, fnv1a64};
-pub use report::{
-    BatchAcc, BatchSummary, DIVERGED_LISTED, QuantileMethod, batch_table, samples_csv,
-};
+pub use report::{BatchAcc, BatchSummary, DIVERGED_LISTED, QuantileMethod, batch_table};
 pub use sample::{ENVELOPE_INTERVALS, SampleRecord, SampleRun, run_sample, run_samples};
 pub use stats::{Regression, Stats, clopper_pearson, quantile_sorted, standardized_regression};
+pub use table::{TableFormat, samples_csv};
 pub use verify::{Verification, VerifiedCase, VerifyOptions, verify};

@@ -6,6 +6,9 @@
 //! merge therefore see bit-for-bit the values the simulation produced,
 //! without relying on a JSON parser's float accuracy, and non-finite values
 //! survive.
+//!
+//! A binary format (the journal's postcard frames: `is_human_readable()`
+//! is false) gets the float itself, its eight bytes, which is exact too.
 
 use serde::de::{Deserializer, Error as _};
 use serde::ser::Serializer;
@@ -17,12 +20,19 @@ pub(crate) struct Real(pub f64);
 
 impl Serialize for Real {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.collect_str(&self.0)
+        if s.is_human_readable() {
+            s.collect_str(&self.0)
+        } else {
+            self.0.serialize(s)
+        }
     }
 }
 
 impl<'de> Deserialize<'de> for Real {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        if !d.is_human_readable() {
+            return f64::deserialize(d).map(Real);
+        }
         let s = String::deserialize(d)?;
         s.parse()
             .map(Real)
@@ -36,12 +46,19 @@ pub(crate) struct Real32(pub f32);
 
 impl Serialize for Real32 {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.collect_str(&self.0)
+        if s.is_human_readable() {
+            s.collect_str(&self.0)
+        } else {
+            self.0.serialize(s)
+        }
     }
 }
 
 impl<'de> Deserialize<'de> for Real32 {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        if !d.is_human_readable() {
+            return f32::deserialize(d).map(Real32);
+        }
         let s = String::deserialize(d)?;
         s.parse()
             .map(Real32)
@@ -108,8 +125,10 @@ pub(crate) mod vec32 {
 pub(crate) mod arr6 {
     use super::*;
 
+    /// A tuple, as `[T; 6]` is read back (a sequence would carry its
+    /// length, which binary formats then expect to read).
     pub(crate) fn serialize<S: Serializer>(v: &[f64; 6], s: S) -> Result<S::Ok, S::Error> {
-        s.collect_seq(v.iter().map(|x| Real(*x)))
+        v.map(Real).serialize(s)
     }
 
     pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 6], D::Error> {

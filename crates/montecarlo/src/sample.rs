@@ -61,18 +61,20 @@ pub struct SampleRun {
     pub steps: u64,
     /// With non-ideal actuators: the time-averaged allocation residual
     /// `||W (tau_c - tau_a)||`, what the law asked for and did not get
-    /// (`None` with the paper's ideal actuators; absent from their journal).
-    #[serde(default, with = "real::opt", skip_serializing_if = "Option::is_none")]
+    /// (`None` with the paper's ideal actuators).
+    #[serde(default, with = "real::opt")]
     pub mean_residual: Option<f64>,
     /// With non-ideal actuators: the most any one channel spent at its
     /// limits (upper plus lower), s.
-    #[serde(default, with = "real::opt", skip_serializing_if = "Option::is_none")]
+    #[serde(default, with = "real::opt")]
     pub time_at_limits_s: Option<f64>,
     /// `||e_pos||` (m, as `f32`) at the grid times `j * t_end / 200`,
     /// `j = 0..=200`; shorter when the run diverged. Not in the journal:
     /// the batch accumulates it as it journals the record
-    /// (`journal/state.ron`), so a record read back has none.
-    #[serde(default, with = "real::vec32", skip_serializing_if = "Vec::is_empty")]
+    /// (`journal/state.ron`), so a record read back has none. (Every field
+    /// is always written: the journal's binary frames have no field names
+    /// to skip by.)
+    #[serde(default, with = "real::vec32")]
     pub envelope: Vec<f32>,
 }
 
@@ -93,7 +95,7 @@ impl SampleRun {
     }
 }
 
-/// Everything sample `k` produced: one line of the journal.
+/// Everything sample `k` produced: one record of the journal.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SampleRecord {

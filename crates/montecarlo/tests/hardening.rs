@@ -73,7 +73,8 @@ impl Drop for Tmpfs {
 /// follow. The disk fills mid-record, space comes back (another process
 /// frees it), and a second worker appends: before the fix that record
 /// landed after the fragment and every later resume failed with
-/// `samples.jsonl:N: unreadable sample record`.
+/// `samples.jsonl:N: unreadable sample record` (the journal was JSON lines
+/// then; it is the same with frames).
 #[test]
 fn a_transient_full_disk_never_corrupts_the_journal() {
     let root = temp_dir("enospc-writer");
@@ -161,11 +162,11 @@ fn a_batch_on_a_full_disk_resumes_to_the_same_bytes() {
         matches!(e, MonteCarloError::JournalWrite { .. }),
         "expected a journal write failure, got {e}"
     );
-    let text = std::fs::read(dir.join("journal/samples.jsonl")).unwrap();
-    assert!(
-        text.is_empty() || text.ends_with(b"\n"),
-        "a fragment was left"
-    );
+    let scan = read_journal(&dir, n, Shard::WHOLE, |_| {}).unwrap();
+    let len = std::fs::metadata(dir.join("journal/samples.bin"))
+        .unwrap()
+        .len();
+    assert!(!scan.torn && scan.valid_len == len, "a fragment was left");
     fs.resize("16m");
     let covered = montecarlo::journal::read_checkpoint(&dir)
         .unwrap()
@@ -221,9 +222,14 @@ fn merging_incomplete_shards_of_a_huge_batch_reports_them() {
         run_batch_file(&scenario, &c).unwrap();
     }
     let start = Instant::now();
-    let e = montecarlo::merge(&dirs, &root.join("m"), montecarlo::Progress::Off)
-        .unwrap_err()
-        .to_string();
+    let e = montecarlo::merge(
+        &dirs,
+        &root.join("m"),
+        montecarlo::Progress::Off,
+        montecarlo::TableFormat::Auto,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(start.elapsed() < Duration::from_secs(5));
     assert!(
         e.contains("lacks 499999999998 samples") && e.contains("and 499999999988 more"),
@@ -237,6 +243,7 @@ fn merging_incomplete_shards_of_a_huge_batch_reports_them() {
         &[root.join("t0")],
         &root.join("m2"),
         montecarlo::Progress::Off,
+        montecarlo::TableFormat::Auto,
     )
     .unwrap_err()
     .to_string();
@@ -251,7 +258,7 @@ fn a_finished_batch_without_its_journal_is_not_taken_over() {
     let scenario = short_paper(&root, 0.2);
     let dir = root.join("b");
     run_batch_file(&scenario, &cfg(&dir, 3, 1)).unwrap();
-    std::fs::remove_file(dir.join("journal/samples.jsonl")).unwrap();
+    std::fs::remove_file(dir.join("journal/samples.bin")).unwrap();
     let before = std::fs::read(dir.join("summary.json")).unwrap();
     let e = run_batch_file(&scenario, &cfg(&dir, 4, 1)).unwrap_err();
     assert!(matches!(e, MonteCarloError::BatchMismatch { .. }), "{e}");
@@ -313,6 +320,7 @@ fn leftover_temporaries_are_removed() {
         std::slice::from_ref(&dir),
         &merged,
         montecarlo::Progress::Off,
+        montecarlo::TableFormat::Auto,
     )
     .unwrap();
     assert!(!t.exists());

@@ -6,7 +6,9 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use montecarlo::{BatchConfig, MonteCarloError, Progress, Shard, merge, run_batch_file};
+use montecarlo::{
+    BatchConfig, MonteCarloError, Progress, Shard, TableFormat, merge, run_batch_file,
+};
 use sim_runner::Scenario;
 
 /// A fresh, empty temporary folder for one test.
@@ -28,6 +30,14 @@ fn short_paper(dir: &Path, t_end_s: f64) -> PathBuf {
     let path = dir.join("scenario.ron");
     std::fs::write(&path, s.to_ron()).unwrap();
     path
+}
+
+/// The records of `dir`'s journal, in file order (all checks on).
+fn journal_records(dir: &Path) -> Vec<montecarlo::SampleRecord> {
+    montecarlo::journal::JournalReader::open(dir, u64::MAX, Shard::WHOLE)
+        .unwrap()
+        .map(Result::unwrap)
+        .collect()
 }
 
 fn cfg(out: &Path, samples: u64, jobs: usize) -> BatchConfig {
@@ -65,6 +75,7 @@ fn assert_same_files(a: &Path, b: &Path) {
 
 mod hardening;
 mod scale;
+mod table;
 mod verify;
 
 mod batch {
@@ -108,7 +119,13 @@ mod batch {
         }
         // Given in any order.
         let dirs = vec![shard_dir(2), shard_dir(0), shard_dir(1)];
-        let m = merge(&dirs, &root.join("merged"), Progress::Off).unwrap();
+        let m = merge(
+            &dirs,
+            &root.join("merged"),
+            Progress::Off,
+            TableFormat::Auto,
+        )
+        .unwrap();
         assert_eq!(m.summary.samples_in_file, 6);
         assert_same_files(&root.join("whole"), &root.join("merged"));
         // The merged folder is a complete batch: rerunning it computes nothing.
@@ -117,7 +134,7 @@ mod batch {
         assert_same_files(&root.join("whole"), &root.join("merged"));
 
         let err = |dirs: Vec<PathBuf>| {
-            merge(&dirs, &root.join("bad"), Progress::Off)
+            merge(&dirs, &root.join("bad"), Progress::Off, TableFormat::Auto)
                 .unwrap_err()
                 .to_string()
         };
@@ -151,7 +168,7 @@ mod batch {
         // Not a batch folder; merging into an input.
         let e = err(vec![shard_dir(0), root.clone()]);
         assert!(e.contains("not a Monte Carlo batch folder"), "{e}");
-        let e = merge(&dirs, &shard_dir(0), Progress::Off)
+        let e = merge(&dirs, &shard_dir(0), Progress::Off, TableFormat::Auto)
             .unwrap_err()
             .to_string();
         assert!(e.contains("is one of the shard folders"), "{e}");
@@ -174,16 +191,16 @@ mod batch {
             (0, 2, false)
         );
         assert!(!dir.join("samples.csv").exists());
-        // A write cut short by the kill: half a line, no newline.
-        let journal = dir.join("journal/samples.jsonl");
-        let text = std::fs::read_to_string(&journal).unwrap();
-        assert_eq!(text.lines().count(), 2);
-        let line = text.lines().next().unwrap();
+        // A write cut short by the kill: half a frame.
+        let journal = dir.join("journal/samples.bin");
+        let records = journal_records(&dir);
+        assert_eq!(records.len(), 2);
+        let frame = montecarlo::journal::encode_record(&records[1]).unwrap();
         let mut f = std::fs::OpenOptions::new()
             .append(true)
             .open(&journal)
             .unwrap();
-        f.write_all(&line.as_bytes()[..line.len() / 2]).unwrap();
+        f.write_all(&frame[..frame.len() / 2]).unwrap();
         drop(f);
 
         c.stop_after = None;
@@ -193,9 +210,9 @@ mod batch {
             (2, 4, true)
         );
         assert_same_files(&root.join("straight"), &dir);
-        let text = std::fs::read_to_string(&journal).unwrap();
-        assert_eq!(text.lines().count(), 6);
-        assert!(text.ends_with('\n'));
+        let scan = montecarlo::journal::read_journal(&dir, n, Shard::WHOLE, |_| {}).unwrap();
+        assert_eq!((scan.done, scan.torn), (6, false));
+        assert_eq!(scan.valid_len, std::fs::metadata(&journal).unwrap().len());
         let _ = std::fs::remove_dir_all(&root);
     }
 
@@ -490,7 +507,8 @@ mod stats {
 }
 
 mod journal {
-    use montecarlo::{SampleRecord, SampleRun};
+    use montecarlo::journal::{JournalReader, encode_record, read_journal, samples_path};
+    use montecarlo::{SampleRecord, SampleRun, Shard};
     use sim_runner::Scenario;
 
     #[test]
@@ -517,14 +535,11 @@ mod journal {
             envelope: vec![0.1, f32::MIN_POSITIVE, 70.7],
         };
         let rec = SampleRecord {
-            sample: 42,
+            sample: 0,
             factors: vec![1.0 + 1e-16, 0.85],
             values: vec![9.5 * 1.1, -0.05],
             runs: vec![run],
         };
-        let line = serde_json::to_string(&rec).unwrap();
-        assert!(!line.contains('\n'));
-        let back: SampleRecord = serde_json::from_str(&line).unwrap();
         let bits = |r: &SampleRecord| {
             let x = &r.runs[0];
             let mut v: Vec<u64> = r
@@ -548,17 +563,99 @@ mod journal {
             v.extend([x.mean_residual, x.time_at_limits_s].map(|o| o.map_or(1, f64::to_bits)));
             v
         };
+        // As JSON (`cargo xtask journal`): floats as exact strings.
+        let line = serde_json::to_string(&rec).unwrap();
+        assert!(!line.contains('\n'));
+        let back: SampleRecord = serde_json::from_str(&line).unwrap();
         assert_eq!(bits(&back), bits(&rec));
-        // Ideal actuators' runs write no actuator fields: their journals
-        // are what they were.
+        // As journal frames, with ideal actuators' `None`s too.
         let mut ideal = rec.clone();
+        ideal.sample = 1;
         ideal.runs[0].mean_residual = None;
         ideal.runs[0].time_at_limits_s = None;
-        let line = serde_json::to_string(&ideal).unwrap();
-        assert!(!line.contains("residual") && !line.contains("time_at_limits"));
-        let back: SampleRecord = serde_json::from_str(&line).unwrap();
-        assert_eq!(back.runs[0].mean_residual, None);
-        assert_eq!(back.runs[0].why, rec.runs[0].why);
+        let dir = super::temp_dir("frames");
+        std::fs::create_dir_all(dir.join("journal")).unwrap();
+        let frames = [&rec, &ideal].map(|r| encode_record(r).unwrap()).concat();
+        std::fs::write(samples_path(&dir), &frames).unwrap();
+        let read: Vec<SampleRecord> = JournalReader::open(&dir, 2, Shard::WHOLE)
+            .unwrap()
+            .map(Result::unwrap)
+            .collect();
+        assert_eq!(read.len(), 2);
+        assert_eq!(bits(&read[0]), bits(&rec));
+        assert_eq!(
+            (
+                read[1].runs[0].mean_residual,
+                read[1].runs[0].time_at_limits_s
+            ),
+            (None, None)
+        );
+        assert_eq!(read[1].runs[0].why, rec.runs[0].why);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A journal of `n` frames of sample records, and their offsets.
+    fn frames(n: u64) -> (Vec<u8>, Vec<usize>) {
+        let mut scenario = Scenario::paper();
+        scenario.sim.t_end_s = 0.05;
+        let prepared = scenario.prepare().unwrap();
+        let mut bytes = Vec::new();
+        let mut at = Vec::new();
+        for k in 0..n {
+            at.push(bytes.len());
+            let rec = montecarlo::run_sample(&scenario, &prepared, 1, k).unwrap();
+            bytes.extend(encode_record(&rec).unwrap());
+        }
+        (bytes, at)
+    }
+
+    fn scan(dir: &std::path::Path) -> Result<montecarlo::journal::JournalScan, String> {
+        read_journal(dir, 10, Shard::WHOLE, |_| {}).map_err(|e| e.to_string())
+    }
+
+    /// A bad frame with records after it is corruption, refused with its
+    /// record number and byte offset; the same damage to the last frame is
+    /// a write the disk did not finish: a torn end, cut.
+    #[test]
+    fn damaged_frames_are_refused_or_cut_by_where_they_are() {
+        let dir = super::temp_dir("damaged");
+        std::fs::create_dir_all(dir.join("journal")).unwrap();
+        let (good, at) = frames(4);
+        let write = |b: &[u8]| std::fs::write(samples_path(&dir), b).unwrap();
+        write(&good);
+        let s = scan(&dir).unwrap();
+        assert_eq!((s.done, s.torn, s.valid_len), (4, false, good.len() as u64));
+        // A flipped bit in record 2's payload.
+        let mut bad = good.clone();
+        bad[at[1] + 20] ^= 0x10;
+        write(&bad);
+        let e = scan(&dir).unwrap_err();
+        assert!(
+            e.contains(&format!("record 2 (byte {})", at[1])) && e.contains("checksum mismatch"),
+            "{e}"
+        );
+        // The same in the last frame: torn, the three before it kept.
+        let mut last = good.clone();
+        last[at[3] + 20] ^= 0x10;
+        write(&last);
+        let s = scan(&dir).unwrap();
+        assert_eq!((s.done, s.torn, s.valid_len), (3, true, at[3] as u64));
+        // A length no record has.
+        let mut huge = good.clone();
+        huge[at[2]..at[2] + 4].copy_from_slice(&u32::MAX.to_le_bytes());
+        write(&huge);
+        let e = scan(&dir).unwrap_err();
+        assert!(
+            e.contains("record 3") && e.contains("not a sample record"),
+            "{e}"
+        );
+        // Each cut of the last frame is a torn end.
+        for cut in [1, 4, 9, good.len() - at[3] - 1] {
+            write(&good[..good.len() - cut]);
+            let s = scan(&dir).unwrap();
+            assert_eq!((s.done, s.torn), (3, true), "cut {cut}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

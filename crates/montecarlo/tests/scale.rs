@@ -149,7 +149,13 @@ fn at_sketch_sizes_jobs_shards_and_resume_give_the_same_bytes() {
             ("ddsketch", "ddsketch")
         );
     }
-    merge(&dirs, &root.join("merged"), Progress::Off).unwrap();
+    merge(
+        &dirs,
+        &root.join("merged"),
+        Progress::Off,
+        TableFormat::Auto,
+    )
+    .unwrap();
     assert_same_files(&root.join("one"), &root.join("merged"));
     // Killed after 10 samples, resumed.
     let killed = root.join("killed");
@@ -160,15 +166,8 @@ fn at_sketch_sizes_jobs_shards_and_resume_give_the_same_bytes() {
     assert_eq!(run_batch_file(&scenario, &c).unwrap().reused, 10);
     assert_same_files(&root.join("one"), &killed);
     // The journal of two workers is in sample order.
-    let journal = std::fs::read_to_string(root.join("two/journal/samples.jsonl")).unwrap();
-    let order: Vec<u64> = journal
-        .lines()
-        .map(|l| {
-            serde_json::from_str::<montecarlo::SampleRecord>(l)
-                .unwrap()
-                .sample
-        })
-        .collect();
+    let mut records = journal_records(&root.join("two"));
+    let order: Vec<u64> = records.iter().map(|r| r.sample).collect();
     assert_eq!(order, (0..n).collect::<Vec<_>>());
     // The sketched quantiles against the exact ones of samples.csv.
     let csv = std::fs::read_to_string(root.join("one/samples.csv")).unwrap();
@@ -193,9 +192,8 @@ fn at_sketch_sizes_jobs_shards_and_resume_give_the_same_bytes() {
             );
         }
     }
-    // A journal out of order is refused, naming the line.
-    let mut lines: Vec<&str> = journal.lines().collect();
-    lines.swap(3, 4);
+    // A journal out of order is refused, naming the record.
+    records.swap(3, 4);
     let bad = root.join("bad");
     std::fs::create_dir_all(bad.join("journal")).unwrap();
     std::fs::copy(
@@ -203,13 +201,17 @@ fn at_sketch_sizes_jobs_shards_and_resume_give_the_same_bytes() {
         bad.join("journal/manifest.json"),
     )
     .unwrap();
-    std::fs::write(bad.join("journal/samples.jsonl"), lines.join("\n") + "\n").unwrap();
+    let frames: Vec<u8> = records
+        .iter()
+        .flat_map(|r| montecarlo::journal::encode_record(r).unwrap())
+        .collect();
+    std::fs::write(bad.join("journal/samples.bin"), frames).unwrap();
     let e = run_batch_file(&scenario, &small(&bad, 1))
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains(":4") || e.contains("line 4") || e.contains("4:"),
-        "names the line: {e}"
+        e.contains("samples.bin: record 4 (byte "),
+        "names the record: {e}"
     );
     assert!(e.contains("sample 4 where sample 3 belongs"), "{e}");
     let _ = std::fs::remove_dir_all(&root);
@@ -262,9 +264,15 @@ fn a_journal_past_its_state_is_cut_back_and_resumed() {
     let at4 = std::fs::read(&state).unwrap();
     c.stop_after = Some(5);
     run_batch_file(&scenario, &c).unwrap();
-    let journal = std::fs::read_to_string(dir.join("journal/samples.jsonl")).unwrap();
-    assert_eq!(journal.lines().count(), 9);
-    assert!(!journal.contains("envelope"), "no envelope in the journal");
+    let journal = journal_records(&dir);
+    assert_eq!(journal.len(), 9);
+    assert!(
+        journal
+            .iter()
+            .flat_map(|r| &r.runs)
+            .all(|r| r.envelope.is_empty()),
+        "no envelope in the journal"
+    );
     // Killed after sample 8 was journalled but before the state said so.
     std::fs::write(&state, &at4).unwrap();
     c.stop_after = None;
@@ -364,13 +372,32 @@ fn a_journal_without_its_state_is_refused() {
         e.contains("missing, but the journal holds 3 samples"),
         "{e}"
     );
-    assert_eq!(
-        std::fs::read_to_string(dir.join("journal/samples.jsonl"))
-            .unwrap()
-            .lines()
-            .count(),
-        3,
-        "nothing cut"
+    assert_eq!(journal_records(&dir).len(), 3, "nothing cut");
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// A group much slower than the rest (held 2 s by the test hook) fills the
+/// buffer of records waiting for it to its cap and no further: the worker
+/// behind it waits instead of flying on, and the bytes are those of a
+/// batch without the slow group.
+#[test]
+fn a_slow_group_fills_the_waiting_buffer_to_its_cap_and_no_further() {
+    let root = temp_dir("cap");
+    let scenario = short_paper(&root, 0.2);
+    let n = 400;
+    run_batch_file(&scenario, &cfg(&root.join("plain"), n, 2)).unwrap();
+    let mut c = cfg(&root.join("held"), n, 2);
+    c.hold_first_group = Some(std::time::Duration::from_secs(2));
+    let lanes = c.isa.lanes();
+    let held = run_batch_file(&scenario, &c).unwrap();
+    assert_eq!(held.waiting_cap, 16 * 2 * lanes);
+    assert!(n as usize > held.waiting_cap + 2 * lanes);
+    assert!(
+        held.peak_waiting >= held.waiting_cap && held.peak_waiting < held.waiting_cap + 2 * lanes,
+        "{} records waited, the cap is {}",
+        held.peak_waiting,
+        held.waiting_cap
     );
+    assert_same_files(&root.join("plain"), &root.join("held"));
     let _ = std::fs::remove_dir_all(&root);
 }
