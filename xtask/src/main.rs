@@ -569,7 +569,7 @@ fn journal(dir: &Path) -> Result<()> {
             dir.display()
         )
     })?;
-    let reader =
+    let mut reader =
         montecarlo::journal::JournalReader::open(dir, manifest.samples, manifest.shard_or_whole())?;
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     let quiet_on_pipe = |e: std::io::Error| -> Result<()> {
@@ -579,13 +579,29 @@ fn journal(dir: &Path) -> Result<()> {
             Err(e.into())
         }
     };
-    for rec in reader {
+    for rec in reader.by_ref() {
         let line = serde_json::to_string(&rec?)?;
         if let Err(e) = writeln!(out, "{line}") {
             return quiet_on_pipe(e);
         }
     }
-    out.flush().or_else(quiet_on_pipe)
+    out.flush().or_else(quiet_on_pipe)?;
+    let scan = reader.into_scan();
+    if scan.torn {
+        eprintln!(
+            "note: the journal ends in a torn frame after its {} records ({} bytes): a resume cuts it",
+            scan.done, scan.valid_len
+        );
+    }
+    match montecarlo::journal::read_checkpoint(dir)? {
+        Some(c) if c.done < scan.done => eprintln!(
+            "note: journal/state.ron covers the first {} records: a resume cuts the {} after them and flies them again",
+            c.done,
+            scan.done - c.done
+        ),
+        _ => {}
+    }
+    Ok(())
 }
 
 fn merge(dirs: &[PathBuf], out: &Path, table: TableFormat) -> Result<()> {

@@ -203,7 +203,7 @@ pub fn run_batch(
                 if !d.is_empty() {
                     // A torn fragment of the other batch's first record,
                     // and its state (of no record).
-                    JournalWriter::open(out, 0, 0)?;
+                    JournalWriter::open(out, 0, 0, 0)?;
                     remove_state(out)?;
                 }
                 write_manifest(out, &manifest)?;
@@ -225,35 +225,34 @@ pub fn run_batch(
             write_manifest(out, &manifest)?;
         }
     }
-    let scan = read_journal(out, cfg.samples, shard, |_| {})?;
-    // What the checkpoint covers is reused; records journalled after it
-    // (their envelopes were not saved) are cut and flown again.
+    // What the checkpoint covers is reused, once checked to be this
+    // journal's first records; whatever follows (records whose envelopes
+    // were not saved, a torn or zero-filled tail) is cut unread and flown
+    // again.
     let fresh = BatchAcc::new_envelopes(scenario, cfg.exact_up_to);
-    let (reused, valid_len, envelopes) = match read_checkpoint(out)? {
+    let (reused, valid_len, last_crc, envelopes) = match read_checkpoint(out)? {
         Some(c)
-            if c.done <= scan.done
-                && c.journal_len <= scan.valid_len
-                && c.envelopes.len() == fresh.len()
+            if c.envelopes.len() == fresh.len()
                 && c.envelopes.iter().zip(&fresh).all(|(a, b)| a.same_shape(b)) =>
         {
-            (c.done, c.journal_len, c.envelopes)
+            check_state(out, cfg.samples, shard, &c)?;
+            (c.done, c.journal_len, c.last_crc, c.envelopes)
         }
         Some(c) => {
             return Err(MonteCarloError::Journal {
                 path: crate::journal::state_path(out),
                 line: None,
                 message: format!(
-                    "the batch state covers {} samples of {} controllers, but the journal holds {} samples of {}: not this batch's state",
-                    c.done,
+                    "the batch state holds envelopes of {} controllers, the batch has {}: not this batch's state",
                     c.envelopes.len(),
-                    scan.done,
                     scenario.controllers.len()
                 ),
             });
         }
         // Every batch saves its state before its first record: records
         // without one are not to be thrown away unasked.
-        None if scan.done > 0 => {
+        None if has_records(out)? => {
+            let scan = read_journal(out, cfg.samples, shard, |_| {})?;
             return Err(MonteCarloError::Journal {
                 path: crate::journal::state_path(out),
                 line: None,
@@ -263,7 +262,7 @@ pub fn run_batch(
                 ),
             });
         }
-        None => (0, 0, fresh),
+        None => (0, 0, 0, fresh),
     };
     let samples_in_shard = shard.len(cfg.samples);
     let limit = cfg.stop_after.map_or(u64::MAX, |n| n as u64);
@@ -283,7 +282,7 @@ pub fn run_batch(
     // finished ahead of a slower group: a few groups per worker, whatever
     // the batch's size.
     let mut in_order = InOrder {
-        journal: JournalWriter::open(out, valid_len, reused)?,
+        journal: JournalWriter::open(out, valid_len, reused, last_crc)?,
         next: missing().peekable(),
         waiting: BTreeMap::new(),
         peak_waiting: 0,
@@ -465,6 +464,7 @@ impl<I: Iterator<Item = u64>> InOrder<I> {
             &Checkpoint {
                 done: self.journal.records(),
                 journal_len: self.journal.len(),
+                last_crc: self.journal.last_crc(),
                 envelopes: self.envelopes.clone(),
             },
         )
@@ -519,6 +519,15 @@ fn write_outputs(
         div.push(&rec)?;
         acc.push(&rec);
     }
+    if let Some(csv) = csv {
+        csv.commit()?;
+        files.push(csv_path.clone());
+    }
+    if let Some(pq) = pq {
+        pq.commit()?;
+        files.push(pq_path.clone());
+    }
+    // Once the table asked for is in place.
     for (path, wanted) in [(&csv_path, want_csv), (&pq_path, want_parquet)] {
         if !wanted {
             match std::fs::remove_file(path) {
@@ -528,14 +537,6 @@ fn write_outputs(
                 _ => {}
             }
         }
-    }
-    if let Some(csv) = csv {
-        csv.commit()?;
-        files.push(csv_path);
-    }
-    if let Some(pq) = pq {
-        pq.commit()?;
-        files.push(pq_path);
     }
     div.commit()?;
     files.push(div_path);
@@ -547,6 +548,33 @@ fn write_outputs(
     files.push(path);
     files.extend(write_figures(dir, &scenario, &prepared, &s, &acc)?);
     Ok((s, files))
+}
+
+/// Checks that `c` is the state of `dir`'s journal: its first `c.done`
+/// records end exactly at byte `c.journal_len`, the last with payload
+/// CRC-32 `c.last_crc`. Reads that prefix only.
+fn check_state(
+    dir: &Path,
+    samples: u64,
+    shard: Shard,
+    c: &Checkpoint,
+) -> Result<(), MonteCarloError> {
+    let mut reader = JournalReader::prefix(dir, samples, shard, c.journal_len)?;
+    for rec in reader.by_ref() {
+        rec?;
+    }
+    let scan = reader.into_scan();
+    if (scan.done, scan.valid_len, scan.last_crc) != (c.done, c.journal_len, c.last_crc) {
+        return Err(MonteCarloError::Journal {
+            path: crate::journal::state_path(dir),
+            line: None,
+            message: format!(
+                "the batch state covers {} samples in the journal's first {} bytes (the last with checksum {:08x}), but the journal holds {} samples there in {} bytes (the last {:08x}): not this journal's state",
+                c.done, c.journal_len, c.last_crc, scan.done, scan.valid_len, scan.last_crc
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Removes `dir`'s batch state (another batch's, or no batch's).
@@ -714,6 +742,9 @@ pub fn merge(
     // record by record: nothing of its size is held).
     let mut total = 0u64;
     let mut journal_len = 0u64;
+    // The payload CRC of each shard's last record: the merged journal's
+    // last record is the last sample's.
+    let mut last_crcs = vec![0u32; k0 as usize];
     // The shards' envelopes, merged as they are read (one state in memory
     // at a time): bin counts and sorted exact values do not depend on how
     // the samples were split.
@@ -726,11 +757,15 @@ pub fn merge(
     let mut envelopes = BatchAcc::new_envelopes(&scenario, m0.exact_up_to);
     for (&index, &i) in &by_index {
         let sh = Shard { index, count: k0 };
-        let scan = read_journal(&dirs[i], samples, sh, |_| {})?;
-        total += scan.done;
-        journal_len += scan.valid_len;
-        // What the shard's state covers is what it holds.
-        let state = read_checkpoint(&dirs[i])?.filter(|c| c.done <= scan.done);
+        // What the shard's state covers (checked to be its journal's first
+        // records) is what it holds; nothing after it is read.
+        let state = read_checkpoint(&dirs[i])?;
+        if let Some(c) = &state {
+            check_state(&dirs[i], samples, sh, c)?;
+            total += c.done;
+            journal_len += c.journal_len;
+            last_crcs[index as usize] = c.last_crc;
+        }
         let covered = state.as_ref().map_or(0, |c| c.done);
         if let Some(state) = state {
             if state.envelopes.len() != envelopes.len() {
@@ -802,7 +837,11 @@ pub fn merge(
     // files from it, as a batch writes them. Memory: one reader per shard.
     let mut readers = by_index
         .iter()
-        .map(|(&index, &i)| JournalReader::open(&dirs[i], samples, Shard { index, count: k0 }))
+        .map(|(&index, &i)| {
+            let sh = Shard { index, count: k0 };
+            let len = read_checkpoint(&dirs[i])?.map_or(0, |c| c.journal_len);
+            JournalReader::prefix(&dirs[i], samples, sh, len)
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let interleaved = (0..samples).map(|k| {
         readers[(k % k0) as usize].next().unwrap_or_else(|| {
@@ -822,6 +861,7 @@ pub fn merge(
         &Checkpoint {
             done: total,
             journal_len,
+            last_crc: last_crcs[((samples - 1) % k0) as usize],
             envelopes: envelopes.clone(),
         },
     )?;

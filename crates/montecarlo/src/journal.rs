@@ -5,16 +5,20 @@
 //! # The record frame
 //!
 //! ```text
-//! len: u32 LE | payload: len bytes | crc: u32 LE (CRC-32 of the payload)
+//! len: u32 LE | CRC-32 of len: u32 LE | payload: len bytes | CRC-32 of the payload: u32 LE
 //! ```
 //!
 //! The payload is the [`SampleRecord`] in [postcard](https://docs.rs/postcard)
 //! (varint integers, floats as their eight little-endian bytes, so every
 //! value is exact and the same on every machine). A frame cut short by a
-//! kill, or a last frame whose checksum fails (a write the disk did not
-//! finish), is a torn end: cut, and the sample flown again. A bad frame
-//! with more after it is corruption, refused with its record number and
-//! byte offset. `cargo xtask journal DIR` prints the records as JSON lines.
+//! kill (its length sound), a last frame whose checksum fails, and zeros
+//! to the end of the file (a write the disk did not finish) are a torn
+//! end: cut, and the samples flown again. Any other bad frame (a length or
+//! payload failing its checksum with records after it) is corruption,
+//! refused with its record number and byte offset. A resume reads only
+//! what `state.ron` covers and checks that it ends on a frame boundary
+//! with the frame the state names. `cargo xtask journal DIR` prints the
+//! records as JSON lines.
 
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Read, Write};
@@ -280,6 +284,9 @@ pub struct Checkpoint {
     pub done: u64,
     /// Bytes of the journal they take.
     pub journal_len: u64,
+    /// The payload CRC-32 of the last record covered (0 when none): a
+    /// state copied from another journal is refused.
+    pub last_crc: u32,
     /// Each controller's envelope over those records.
     pub envelopes: Vec<crate::accum::Envelope>,
 }
@@ -316,8 +323,9 @@ pub fn write_checkpoint(dir: &Path, c: &Checkpoint) -> Result<(), MonteCarloErro
     write_atomic(&path, text.as_bytes()).map_err(|e| MonteCarloError::output(&path, e))
 }
 
-/// Bytes around a record's payload: its length before, its CRC-32 after.
-pub const FRAME_OVERHEAD: u64 = 8;
+/// Bytes around a record's payload: its length and the length's CRC-32
+/// before, the payload's CRC-32 after.
+pub const FRAME_OVERHEAD: u64 = 12;
 
 /// Largest record payload read back, bytes. A record is a few hundred
 /// bytes per controller; a length beyond this is not a record's.
@@ -325,11 +333,12 @@ pub const MAX_RECORD_BYTES: u32 = 16 << 20;
 
 /// One record as a journal frame ([module docs](self)).
 pub fn encode_record(rec: &SampleRecord) -> Result<Vec<u8>, postcard::Error> {
-    let mut frame = vec![0; 4];
+    let mut frame = vec![0; 8];
     frame = postcard::to_extend(rec, frame)?;
-    let len = (frame.len() - 4) as u32;
-    frame[..4].copy_from_slice(&len.to_le_bytes());
-    let crc = crc32fast::hash(&frame[4..]);
+    let len = ((frame.len() - 8) as u32).to_le_bytes();
+    frame[..4].copy_from_slice(&len);
+    frame[4..8].copy_from_slice(&crc32fast::hash(&len).to_le_bytes());
+    let crc = crc32fast::hash(&frame[8..]);
     frame.extend_from_slice(&crc.to_le_bytes());
     Ok(frame)
 }
@@ -339,25 +348,31 @@ pub fn encode_record(rec: &SampleRecord) -> Result<Vec<u8>, postcard::Error> {
 pub struct JournalScan {
     /// Length of the valid prefix, bytes (everything before a torn end).
     pub valid_len: u64,
-    /// Whether a torn end (a frame cut short, or a last frame whose
-    /// checksum fails) was found after `valid_len`.
+    /// Whether a torn end was found after `valid_len`: a frame cut short
+    /// by the end of the file, a last frame whose checksum fails, or zeros
+    /// to the end of the file (what a power cut leaves when a file's size
+    /// reached the disk before its data).
     pub torn: bool,
     /// Records read: the shard's first `done` samples, in order.
     pub done: u64,
+    /// The payload CRC-32 of the last record read (0 before the first):
+    /// [`Checkpoint::last_crc`] ties a state to its journal.
+    pub last_crc: u32,
 }
 
 /// A journal read record by record, in file order. The engine writes a
 /// shard's samples in order, each once, so the journal is always the
 /// shard's first `done` samples; any other content (a corrupt or
 /// unreadable frame, a sample out of place, of another shard or recorded
-/// twice) is an error naming the record. A torn end (a write cut short by
-/// a kill) ends the reading ([`JournalScan::torn`]). A missing journal is
-/// empty.
+/// twice) is an error naming the record and its byte offset. A torn end
+/// ([`JournalScan::torn`]) ends the reading. A missing journal is empty.
 pub struct JournalReader {
     path: PathBuf,
     reader: Option<BufReader<File>>,
     samples: u64,
     shard: Shard,
+    /// Read no further than this byte ([`JournalReader::prefix`]).
+    limit: u64,
     buf: Vec<u8>,
     scan: JournalScan,
 }
@@ -376,9 +391,39 @@ fn fill(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
     Ok(got)
 }
 
+/// Whether `seen` and everything left in `r` are zero bytes.
+fn zeros_to_the_end(seen: &[u8], r: &mut impl BufRead) -> std::io::Result<bool> {
+    if seen.iter().any(|&b| b != 0) {
+        return Ok(false);
+    }
+    loop {
+        let buf = r.fill_buf()?;
+        if buf.is_empty() {
+            return Ok(true);
+        }
+        if buf.iter().any(|&b| b != 0) {
+            return Ok(false);
+        }
+        let n = buf.len();
+        r.consume(n);
+    }
+}
+
 impl JournalReader {
     /// Opens the journal of `dir`, a batch of `samples` in shard `shard`.
     pub fn open(dir: &Path, samples: u64, shard: Shard) -> Result<Self, MonteCarloError> {
+        Self::prefix(dir, samples, shard, u64::MAX)
+    }
+
+    /// Opens the first `len` bytes of the journal of `dir` only: what a
+    /// checkpoint covers. Whatever follows is not read, so damage there
+    /// (a resume cuts it) cannot stop a resume.
+    pub fn prefix(
+        dir: &Path,
+        samples: u64,
+        shard: Shard,
+        len: u64,
+    ) -> Result<Self, MonteCarloError> {
         let path = samples_path(dir);
         let reader = match File::open(&path) {
             Ok(f) => Some(BufReader::with_capacity(1 << 16, f)),
@@ -390,6 +435,7 @@ impl JournalReader {
             reader,
             samples,
             shard,
+            limit: len,
             buf: Vec::new(),
             scan: JournalScan::default(),
         })
@@ -407,19 +453,13 @@ impl JournalReader {
     }
 
     fn read_one(&mut self) -> Result<Option<SampleRecord>, MonteCarloError> {
+        if self.scan.valid_len >= self.limit {
+            self.reader = None;
+        }
         let Some(reader) = self.reader.as_mut() else {
             return Ok(None);
         };
         let io = |e| MonteCarloError::io(&self.path, e);
-        let mut head = [0u8; 4];
-        match fill(reader, &mut head).map_err(io)? {
-            0 => {
-                self.reader = None;
-                return Ok(None);
-            }
-            4 => {}
-            _ => return self.torn(),
-        }
         let record = self.scan.done + 1;
         let offset = self.scan.valid_len;
         let bad = |path: &Path, message: String| MonteCarloError::JournalRecord {
@@ -428,23 +468,44 @@ impl JournalReader {
             offset,
             message,
         };
-        let len = u32::from_le_bytes(head);
-        if len > MAX_RECORD_BYTES {
+        let mut head = [0u8; 8];
+        match fill(reader, &mut head).map_err(io)? {
+            0 => {
+                self.reader = None;
+                return Ok(None);
+            }
+            8 => {}
+            _ => return self.torn(),
+        }
+        let len = u32::from_le_bytes([head[0], head[1], head[2], head[3]]);
+        let head_ok = crc32fast::hash(&head[..4]).to_le_bytes() == head[4..];
+        if !head_ok || len == 0 || len > MAX_RECORD_BYTES {
+            if zeros_to_the_end(&head, reader).map_err(io)? {
+                return self.torn();
+            }
             return Err(bad(
                 &self.path,
-                format!("a frame of {len} bytes: not a sample record (the file is corrupt)"),
+                if head_ok {
+                    format!("a frame of {len} bytes: not a sample record (the file is corrupt)")
+                } else {
+                    "the frame's length fails its checksum (the file is corrupt)".into()
+                },
             ));
         }
         let n = len as usize + 4;
         self.buf.resize(n, 0);
         if fill(reader, &mut self.buf).map_err(io)? < n {
+            // A sound length that runs past the end: a write cut short.
             return self.torn();
         }
         let (payload, crc) = self.buf.split_at(len as usize);
-        if crc32fast::hash(payload).to_le_bytes() != crc {
-            // The last frame: a write the disk did not finish. Any other:
-            // corruption, which cutting would silently lose samples to.
-            if reader.fill_buf().map_err(io)?.is_empty() {
+        let crc_now = crc32fast::hash(payload);
+        if crc_now.to_le_bytes() != crc {
+            // The last frame, or zeros to the end: a write the disk did
+            // not finish. Anything else: corruption, which cutting would
+            // silently lose samples to.
+            let last = reader.fill_buf().map_err(io)?.is_empty();
+            if last || zeros_to_the_end(&self.buf, reader).map_err(io)? {
                 return self.torn();
             }
             return Err(bad(
@@ -485,7 +546,8 @@ impl JournalReader {
             ));
         }
         self.scan.done += 1;
-        self.scan.valid_len += n as u64 + 4;
+        self.scan.valid_len += n as u64 + 8;
+        self.scan.last_crc = crc_now;
         Ok(Some(rec))
     }
 }
@@ -535,7 +597,8 @@ pub fn has_records(dir: &Path) -> Result<bool, MonteCarloError> {
         .len();
     let mut head = [0u8; 4];
     let got = fill(&mut &file, &mut head).map_err(|e| MonteCarloError::io(&path, e))?;
-    Ok(got == 4 && len >= u64::from(u32::from_le_bytes(head)) + FRAME_OVERHEAD)
+    let payload = u64::from(u32::from_le_bytes(head));
+    Ok(got == 4 && payload > 0 && len >= payload + FRAME_OVERHEAD)
 }
 
 /// The journal opened for appending, after cutting a torn end.
@@ -551,6 +614,8 @@ pub struct JournalWriter {
     len: u64,
     /// Records in the file.
     records: u64,
+    /// The payload CRC-32 of the last record.
+    last_crc: u32,
     /// Why appends stopped, after a failed one.
     failed: Option<String>,
 }
@@ -558,8 +623,14 @@ pub struct JournalWriter {
 impl JournalWriter {
     /// Opens (creating) the journal and truncates it to `valid_len` bytes,
     /// dropping a torn end so the next record starts on a frame boundary;
-    /// `records` is how many complete records those bytes hold.
-    pub fn open(dir: &Path, valid_len: u64, records: u64) -> Result<Self, MonteCarloError> {
+    /// `records` is how many complete records those bytes hold, `last_crc`
+    /// the last one's payload CRC-32 ([`JournalScan::last_crc`]).
+    pub fn open(
+        dir: &Path,
+        valid_len: u64,
+        records: u64,
+        last_crc: u32,
+    ) -> Result<Self, MonteCarloError> {
         let path = samples_path(dir);
         let file = OpenOptions::new()
             .create(true)
@@ -581,6 +652,7 @@ impl JournalWriter {
             file,
             len: valid_len,
             records,
+            last_crc,
             failed: None,
         })
     }
@@ -598,6 +670,11 @@ impl JournalWriter {
     /// Records in the file.
     pub fn records(&self) -> u64 {
         self.records
+    }
+
+    /// The payload CRC-32 of the last record (0 when none).
+    pub fn last_crc(&self) -> u32 {
+        self.last_crc
     }
 
     /// Appends one record as one frame and waits until it is on disk
@@ -623,8 +700,12 @@ impl JournalWriter {
             });
         }
         let mut frames = Vec::new();
+        let mut last_crc = self.last_crc;
         for rec in recs {
-            frames.extend(encode_record(rec).map_err(|e| MonteCarloError::output(&self.path, e))?);
+            let frame = encode_record(rec).map_err(|e| MonteCarloError::output(&self.path, e))?;
+            let tail: [u8; 4] = frame[frame.len() - 4..].try_into().expect("4 bytes");
+            last_crc = u32::from_le_bytes(tail);
+            frames.extend(frame);
         }
         match self
             .file
@@ -634,6 +715,7 @@ impl JournalWriter {
             Ok(()) => {
                 self.len += frames.len() as u64;
                 self.records += recs.len() as u64;
+                self.last_crc = last_crc;
                 Ok(())
             }
             Err(source) => {

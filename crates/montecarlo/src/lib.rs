@@ -36,7 +36,8 @@
 //! canonical RON text and its FNV-1a hash, the seed, `N` and the shard.
 //! `DIR/journal/samples.bin` holds one record per finished sample, in
 //! sample order (all its controllers' metrics, its factors and parameter
-//! values), appended and flushed with `sync_data` as each sample completes:
+//! values), appended and flushed with `sync_data` as samples complete (one
+//! flush per lock-step group):
 //! a length-prefixed, CRC-32-checked postcard frame ([`journal`]), about
 //! 0.6 kB per sample of three controllers, floats as their exact bits
 //! (`cargo xtask journal DIR` prints the records as JSON lines).

@@ -91,7 +91,7 @@ fn a_transient_full_disk_never_corrupts_the_journal() {
     let record = run_sample(&scenario, &prepared, 1, 0).unwrap();
     let dir = fs.dir.join("batch");
     std::fs::create_dir_all(dir.join("journal")).unwrap();
-    let mut w = JournalWriter::open(&dir, 0, 0).unwrap();
+    let mut w = JournalWriter::open(&dir, 0, 0, 0).unwrap();
     let mut written = Vec::new();
     let mut k = 0;
     let failure = loop {

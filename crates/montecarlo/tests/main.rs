@@ -640,15 +640,37 @@ mod journal {
         write(&last);
         let s = scan(&dir).unwrap();
         assert_eq!((s.done, s.torn, s.valid_len), (3, true, at[3] as u64));
-        // A length no record has.
-        let mut huge = good.clone();
-        huge[at[2]..at[2] + 4].copy_from_slice(&u32::MAX.to_le_bytes());
-        write(&huge);
+        // A length damaged mid-file, even to one that runs past the end:
+        // its checksum fails, so it is corruption, not a torn end.
+        for len in [u32::MAX, 1 << 20, at[3] as u32] {
+            let mut huge = good.clone();
+            huge[at[2]..at[2] + 4].copy_from_slice(&len.to_le_bytes());
+            write(&huge);
+            let e = scan(&dir).unwrap_err();
+            assert!(
+                e.contains(&format!("record 3 (byte {})", at[2]))
+                    && e.contains("length fails its checksum"),
+                "{e}"
+            );
+        }
+        // Zeros to the end of the file (a power cut after the size reached
+        // the disk, not the data): torn. Zeros with a record after them:
+        // corruption.
+        let mut zeros = good.clone();
+        zeros.extend([0u8; 4096]);
+        write(&zeros);
+        let s = scan(&dir).unwrap();
+        assert_eq!((s.done, s.torn, s.valid_len), (4, true, good.len() as u64));
+        let mut hole = good.clone();
+        hole[at[1]..at[2]].fill(0);
+        write(&hole);
         let e = scan(&dir).unwrap_err();
-        assert!(
-            e.contains("record 3") && e.contains("not a sample record"),
-            "{e}"
-        );
+        assert!(e.contains(&format!("record 2 (byte {})", at[1])), "{e}");
+        let mut tail = good[..at[2]].to_vec();
+        tail.extend(vec![0u8; good.len() - at[2]]);
+        write(&tail);
+        let s = scan(&dir).unwrap();
+        assert_eq!((s.done, s.torn, s.valid_len), (2, true, at[2] as u64));
         // Each cut of the last frame is a torn end.
         for cut in [1, 4, 9, good.len() - at[3] - 1] {
             write(&good[..good.len() - cut]);

@@ -401,3 +401,71 @@ fn a_slow_group_fills_the_waiting_buffer_to_its_cap_and_no_further() {
     assert_same_files(&root.join("plain"), &root.join("held"));
     let _ = std::fs::remove_dir_all(&root);
 }
+
+/// A resume reads only what `journal/state.ron` covers, and only once the
+/// state is this journal's: a zero-filled tail after it (a power cut) is
+/// cut unread; a state whose length is not a frame boundary, whose count
+/// is off, or which is another shard's (same sizes, other records) is
+/// refused before anything is cut or written.
+#[test]
+fn a_resume_trusts_only_the_checked_prefix_of_its_journal() {
+    use montecarlo::journal::{read_checkpoint, write_checkpoint};
+    let root = temp_dir("prefix");
+    let scenario = short_paper(&root, 0.5);
+    let n = 8;
+    run_batch_file(&scenario, &cfg(&root.join("straight"), n, 1)).unwrap();
+    let dir = root.join("b");
+    let mut c = cfg(&dir, n, 1);
+    c.stop_after = Some(4);
+    run_batch_file(&scenario, &c).unwrap();
+    let journal = dir.join("journal/samples.bin");
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&journal)
+        .unwrap();
+    std::io::Write::write_all(&mut f, &[0u8; 4096]).unwrap();
+    drop(f);
+    let r = run_batch_file(&scenario, &cfg(&dir, n, 1)).unwrap();
+    assert_eq!((r.reused, r.computed), (4, 4));
+    assert_same_files(&root.join("straight"), &dir);
+    // A state off by a byte, or by a record: refused, the journal intact.
+    let state = read_checkpoint(&dir).unwrap().unwrap();
+    let bytes = std::fs::read(&journal).unwrap();
+    for (done, len) in [
+        (state.done, state.journal_len - 1),
+        (state.done - 1, state.journal_len),
+    ] {
+        let mut bad = state.clone();
+        bad.done = done;
+        bad.journal_len = len;
+        write_checkpoint(&dir, &bad).unwrap();
+        let e = run_batch_file(&scenario, &cfg(&dir, n, 1))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not this journal's state"), "{e}");
+        assert_eq!(std::fs::read(&journal).unwrap(), bytes, "nothing cut");
+    }
+    // Shard 1's state in shard 0's folder: the same counts and, records
+    // being the same size, the same length; another last record.
+    let shard = |i| {
+        let d = root.join(format!("s{i}"));
+        run_batch_file(&scenario, &cfg(&d, n, 1).shard(Shard::new(i, 2).unwrap())).unwrap();
+        d
+    };
+    let (s0, s1) = (shard(0), shard(1));
+    let (c0, c1) = (
+        read_checkpoint(&s0).unwrap().unwrap(),
+        read_checkpoint(&s1).unwrap().unwrap(),
+    );
+    assert_eq!((c0.done, c0.journal_len), (c1.done, c1.journal_len));
+    write_checkpoint(&s0, &c1).unwrap();
+    let e = run_batch_file(&scenario, &cfg(&s0, n, 1).shard(Shard::new(0, 2).unwrap()))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not this journal's state"), "{e}");
+    let e = merge(&[s0, s1], &root.join("m"), Progress::Off, TableFormat::Auto)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not this journal's state"), "{e}");
+    let _ = std::fs::remove_dir_all(&root);
+}
