@@ -5,12 +5,13 @@ use airship_model::{Airship, Kinematics, State};
 use serde::{Deserialize, Serialize};
 
 use crate::{
-    ControlError, ControlOutput, Controller, LinearSmc, LinearSmcParams, Ntsmc, NtsmcParams,
-    RefSample, TsNtsmc, TsNtsmcParams,
+    ControlError, ControlOutput, Controller, LinearSmc, LinearSmcParams, Ntsmc, NtsmcParams, Pid,
+    PidParams, RefSample, TsNtsmc, TsNtsmcParams,
 };
 
 /// A controller as written in a scenario file.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[allow(clippy::large_enum_variant)]
 #[non_exhaustive]
 pub enum ControllerConfig {
     /// SPEC 4.1.
@@ -19,16 +20,26 @@ pub enum ControllerConfig {
     TsNtsmc(TsNtsmcParams),
     /// Linear-surface SMC baseline.
     LinearSmc(LinearSmcParams),
+    /// The cascaded PID of blimp autopilots (a sampled law).
+    Pid(PidParams),
 }
 
 impl ControllerConfig {
-    /// The law's name as it appears in outputs (`Ntsmc`, `TsNtsmc`, `LinearSmc`).
+    /// The law's name as it appears in outputs (`Ntsmc`, `TsNtsmc`,
+    /// `LinearSmc`, `Pid`).
     pub fn kind(&self) -> &'static str {
         match self {
             ControllerConfig::Ntsmc(_) => "Ntsmc",
             ControllerConfig::TsNtsmc(_) => "TsNtsmc",
             ControllerConfig::LinearSmc(_) => "LinearSmc",
+            ControllerConfig::Pid(_) => "Pid",
         }
+    }
+
+    /// Whether the law is a discrete-time update that must be called once
+    /// per control period (a zero-order hold), not at every RK4 stage.
+    pub fn is_sampled(&self) -> bool {
+        matches!(self, ControllerConfig::Pid(_))
     }
 
     /// The specified convergence time, for laws that have one.
@@ -45,6 +56,7 @@ impl ControllerConfig {
             ControllerConfig::Ntsmc(p) => AnyController::Ntsmc(p.build(nominal)?),
             ControllerConfig::TsNtsmc(p) => AnyController::TsNtsmc(p.build(nominal)?),
             ControllerConfig::LinearSmc(p) => AnyController::LinearSmc(p.build(nominal)?),
+            ControllerConfig::Pid(p) => AnyController::Pid(p.build()?),
         })
     }
 }
@@ -60,6 +72,8 @@ pub enum AnyController {
     TsNtsmc(TsNtsmc),
     /// Linear-surface SMC baseline.
     LinearSmc(LinearSmc),
+    /// The cascaded PID.
+    Pid(Pid),
 }
 
 impl Controller for AnyController {
@@ -75,6 +89,7 @@ impl Controller for AnyController {
             AnyController::Ntsmc(c) => c.control(time_s, state, kin, r),
             AnyController::TsNtsmc(c) => c.control(time_s, state, kin, r),
             AnyController::LinearSmc(c) => c.control(time_s, state, kin, r),
+            AnyController::Pid(c) => c.control(time_s, state, kin, r),
         }
     }
 
@@ -83,6 +98,7 @@ impl Controller for AnyController {
             AnyController::Ntsmc(c) => c.reset(),
             AnyController::TsNtsmc(c) => c.reset(),
             AnyController::LinearSmc(c) => c.reset(),
+            AnyController::Pid(c) => c.reset(),
         }
     }
 }

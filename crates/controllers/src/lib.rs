@@ -2,13 +2,15 @@
 //!
 //! Tracking control laws for the 6-DOF airship of `airship-model`, as in
 //! `SPEC.md` section 4: the NTSMC (paper (4)-(5)), the time-specified NTSMC
-//! (paper (14)-(20)) and a linear-surface SMC baseline.
+//! (paper (14)-(20)), a linear-surface SMC baseline, and the cascaded PID
+//! of open-source blimp autopilots ([`Pid`], a sampled law that needs no
+//! model).
 //!
 //! ## The contract
 //! - [`Controller::control`] maps the true state, the kinematics evaluated
 //!   once per integration stage, and a [`RefSample`] to the earth-frame
 //!   generalised force `u` (N, N·m). The runner applies `tau = J^T u`.
-//! - Every law inverts the **nominal** model it was built with
+//! - Every sliding-mode law inverts the **nominal** model it was built with
 //!   (`M_eta`, `N_eta eta_dot`, `G_eta` of SPEC 2); only the plant is perturbed.
 //! - Tracking error `e = eta - eta_d`, `e_dot = J V - eta_d_dot`.
 //! - Laws are plain `Copy` structs; a call allocates nothing.
@@ -41,6 +43,7 @@ mod config;
 mod error;
 mod linear_smc;
 mod ntsmc;
+mod pid;
 mod ts_ntsmc;
 
 pub use api::{ControlOutput, Controller, RefSample, Reference, tracking_error};
@@ -48,4 +51,5 @@ pub use config::{AnyController, ControllerConfig};
 pub use error::ControlError;
 pub use linear_smc::{LinearSmc, LinearSmcParams};
 pub use ntsmc::{DEFAULT_EPS, Ntsmc, NtsmcParams};
+pub use pid::{Pid, PidParams, PidState};
 pub use ts_ntsmc::{InitialAcceleration, TsNtsmc, TsNtsmcParams};

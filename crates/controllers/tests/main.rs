@@ -9,6 +9,8 @@ use controllers::{
 };
 use proptest::prelude::*;
 
+mod pid;
+
 fn paper_reference(t: f64) -> RefSample {
     let (s1, c1) = (0.01 * t).sin_cos();
     let (s2, c2) = (0.02 * t).sin_cos();

@@ -482,7 +482,10 @@ where
                 .collect(),
         );
     }
-    let continuous = hold_every == 1;
+    // The law at every stage with Rk4 only: a hold of one step (`ZohRk4`
+    // with `control_dt_s = dt_s`) holds the step's first output over its
+    // four stages, as a sampled controller does.
+    let continuous = matches!(sim.integrator, IntegratorConfig::Rk4);
     let mut lanes = Lanes::new(n, metrics, act.channels().is_some());
     let mut ctl = ControlAcc::<T>::new();
     let mut x = State::<T>::splat(&x0);

@@ -15,7 +15,7 @@
 
 use actuators::{Actuator, Ideal};
 use airship_model::{Airship, Dynamics, F64x, Plant, State};
-use controllers::{AnyController, Controller, LinearSmc, Ntsmc, Reference, TsNtsmc};
+use controllers::{AnyController, Controller, LinearSmc, Ntsmc, Pid, Reference, TsNtsmc};
 use disturbances::{DisturbanceModel, DisturbanceSet};
 
 use crate::engine::{LaneDisturbance, PerLane, Same, fly};
@@ -275,6 +275,7 @@ fn fly_observed(
             AnyController::LinearSmc(l) => {
                 group_of(prepared, &mut LinearSmc::lanes(l), group, isa, obs)
             }
+            AnyController::Pid(l) => group_of(prepared, &mut Pid::lanes(l), group, isa, obs),
             _ => None,
         };
         match flown {

@@ -551,6 +551,13 @@ impl Scenario {
                 .law
                 .build(nominal)
                 .map_err(|e| from_control(&path.key("law"), e))?;
+            if c.law.is_sampled() && !matches!(sim.integrator, IntegratorConfig::ZohRk4 { .. }) {
+                return Err(ScenarioError::invalid(
+                    path.key("law"),
+                    c.law.kind(),
+                    "is a sampled law, updated once per control period: set sim.integrator to ZohRk4(control_dt_s: ...), its rate",
+                ));
+            }
             controllers.push(built);
         }
         Ok(Prepared {

@@ -271,3 +271,30 @@ fn fly_samples_gives_each_sample_its_single_run() {
         }
     }
 }
+
+#[test]
+fn the_pid_in_lock_step_gives_the_bits_of_single_runs() {
+    // A sampled law with a state (integrator, filtered derivative) per
+    // lane, on a 100 Hz hold.
+    let runs = compare_law(
+        0,
+        20.0,
+        |s| {
+            s.sim.integrator = sim_runner::IntegratorConfig::ZohRk4 { control_dt_s: 0.01 };
+            s.controllers = vec![sim_runner::ControllerEntry {
+                label: "pid".into(),
+                display: None,
+                law: controllers::ControllerConfig::Pid(controllers::PidParams::example()),
+                paper_convergence_s: None,
+            }];
+        },
+        |c| match c {
+            AnyController::Pid(l) => Some((*l, controllers::Pid::<F64x<4>>::lanes(l))),
+            _ => None,
+        },
+    );
+    assert!(
+        runs.iter().all(|r| r.outcome.name() == "completed"),
+        "{runs:?}"
+    );
+}

@@ -7,6 +7,7 @@ mod golden;
 mod hardening;
 mod lockstep;
 mod metrics;
+mod pid;
 mod runner;
 mod scenario_files;
 mod validation;

@@ -396,6 +396,16 @@ pub fn param_names(law: &ControllerConfig) -> &'static [&'static str] {
             "phi_pos",
             "phi_att",
         ],
+        ControllerConfig::Pid(_) => &[
+            "pos_p_pos",
+            "pos_p_att",
+            "vel_p_pos",
+            "vel_p_att",
+            "vel_i_pos",
+            "vel_i_att",
+            "vel_d_pos",
+            "vel_d_att",
+        ],
         _ => &[],
     }
 }
@@ -420,6 +430,10 @@ pub fn get(law: &ControllerConfig, name: &str) -> Option<f64> {
         (ControllerConfig::LinearSmc(p), "lambda_pos" | "lambda_att") => p.lambda[i],
         (ControllerConfig::LinearSmc(p), "k_pos" | "k_att") => p.k[i],
         (ControllerConfig::LinearSmc(p), "phi_pos" | "phi_att") => p.phi[i],
+        (ControllerConfig::Pid(p), "pos_p_pos" | "pos_p_att") => p.pos_p[i],
+        (ControllerConfig::Pid(p), "vel_p_pos" | "vel_p_att") => p.vel_p[i],
+        (ControllerConfig::Pid(p), "vel_i_pos" | "vel_i_att") => p.vel_i[i],
+        (ControllerConfig::Pid(p), "vel_d_pos" | "vel_d_att") => p.vel_d[i],
         _ => return None,
     })
 }
@@ -443,6 +457,10 @@ pub fn set(law: &mut ControllerConfig, name: &str, x: f64) {
         }
         (ControllerConfig::LinearSmc(p), "k_pos" | "k_att") => set3(&mut p.k, att, x),
         (ControllerConfig::LinearSmc(p), "phi_pos" | "phi_att") => set3(&mut p.phi, att, x),
+        (ControllerConfig::Pid(p), "pos_p_pos" | "pos_p_att") => set3(&mut p.pos_p, att, x),
+        (ControllerConfig::Pid(p), "vel_p_pos" | "vel_p_att") => set3(&mut p.vel_p, att, x),
+        (ControllerConfig::Pid(p), "vel_i_pos" | "vel_i_att") => set3(&mut p.vel_i, att, x),
+        (ControllerConfig::Pid(p), "vel_d_pos" | "vel_d_att") => set3(&mut p.vel_d, att, x),
         _ => {}
     }
 }

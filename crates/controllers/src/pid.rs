@@ -1,0 +1,227 @@
+//! The cascaded PID of open-source blimp autopilots: the baseline a user
+//! would otherwise fly.
+//!
+//! ArduPilot's Blimp (`Blimp/Loiter.cpp`, `libraries/AC_PID`) closes a
+//! position loop (P, with the reference velocity fed forward and the
+//! velocity asked for limited) around a velocity loop (PID, the integrator
+//! limited, the derivative low-pass filtered, the output limited). This is
+//! the same cascade on all six axes of the fully actuated airship, in the
+//! earth frame of `eta`, so it needs no model of the airship:
+//!
+//! ```text
+//! v_t = eta_d_dot + clamp(-pos_p e, ±vel_max)        position loop
+//! err = v_t - eta_dot                                velocity error
+//! I  <- clamp(I + vel_i err dt, ±i_max)
+//! D  <- D + alpha (vel_d (err - err_prev) / dt - D),  alpha = dt / (dt + 1 / (2 pi d_filter_hz))
+//! u   = clamp(vel_p err + I + D, ±out_max)
+//! ```
+//!
+//! It is a sampled law: each call is one update, `dt` the time since the
+//! previous call (the first call has `dt = 0`: no integration, no
+//! derivative). Fly it with a zero-order hold (`ZohRk4`), which calls the
+//! law once per control period; the runner refuses it with an integrator
+//! that calls it at every RK4 stage.
+
+use airship_model::{Kinematics, Real, State, Vec6};
+use serde::{Deserialize, Serialize};
+
+use crate::{ControlError, ControlOutput, Controller, RefSample, tracking_error};
+
+/// Scenario-file form:
+/// `Pid(pos_p: (...), vel_max: (...), vel_p: (...), vel_i: (...), vel_d: (...), i_max: (...), d_filter_hz: (...), out_max: (...))`,
+/// each a value per axis of `eta` (x, y, z in m; roll, pitch, yaw in rad).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PidParams {
+    /// Position loop gain, 1/s: the velocity asked for per unit of error
+    /// (ArduPilot's `PSC_POSXY_P`). `>= 0`.
+    pub pos_p: Vec6,
+    /// Largest correction velocity the position loop asks for, m/s or
+    /// rad/s (`PSC_..._VEL_MAX`). `> 0`.
+    pub vel_max: Vec6,
+    /// Velocity loop proportional gain, N/(m/s) or N·m/(rad/s). `>= 0`.
+    pub vel_p: Vec6,
+    /// Velocity loop integral gain, N/m or N·m/rad. `>= 0`.
+    pub vel_i: Vec6,
+    /// Velocity loop derivative gain, N/(m/s²) or N·m/(rad/s²). `>= 0`.
+    pub vel_d: Vec6,
+    /// Integrator limit, N or N·m (`IMAX`). `>= 0`.
+    pub i_max: Vec6,
+    /// Cutoff of the first-order filter on the derivative, Hz (`FLTD`). `> 0`.
+    pub d_filter_hz: Vec6,
+    /// Output limit, N or N·m. `> 0`.
+    pub out_max: Vec6,
+}
+
+impl PidParams {
+    /// Gains for the paper's airship, tuned by hand on its scenario with a
+    /// 0.01 s hold (`ZohRk4(control_dt_s: 0.01)`): from the paper's
+    /// initial error of 70 m, position within 1.1 cm of the reference
+    /// and yaw within 0.01 rad after 100 s. The attitude loops are stiff
+    /// and integrate fast: the hull's Munk moment `(m_v - m_u) u v` is a
+    /// large, slowly varying yaw torque.
+    pub fn example() -> Self {
+        PidParams {
+            pos_p: [0.4, 0.4, 0.4, 1.0, 1.0, 1.0],
+            vel_max: [2.0, 2.0, 1.0, 0.3, 0.3, 0.3],
+            vel_p: [10.0, 10.0, 10.0, 100.0, 100.0, 100.0],
+            vel_i: [5.0, 5.0, 5.0, 50.0, 50.0, 50.0],
+            vel_d: [0.0; 6],
+            i_max: [20.0, 20.0, 20.0, 50.0, 50.0, 50.0],
+            d_filter_hz: [5.0; 6],
+            out_max: [20.0, 20.0, 20.0, 50.0, 50.0, 50.0],
+        }
+    }
+
+    /// Validates the gains and builds the law.
+    pub fn build(&self) -> Result<Pid, ControlError> {
+        fn each(
+            name: [&'static str; 6],
+            v: &Vec6,
+            ok: fn(f64) -> bool,
+            reason: &'static str,
+        ) -> Result<(), ControlError> {
+            for i in 0..6 {
+                if !ok(v[i]) {
+                    return Err(ControlError::InvalidParam {
+                        controller: "Pid",
+                        field: name[i],
+                        value: v[i],
+                        reason,
+                    });
+                }
+            }
+            Ok(())
+        }
+        macro_rules! fields {
+            ($f:literal) => {
+                [
+                    concat!($f, "[0]"),
+                    concat!($f, "[1]"),
+                    concat!($f, "[2]"),
+                    concat!($f, "[3]"),
+                    concat!($f, "[4]"),
+                    concat!($f, "[5]"),
+                ]
+            };
+        }
+        let nonneg = |v: f64| v.is_finite() && v >= 0.0;
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        let (ge0, gt0) = ("must be finite and >= 0", "must be finite and > 0");
+        each(fields!("pos_p"), &self.pos_p, nonneg, ge0)?;
+        each(fields!("vel_max"), &self.vel_max, pos, gt0)?;
+        each(fields!("vel_p"), &self.vel_p, nonneg, ge0)?;
+        each(fields!("vel_i"), &self.vel_i, nonneg, ge0)?;
+        each(fields!("vel_d"), &self.vel_d, nonneg, ge0)?;
+        each(fields!("i_max"), &self.i_max, nonneg, ge0)?;
+        each(fields!("d_filter_hz"), &self.d_filter_hz, pos, gt0)?;
+        each(fields!("out_max"), &self.out_max, pos, gt0)?;
+        Ok(Pid {
+            p: *self,
+            state: PidState::default(),
+        })
+    }
+}
+
+/// What the PID carries from one update to the next, per lane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PidState<T: Real = f64> {
+    /// The integrator, N or N·m.
+    pub integrator: Vec6<T>,
+    /// The filtered derivative term, N or N·m.
+    pub derivative: Vec6<T>,
+    /// The velocity error of the previous update.
+    pub last_error: Vec6<T>,
+    /// The time of the previous update, s (`None`: none yet).
+    pub last_time_s: Option<f64>,
+}
+
+impl<T: Real> Default for PidState<T> {
+    fn default() -> Self {
+        PidState {
+            integrator: [T::zero(); 6],
+            derivative: [T::zero(); 6],
+            last_error: [T::zero(); 6],
+            last_time_s: None,
+        }
+    }
+}
+
+/// The cascaded PID ([module docs](self)).
+///
+/// `Pid<F64x<N>>` ([`Pid::lanes`]) flies `N` samples at once, each lane
+/// with the bits `Pid` gives it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pid<T: Real = f64> {
+    p: PidParams,
+    state: PidState<T>,
+}
+
+impl<T: Real> Pid<T> {
+    /// The law for `T::LANES` samples in lock-step (the same gains in
+    /// every lane, each lane its own state, starting afresh).
+    pub fn lanes(law: &Pid) -> Self {
+        Pid {
+            p: law.p,
+            state: PidState::default(),
+        }
+    }
+
+    /// The gains.
+    pub fn params(&self) -> &PidParams {
+        &self.p
+    }
+
+    /// The state carried to the next update.
+    pub fn state(&self) -> &PidState<T> {
+        &self.state
+    }
+}
+
+fn clamp<T: Real>(v: T, limit: f64) -> T {
+    v.max(T::splat(-limit)).min(T::splat(limit))
+}
+
+impl<T: Real> Controller<T> for Pid<T> {
+    #[inline(always)]
+    fn control(
+        &mut self,
+        time_s: f64,
+        state: &State<T>,
+        kin: &Kinematics<T>,
+        r: &RefSample,
+    ) -> ControlOutput<T> {
+        let (e, e_dot) = tracking_error(state, kin, r);
+        let p = &self.p;
+        let st = &mut self.state;
+        let dt = st.last_time_s.map_or(0.0, |t0| time_s - t0);
+        // v_t - eta_dot = (eta_d_dot + clamp(-pos_p e)) - eta_dot.
+        let err: Vec6<T> =
+            airship_model::array_from_fn(|i| clamp(e[i] * (-p.pos_p[i]), p.vel_max[i]) - e_dot[i]);
+        let mut u = [T::zero(); 6];
+        for i in 0..6 {
+            if dt > 0.0 {
+                st.integrator[i] = clamp(st.integrator[i] + err[i] * (p.vel_i[i] * dt), p.i_max[i]);
+                let alpha = dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * p.d_filter_hz[i]));
+                let raw = (err[i] - st.last_error[i]) * (p.vel_d[i] / dt);
+                st.derivative[i] += (raw - st.derivative[i]) * alpha;
+            }
+            u[i] = clamp(
+                err[i] * p.vel_p[i] + st.integrator[i] + st.derivative[i],
+                p.out_max[i],
+            );
+        }
+        st.last_error = err;
+        st.last_time_s = Some(time_s);
+        ControlOutput {
+            u,
+            // The velocity error: what the loop drives to zero.
+            s: err,
+            guard_active: Default::default(),
+        }
+    }
+
+    fn reset(&mut self) {
+        self.state = PidState::default();
+    }
+}
