@@ -47,9 +47,11 @@ pub struct ControlOutput<T: Real = f64> {
 /// A tracking control law.
 ///
 /// `control` is called at every integration stage with the true state and
-/// kinematics evaluated once per stage (shared with the plant). A law with
-/// memory (the TS-NTSMC freezes `zeta` on its first call) takes `&mut self`;
-/// [`Controller::reset`] forgets it before a new run.
+/// kinematics evaluated once per stage (shared with the plant), or once per
+/// control period under a zero-order hold, and always so for a sampled law
+/// ([`Controller::is_sampled`]). A law with memory (the TS-NTSMC freezes
+/// `zeta` on its first call) takes `&mut self`; [`Controller::reset`]
+/// forgets it before a new run.
 ///
 /// `T` is `f64` for one run. A law that also implements `Controller<F64x<N>>`
 /// runs `N` samples in lock-step, one per lane, sharing the reference (time
@@ -68,6 +70,13 @@ pub trait Controller<T: Real = f64> {
 
     /// Forgets anything learned during a run. The default does nothing.
     fn reset(&mut self) {}
+
+    /// Whether each call is one discrete update (a PID's integrator step),
+    /// so that the runner must call it once per control period, never at
+    /// the trial states of RK4's stages. The default is `false`.
+    fn is_sampled(&self) -> bool {
+        false
+    }
 }
 
 /// The tracking error `e = eta - eta_d` and `e_dot = J V - eta_d_dot` (SPEC 4).

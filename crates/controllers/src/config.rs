@@ -101,4 +101,8 @@ impl Controller for AnyController {
             AnyController::Pid(c) => c.reset(),
         }
     }
+
+    fn is_sampled(&self) -> bool {
+        matches!(self, AnyController::Pid(_))
+    }
 }

@@ -1,26 +1,35 @@
 //! The cascaded PID of open-source blimp autopilots: the baseline a user
 //! would otherwise fly.
 //!
-//! ArduPilot's Blimp (`Blimp/Loiter.cpp`, `libraries/AC_PID`) closes a
-//! position loop (P, with the reference velocity fed forward and the
-//! velocity asked for limited) around a velocity loop (PID, the integrator
-//! limited, the derivative low-pass filtered, the output limited). This is
-//! the same cascade on all six axes of the fully actuated airship, in the
-//! earth frame of `eta`, so it needs no model of the airship:
+//! Modelled on ArduPilot's position controllers (`AC_PosControl`, and
+//! `Blimp/Loiter.cpp` with `libraries/AC_PID`): a position loop that asks
+//! for a velocity, around a velocity loop (PID, the integrator limited and,
+//! while the output saturates, allowed only to shrink; the derivative
+//! low-pass filtered, the output limited). Here on all six axes of `eta`,
+//! in the earth frame, with no model of the airship:
 //!
 //! ```text
 //! v_t = eta_d_dot + clamp(-pos_p e, ±vel_max)        position loop
 //! err = v_t - eta_dot                                velocity error
-//! I  <- clamp(I + vel_i err dt, ±i_max)
+//! out = vel_p err + I + D
+//! I  <- clamp(I + vel_i err dt, ±i_max), while |out| > out_max only if it shrinks I
 //! D  <- D + alpha (vel_d (err - err_prev) / dt - D),  alpha = dt / (dt + 1 / (2 pi d_filter_hz))
 //! u   = clamp(vel_p err + I + D, ±out_max)
 //! ```
 //!
-//! It is a sampled law: each call is one update, `dt` the time since the
-//! previous call (the first call has `dt = 0`: no integration, no
-//! derivative). Fly it with a zero-order hold (`ZohRk4`), which calls the
-//! law once per control period; the runner refuses it with an integrator
-//! that calls it at every RK4 stage.
+//! Where it differs from Blimp's Loiter: the reference velocity is fed
+//! forward (as `AC_PosControl` does) and only the correction is limited;
+//! the position loop is a P; the loops run in the earth frame, not the
+//! body's; angles are not wrapped (as for every law here: the references
+//! stay far from ±pi). `d_filter_hz = 0` means no filter, as AC_PID's `FLTD`.
+//!
+//! It is a sampled law ([`Controller::is_sampled`]): each call is one
+//! update, `dt` the time since the previous call (the first call has
+//! `dt = 0`: no integration, no derivative). The runner calls it once per
+//! control period: with `ZohRk4`, its period; with `Rk4`, every step
+//! (scenarios refuse that, so that its rate is written down). Its `s` is
+//! `-err`, positive where the airship is ahead of where the position loop
+//! wants it, as `lambda e + e_dot` of the sliding-mode laws.
 
 use airship_model::{Kinematics, Real, State, Vec6};
 use serde::{Deserialize, Serialize};
@@ -33,11 +42,11 @@ use crate::{ControlError, ControlOutput, Controller, RefSample, tracking_error};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PidParams {
-    /// Position loop gain, 1/s: the velocity asked for per unit of error
-    /// (ArduPilot's `PSC_POSXY_P`). `>= 0`.
+    /// Position loop gain, 1/s: the velocity asked for per unit of error.
+    /// `>= 0`.
     pub pos_p: Vec6,
     /// Largest correction velocity the position loop asks for, m/s or
-    /// rad/s (`PSC_..._VEL_MAX`). `> 0`.
+    /// rad/s. `> 0`.
     pub vel_max: Vec6,
     /// Velocity loop proportional gain, N/(m/s) or N·m/(rad/s). `>= 0`.
     pub vel_p: Vec6,
@@ -47,7 +56,8 @@ pub struct PidParams {
     pub vel_d: Vec6,
     /// Integrator limit, N or N·m (`IMAX`). `>= 0`.
     pub i_max: Vec6,
-    /// Cutoff of the first-order filter on the derivative, Hz (`FLTD`). `> 0`.
+    /// Cutoff of the first-order filter on the derivative, Hz (`FLTD`);
+    /// `0`: no filter. `>= 0`.
     pub d_filter_hz: Vec6,
     /// Output limit, N or N·m. `> 0`.
     pub out_max: Vec6,
@@ -114,7 +124,7 @@ impl PidParams {
         each(fields!("vel_i"), &self.vel_i, nonneg, ge0)?;
         each(fields!("vel_d"), &self.vel_d, nonneg, ge0)?;
         each(fields!("i_max"), &self.i_max, nonneg, ge0)?;
-        each(fields!("d_filter_hz"), &self.d_filter_hz, pos, gt0)?;
+        each(fields!("d_filter_hz"), &self.d_filter_hz, nonneg, ge0)?;
         each(fields!("out_max"), &self.out_max, pos, gt0)?;
         Ok(Pid {
             p: *self,
@@ -178,8 +188,12 @@ impl<T: Real> Pid<T> {
     }
 }
 
+/// `v` within `±limit`; a non-finite `v` stays as it is (`max`/`min`
+/// alone would turn a NaN into a limit, and hide a diverged lane from the
+/// runner's check of `u`).
 fn clamp<T: Real>(v: T, limit: f64) -> T {
-    v.max(T::splat(-limit)).min(T::splat(limit))
+    let c = v.max(T::splat(-limit)).min(T::splat(limit));
+    T::select(v.is_finite(), c, v)
 }
 
 impl<T: Real> Controller<T> for Pid<T> {
@@ -201,10 +215,21 @@ impl<T: Real> Controller<T> for Pid<T> {
         let mut u = [T::zero(); 6];
         for i in 0..6 {
             if dt > 0.0 {
-                st.integrator[i] = clamp(st.integrator[i] + err[i] * (p.vel_i[i] * dt), p.i_max[i]);
-                let alpha = dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * p.d_filter_hz[i]));
+                let f = p.d_filter_hz[i];
+                let alpha = if f > 0.0 {
+                    dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * f))
+                } else {
+                    1.0
+                };
                 let raw = (err[i] - st.last_error[i]) * (p.vel_d[i] / dt);
                 st.derivative[i] += (raw - st.derivative[i]) * alpha;
+                // AC_PID's limit: while the output saturates, the
+                // integrator may only shrink.
+                let out = err[i] * p.vel_p[i] + st.integrator[i] + st.derivative[i];
+                let saturated = out.abs().gt(T::splat(p.out_max[i]));
+                let shrinks = (st.integrator[i] * err[i]).lt(T::zero());
+                let stepped = clamp(st.integrator[i] + err[i] * (p.vel_i[i] * dt), p.i_max[i]);
+                st.integrator[i] = T::select(!saturated | shrinks, stepped, st.integrator[i]);
             }
             u[i] = clamp(
                 err[i] * p.vel_p[i] + st.integrator[i] + st.derivative[i],
@@ -215,8 +240,9 @@ impl<T: Real> Controller<T> for Pid<T> {
         st.last_time_s = Some(time_s);
         ControlOutput {
             u,
-            // The velocity error: what the loop drives to zero.
-            s: err,
+            // Positive where the airship is ahead of where the position
+            // loop wants it, as the sliding variables of the other laws.
+            s: err.map(|v| -v),
             guard_active: Default::default(),
         }
     }

@@ -484,8 +484,9 @@ where
     }
     // The law at every stage with Rk4 only: a hold of one step (`ZohRk4`
     // with `control_dt_s = dt_s`) holds the step's first output over its
-    // four stages, as a sampled controller does.
-    let continuous = matches!(sim.integrator, IntegratorConfig::Rk4);
+    // four stages, as a sampled controller does, and a sampled law
+    // (a PID) is always held so (scenarios refuse it without a hold).
+    let continuous = matches!(sim.integrator, IntegratorConfig::Rk4) && !law.is_sampled();
     let mut lanes = Lanes::new(n, metrics, act.channels().is_some());
     let mut ctl = ControlAcc::<T>::new();
     let mut x = State::<T>::splat(&x0);
@@ -791,6 +792,13 @@ where
     let t_end = sim.t_end_s();
     let log_dt = sim.log_every as f64 * sim.dt_s;
     let mut acc = MetricsAcc::new(mcfg, 0.0);
+    // Trial steps are rejected and retried back in time: a discrete
+    // update cannot be called so (scenarios refuse it before a run).
+    if law.is_sampled() {
+        let why =
+            "a sampled law (a PID) needs a fixed step with a hold (ZohRk4), not DormandPrince";
+        return diverged(0.0, why.into(), acc, 0, x0, &reference.sample(0.0), 0.0);
+    }
     let mut x = x0;
     let mut t = 0.0;
     let mut h = sim.dt_s.min(max_dt);
@@ -1131,6 +1139,9 @@ where
             simulate_actuated(plant, l, act, reference, disturbance, x, s, m, o)
         }
         AnyController::LinearSmc(l) => {
+            simulate_actuated(plant, l, act, reference, disturbance, x, s, m, o)
+        }
+        AnyController::Pid(l) => {
             simulate_actuated(plant, l, act, reference, disturbance, x, s, m, o)
         }
         other => simulate_actuated(plant, other, act, reference, disturbance, x, s, m, o),

@@ -34,6 +34,27 @@ impl<C: Controller> Controller for Times<C> {
         self.1.push(t);
         self.0.control(t, x, kin, r)
     }
+
+    fn reset(&mut self) {
+        self.0.reset();
+    }
+
+    fn is_sampled(&self) -> bool {
+        self.0.is_sampled()
+    }
+}
+
+fn fly<C: Controller>(p: &sim_runner::Prepared, law: &mut C) -> sim_runner::RunSummary {
+    simulate(
+        &p.plant,
+        law,
+        &p.reference,
+        &p.disturbances,
+        p.initial,
+        &p.sim,
+        &p.metrics,
+        &mut (),
+    )
 }
 
 /// With a hold, the law is called once per control period (a hold of one
@@ -44,34 +65,37 @@ fn the_pid_is_called_once_per_period_and_tracks_the_paper_reference() {
     for (dt_ctl, every) in [(0.001, 1), (0.01, 10)] {
         let p = paper_with_pid(0.05, dt_ctl).prepare().unwrap();
         let mut law = Times(p.controllers[0], Vec::new());
-        simulate(
-            &p.plant,
-            &mut law,
-            &p.reference,
-            &p.disturbances,
-            p.initial,
-            &p.sim,
-            &p.metrics,
-            &mut (),
-        );
+        fly(&p, &mut law);
         let want: Vec<f64> = (0..=50)
             .step_by(every)
             .map(|k| k as f64 * p.sim.dt_s)
             .collect();
         assert_eq!(law.1, want, "control period {dt_ctl} s");
     }
-    let p = paper_with_pid(150.0, 0.01).prepare().unwrap();
-    let mut law = p.controllers[0];
-    let run = simulate(
-        &p.plant,
-        &mut law,
-        &p.reference,
-        &p.disturbances,
-        p.initial,
-        &p.sim,
-        &p.metrics,
-        &mut (),
+    // Flown directly with Rk4 (which scenarios refuse), it is still
+    // called once per step, never at RK4's trial states.
+    let mut direct = paper_with_pid(0.05, 0.001).prepare().unwrap();
+    direct.sim.integrator = IntegratorConfig::Rk4;
+    let mut law = Times(direct.controllers[0], Vec::new());
+    fly(&direct, &mut law);
+    assert_eq!(law.1.len(), 51);
+    // With Dormand-Prince it does not fly: an outcome, not a panic.
+    direct.sim.integrator = IntegratorConfig::DormandPrince {
+        rtol: 1e-8,
+        atol: 1e-9,
+        max_dt_s: 0.01,
+        min_dt_s: 1e-9,
+    };
+    let mut pid = direct.controllers[0];
+    let run = fly(&direct, &mut pid);
+    assert!(
+        matches!(&run.outcome, Outcome::Diverged { why, .. } if why.contains("sampled law")),
+        "{:?}",
+        run.outcome
     );
+    let p = paper_with_pid(150.0, 0.01).prepare().unwrap();
+    let mut pid = p.controllers[0];
+    let run = fly(&p, &mut pid);
     assert!(
         matches!(run.outcome, Outcome::Completed),
         "{:?}",
@@ -110,10 +134,17 @@ fn a_pid_outside_a_hold_or_with_a_bad_gain_is_refused_where_written() {
         )
     };
     let good = pid("(2.0, 2.0, 1.0, 0.3, 0.3, 0.3)");
-    // Rk4 calls the law at every stage: refused at the law.
-    let (field, _, line) = invalid(&paper.replace(ntsmc, &good));
-    assert_eq!(field, "controllers[0].law");
-    assert!(line.contains("law: Pid("), "{line}");
+    // Rk4 would call the law at every stage, Dormand-Prince at trial steps
+    // back in time: refused at the law.
+    let adaptive = paper.replace(
+        "integrator: Rk4",
+        "integrator: DormandPrince(rtol: 1e-8, atol: 1e-9, max_dt_s: 0.01, min_dt_s: 1e-9)",
+    );
+    for text in [&paper, &adaptive] {
+        let (field, _, line) = invalid(&text.replace(ntsmc, &good));
+        assert_eq!(field, "controllers[0].law");
+        assert!(line.contains("law: Pid("), "{line}");
+    }
     // With a hold it is accepted; a bad gain is named at its line.
     let held = paper.replace("integrator: Rk4", "integrator: ZohRk4(control_dt_s: 0.01)");
     Scenario::from_ron(&held.replace(ntsmc, &good), Path::new("pid.ron")).unwrap();

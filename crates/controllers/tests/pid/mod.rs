@@ -99,6 +99,41 @@ fn the_derivative_is_low_pass_filtered() {
     assert!((u2 - (1.0 - alpha) * alpha * 10.0).abs() < 1e-12, "{u2}");
 }
 
+/// While the output saturates, the integrator does not grow (AC_PID's
+/// limit); once it does not, it integrates again.
+#[test]
+fn the_integrator_does_not_wind_up_while_the_output_saturates() {
+    let mut law = on_x(|p| {
+        p.vel_p[0] = 100.0;
+        p.vel_i[0] = 1.0;
+        p.out_max[0] = 7.0;
+    });
+    let s = at(10.0, 0.0);
+    for k in 0..5 {
+        assert_eq!(u_x(&mut law, 0.1 * k as f64, &s, &still(10.0, 1.0)), 7.0);
+        assert_eq!(law.state().integrator[0], 0.0, "update {k}");
+    }
+    // err = 0.01 m/s: out = 1 N, within the limit.
+    u_x(&mut law, 0.5, &s, &still(10.0, 0.01));
+    assert!((law.state().integrator[0] - 0.01 * 0.1).abs() < 1e-15);
+}
+
+/// `d_filter_hz = 0` is no filter, as AC_PID's `FLTD = 0`; `s` is minus
+/// the velocity error, as the sliding variables' sign.
+#[test]
+fn an_unfiltered_derivative_and_the_sign_of_s() {
+    let mut law = on_x(|p| {
+        p.vel_d[0] = 1.0;
+        p.d_filter_hz[0] = 0.0;
+    });
+    let s = at(10.0, 0.0);
+    u_x(&mut law, 0.0, &s, &still(10.0, 0.0));
+    assert!((u_x(&mut law, 0.1, &s, &still(10.0, 1.0)) - 10.0).abs() < 1e-12);
+    let kin = Kinematics::new(&s.eta).unwrap();
+    let out = law.control(0.2, &s, &kin, &still(10.0, 0.5));
+    assert_eq!(out.s[0], -0.5);
+}
+
 #[test]
 fn the_output_is_limited() {
     let mut law = on_x(|p| {
@@ -116,7 +151,7 @@ fn bad_gains_are_refused_by_name() {
         (|p| p.pos_p[2] = -1.0, "pos_p[2]"),
         (|p| p.vel_max[0] = 0.0, "vel_max[0]"),
         (|p| p.vel_i[5] = f64::NAN, "vel_i[5]"),
-        (|p| p.d_filter_hz[3] = 0.0, "d_filter_hz[3]"),
+        (|p| p.d_filter_hz[3] = -1.0, "d_filter_hz[3]"),
         (|p| p.out_max[1] = f64::INFINITY, "out_max[1]"),
     ];
     for (spoil, field) in cases {
@@ -132,7 +167,13 @@ fn bad_gains_are_refused_by_name() {
 /// Four lanes in lock-step give each lane the bits one law gives it.
 #[test]
 fn lanes_give_the_bits_of_single_laws() {
-    let law = PidParams::example().build().unwrap();
+    // The derivative on and a tight output limit, so that every branch
+    // (filter, saturation, the frozen integrator) is taken in some lane.
+    let mut p = PidParams::example();
+    p.vel_d = [2.0; 6];
+    p.d_filter_hz = [3.0, 0.0, 3.0, 3.0, 0.0, 3.0];
+    p.out_max = [5.0; 6];
+    let law = p.build().unwrap();
     let mut lanes = Pid::<F64x<4>>::lanes(&law);
     let mut single: Vec<Pid> = (0..4).map(|_| law).collect();
     for k in 0..50 {
@@ -170,6 +211,7 @@ fn lanes_give_the_bits_of_single_laws() {
                     one.u[i].to_bits(),
                     "step {k} lane {l} axis {i}"
                 );
+                assert_eq!(out.s[i].lane(l).to_bits(), one.s[i].to_bits());
             }
         }
     }
