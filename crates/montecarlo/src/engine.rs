@@ -742,9 +742,10 @@ pub fn merge(
     // record by record: nothing of its size is held).
     let mut total = 0u64;
     let mut journal_len = 0u64;
-    // The payload CRC of each shard's last record: the merged journal's
-    // last record is the last sample's.
-    let mut last_crcs = vec![0u32; k0 as usize];
+    // Each shard's checked prefix: its length, which the second pass
+    // reads, and its last record's payload CRC (the merged journal's last
+    // record is the last sample's).
+    let mut prefixes = vec![(0u64, 0u32); k0 as usize];
     // The shards' envelopes, merged as they are read (one state in memory
     // at a time): bin counts and sorted exact values do not depend on how
     // the samples were split.
@@ -764,7 +765,7 @@ pub fn merge(
             check_state(&dirs[i], samples, sh, c)?;
             total += c.done;
             journal_len += c.journal_len;
-            last_crcs[index as usize] = c.last_crc;
+            prefixes[index as usize] = (c.journal_len, c.last_crc);
         }
         let covered = state.as_ref().map_or(0, |c| c.done);
         if let Some(state) = state {
@@ -839,8 +840,7 @@ pub fn merge(
         .iter()
         .map(|(&index, &i)| {
             let sh = Shard { index, count: k0 };
-            let len = read_checkpoint(&dirs[i])?.map_or(0, |c| c.journal_len);
-            JournalReader::prefix(&dirs[i], samples, sh, len)
+            JournalReader::prefix(&dirs[i], samples, sh, prefixes[index as usize].0)
         })
         .collect::<Result<Vec<_>, _>>()?;
     let interleaved = (0..samples).map(|k| {
@@ -861,7 +861,7 @@ pub fn merge(
         &Checkpoint {
             done: total,
             journal_len,
-            last_crc: last_crcs[((samples - 1) % k0) as usize],
+            last_crc: prefixes[((samples - 1) % k0) as usize].1,
             envelopes: envelopes.clone(),
         },
     )?;
