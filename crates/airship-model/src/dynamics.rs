@@ -100,6 +100,53 @@ pub struct Dynamics<T = f64> {
     d_quad: Vec6<T>,
     /// Any damping coefficient is non-zero (in any lane).
     damped: bool,
+    /// The rigid body alone (moving air needs it apart from the added
+    /// mass): mass `m`, kg, and inertia diagonal `(Ix, Iy, Iz)`, kg·m².
+    m_rb_kg: T,
+    i_rb: Vec3<T>,
+    /// Added mass `(m_u, m_v, m_w)`, kg, and inertia `(Ip, Iq, Ir)`, kg·m².
+    m_a1: Vec3<T>,
+    m_a2: Vec3<T>,
+    /// Mass of the displaced air `B / g0`, kg (its Froude-Krylov force in
+    /// accelerating air).
+    displaced_kg: T,
+}
+
+/// The air around the airship, uniform over the hull: its velocity and
+/// acceleration in the earth (NED) frame. The velocity is where the air
+/// goes (a wind from the north is `[-v, 0, 0]`).
+/// With `T` a lane vector, one sample's air per lane.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Air<T = f64> {
+    /// Wind velocity `w`, m/s, earth frame.
+    pub velocity_m_s: Vec3<T>,
+    /// Its time derivative `w_dot`, m/s², earth frame.
+    pub acceleration_m_s2: Vec3<T>,
+}
+
+impl<T: Real> Air<T> {
+    /// The same air in every lane.
+    #[inline(always)]
+    pub fn splat(a: &Air) -> Self {
+        Air {
+            velocity_m_s: Vec3::splat(a.velocity_m_s),
+            acceleration_m_s2: Vec3::splat(a.acceleration_m_s2),
+        }
+    }
+
+    /// Lane `l` is `air[l]` (`air.len() == T::LANES`).
+    #[inline(always)]
+    pub fn from_lanes(air: &[Air]) -> Self {
+        assert_eq!(air.len(), T::LANES, "one Air per lane");
+        Air {
+            velocity_m_s: Vec3(lanes::array_from_fn(|k| {
+                T::from_fn(|l| air[l].velocity_m_s.0[k])
+            })),
+            acceleration_m_s2: Vec3(lanes::array_from_fn(|k| {
+                T::from_fn(|l| air[l].acceleration_m_s2.0[k])
+            })),
+        }
+    }
 }
 
 impl Dynamics {
@@ -129,6 +176,11 @@ impl Dynamics {
             d_lin: p.damping.linear,
             d_quad: p.damping.quadratic,
             damped,
+            m_rb_kg: p.m_kg,
+            i_rb: Vec3::new(p.i_x_kg_m2, p.i_y_kg_m2, p.i_z_kg_m2),
+            m_a1: Vec3::new(p.m_u_kg, p.m_v_kg, p.m_w_kg),
+            m_a2: Vec3::new(p.i_p_kg_m2, p.i_q_kg_m2, p.i_r_kg_m2),
+            displaced_kg: p.buoyancy_ratio * p.m_kg,
         }
     }
 }
@@ -154,6 +206,11 @@ impl<T: Real> Dynamics<T> {
             d_lin: v6(&|d| d.d_lin),
             d_quad: v6(&|d| d.d_quad),
             damped: lanes.iter().any(|d| d.damped),
+            m_rb_kg: T::from_fn(|i| lanes[i].m_rb_kg),
+            i_rb: v3(&|d| d.i_rb),
+            m_a1: v3(&|d| d.m_a1),
+            m_a2: v3(&|d| d.m_a2),
+            displaced_kg: T::from_fn(|i| lanes[i].displaced_kg),
         }
     }
 
@@ -233,6 +290,51 @@ impl<T: Real> Dynamics<T> {
         let g = self.restoring(kin);
         let minv = join(self.m1_inv, self.m2_inv);
         lanes::array_from_fn(|i| minv[i] * (tau[i] - c[i] - d[i] - g[i]))
+    }
+
+    /// Body acceleration in moving air (Fossen 2011, ch. 10, with the
+    /// current's acceleration; Thomasson 2000 for the displaced fluid):
+    ///
+    /// `M_RB V_dot + C_RB(V) V + M_A V_r_dot + C_A(V_r) V_r + D(V_r) V_r + g(eta)
+    ///  = tau + [rho_vol R^T w_dot ; 0]`,
+    ///
+    /// with the relative velocity `V_r = V - V_c`, `V_c = [R^T w ; 0]` (the
+    /// air is uniform, so it does not turn the hull),
+    /// `V_c_dot = [R^T w_dot - omega x R^T w ; 0]`, `C_RB(V) V = [m omega x v ;
+    /// omega x I omega]`, `C_A` as [`Dynamics::coriolis`] with the added mass
+    /// alone, and `rho_vol = B / g0` the displaced air's mass, whose
+    /// pressure gradient pushes the hull along an accelerating wind. Damping
+    /// and added mass see the air, the rigid body sees the ground. In a
+    /// steady wind it is the still-air equation in `V_r`
+    /// ([`Dynamics::body_acceleration`]) plus `-omega x v_c`, so the airship
+    /// drifts with the air as it would fly in still air.
+    #[inline(always)]
+    pub fn body_acceleration_in_air(
+        &self,
+        state: &State<T>,
+        kin: &Kinematics<T>,
+        tau: &Vec6<T>,
+        air: &Air<T>,
+    ) -> Vec6<T> {
+        let (v, w) = split(&state.nu);
+        let v_c = kin.r.tr_mul_vec(air.velocity_m_s);
+        let a_c = kin.r.tr_mul_vec(air.acceleration_m_s2);
+        let v_r = v - v_c;
+        // The air's acceleration seen from the turning body frame.
+        let vc_dot = a_c - w.cross(v_c);
+        let m_rb = self.m_rb_kg;
+        let c_rb = join(w.cross(v * m_rb), w.cross(self.i_rb.hadamard(w)));
+        let ma_vr = self.m_a1.hadamard(v_r);
+        let c_a = join(
+            w.cross(ma_vr),
+            v_r.cross(ma_vr) + w.cross(self.m_a2.hadamard(w)),
+        );
+        let d = self.damping(&join(v_r, w));
+        let g = self.restoring(kin);
+        let push = self.m_a1.hadamard(vc_dot) + a_c * self.displaced_kg;
+        let push = join(push, Vec3::new(T::zero(), T::zero(), T::zero()));
+        let minv = join(self.m1_inv, self.m2_inv);
+        lanes::array_from_fn(|i| minv[i] * (tau[i] + push[i] - c_rb[i] - c_a[i] - d[i] - g[i]))
     }
 }
 

@@ -16,6 +16,8 @@
 //! `M = diag(m + m_u, m + m_v, m + m_w, Ix + Ip, Iy + Iq, Iz + Ir)`,
 //! `C(V) V = [w x M1 v ; v x M1 v + w x M2 w]`, optional diagonal damping,
 //! and weight at the CG against buoyancy `beta W` at `(x_c, y_c, z_c)`.
+//! In moving [`Air`], damping and added mass see the relative velocity
+//! `V_r = V - [R^T w ; 0]` ([`Dynamics::body_acceleration_in_air`]).
 //!
 //! Earth frame (paper (2)), used by controllers:
 //! `M_eta eta_ddot + N_eta eta_dot + G_eta = u`, `tau = J^T u`, with
@@ -59,7 +61,7 @@ mod params;
 mod plant;
 pub mod regressor;
 
-pub use dynamics::{Airship, Dynamics, State};
+pub use dynamics::{Air, Airship, Dynamics, State};
 pub use earth::EarthTerms;
 pub use error::ModelError;
 pub use kinematics::{Kinematics, PITCH_SINGULAR_TOL_RAD};

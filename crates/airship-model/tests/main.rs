@@ -565,3 +565,184 @@ fn theta_names_the_parameters_of_table1() {
     assert!((t[13] - 9.5 * -0.05).abs() < 1e-15);
     assert!(t[14..].iter().all(|&x| x == 0.0));
 }
+
+/// A wind in the earth frame, m/s.
+fn wind() -> impl Strategy<Value = [f64; 3]> {
+    [-8.0..8.0f64, -8.0..8.0f64, -2.0..2.0f64]
+}
+
+proptest! {
+    // Fossen's current model: in a steady wind the body acceleration is the
+    // still-air one at the relative velocity V_r = V - [R^T w; 0], less
+    // omega x v_c (the wind turning in the body frame), and the position
+    // moves with the ground velocity.
+    #[test]
+    fn a_steady_wind_is_still_air_in_the_relative_velocity(
+        p in damped_params(), s in state_strategy(), w in wind(), tau in vec6(30.0),
+    ) {
+        let a = Airship::new(p).unwrap();
+        let kin = Kinematics::new(&s.eta).unwrap();
+        let air = airship_model::Air {
+            velocity_m_s: airship_model::Vec3(w),
+            acceleration_m_s2: airship_model::Vec3::ZERO,
+        };
+        let in_air = a.derivative_in_air(&s, &kin, &tau, &air);
+        let v_c = kin.r.tr_mul_vec(air.velocity_m_s);
+        let mut rel = s;
+        for i in 0..3 {
+            rel.nu[i] -= v_c.0[i];
+        }
+        let still = a.derivative(&rel, &kin, &tau);
+        let omega = airship_model::Vec3::new(s.nu[3], s.nu[4], s.nu[5]);
+        let turn = omega.cross(v_c);
+        let mut expected = still.nu;
+        for i in 0..3 {
+            expected[i] -= turn.0[i];
+        }
+        prop_assert!(rel_err(&in_air.nu, &expected) < 1e-12, "{:?} vs {:?}", in_air.nu, expected);
+        prop_assert_eq!(in_air.eta, kin.eta_dot(&s.nu));
+        let mut ground = still.eta;
+        for i in 0..3 {
+            ground[i] += w[i];
+        }
+        prop_assert!(rel_err(&in_air.eta, &ground) < 1e-12);
+        // And still air through the same equations is the still-air model.
+        let calm = a.derivative_in_air(&s, &kin, &tau, &airship_model::Air::default());
+        prop_assert!(rel_err(&calm.nu, &a.derivative(&s, &kin, &tau).nu) < 1e-12);
+    }
+
+    // A neutrally buoyant hull at rest in the air, not turning, is a parcel
+    // of that air: it accelerates with it, whatever the gust (the added
+    // mass and the displaced air's pressure gradient push it along).
+    #[test]
+    fn a_neutrally_buoyant_hull_rides_accelerating_air(
+        p in params_strategy(), a_angles in angles(), w in wind(), w_dot in wind(),
+    ) {
+        let mut p = p;
+        p.buoyancy_ratio = 1.0;
+        let a = Airship::new(p).unwrap();
+        let eta = [0.0, 0.0, 0.0, a_angles[0], a_angles[1], a_angles[2]];
+        let kin = Kinematics::new(&eta).unwrap();
+        let air = airship_model::Air {
+            velocity_m_s: airship_model::Vec3(w),
+            acceleration_m_s2: airship_model::Vec3(w_dot),
+        };
+        let v_c = kin.r.tr_mul_vec(air.velocity_m_s);
+        let s = State { eta, nu: [v_c.0[0], v_c.0[1], v_c.0[2], 0.0, 0.0, 0.0] };
+        let d = a.derivative_in_air(&s, &kin, &[0.0; 6], &air);
+        let a_c = kin.r.tr_mul_vec(air.acceleration_m_s2);
+        for i in 0..3 {
+            prop_assert!((d.nu[i] - a_c.0[i]).abs() < 1e-12 * (1.0 + a_c.0[i].abs()), "axis {i}: {} vs {}", d.nu[i], a_c.0[i]);
+        }
+    }
+}
+
+/// The drag of a steady wind on a hull held still, level, nose into the
+/// wind: `(d_lin + d_quad |w|) w` on surge, nothing else, and the
+/// acceleration it gives is that force over `m + m_u`.
+#[test]
+fn a_steady_wind_pushes_a_held_hull_with_its_drag() {
+    let mut p = AirshipParams::paper();
+    p.damping = Damping {
+        linear: [0.3, 0.5, 0.5, 0.02, 0.05, 0.05],
+        quadratic: [0.9, 3.6, 2.8, 0.0, 0.0, 0.0],
+    };
+    let a = Airship::new(p).unwrap();
+    let s = State {
+        eta: [0.0; 6],
+        nu: [0.0; 6],
+    };
+    let kin = Kinematics::new(&s.eta).unwrap();
+    let w = 3.0; // m/s, towards the north, along the body's x
+    let air = airship_model::Air {
+        velocity_m_s: airship_model::Vec3::new(w, 0.0, 0.0),
+        acceleration_m_s2: airship_model::Vec3::ZERO,
+    };
+    let d = a.derivative_in_air(&s, &kin, &[0.0; 6], &air);
+    let drag_n = (0.3 + 0.9 * w) * w;
+    assert!((d.nu[0] - drag_n / (9.5 + 1.2)).abs() < 1e-14, "{:?}", d.nu);
+    assert!(d.nu[1..].iter().all(|x| x.abs() < 1e-14), "{:?}", d.nu);
+    // The wrench that holds it is minus the drag: zero acceleration.
+    let hold = a.derivative_in_air(&s, &kin, &[-drag_n, 0.0, 0.0, 0.0, 0.0, 0.0], &air);
+    assert!(hold.nu.iter().all(|x| x.abs() < 1e-14), "{:?}", hold.nu);
+    // Turned 90° in yaw the wind is a sway drag, felt with m + m_v.
+    let eta = [0.0, 0.0, 0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2];
+    let kin = Kinematics::new(&eta).unwrap();
+    let d = a.derivative_in_air(&State { eta, nu: [0.0; 6] }, &kin, &[0.0; 6], &air);
+    let sway_n = (0.5 + 3.6 * w) * w;
+    assert!((d.nu[1] + sway_n / (9.5 + 7.5)).abs() < 1e-12, "{:?}", d.nu);
+    // The undamped paper hull feels no force at all: it only drifts.
+    let paper = Airship::paper();
+    let kin0 = Kinematics::new(&[0.0; 6]).unwrap();
+    let d = paper.derivative_in_air(&s, &kin0, &[0.0; 6], &air);
+    assert!(d.nu.iter().all(|x| *x == 0.0), "{:?}", d.nu);
+}
+
+/// Galilean invariance, integrated: an unforced, damped airship in a
+/// steady wind flies the still-air trajectory of its relative velocity,
+/// carried along by the wind (position offset by `w t`).
+#[test]
+fn in_a_steady_wind_an_airship_flies_its_still_air_flight_carried_by_the_wind() {
+    let mut p = AirshipParams::paper();
+    p.damping = Damping {
+        linear: [0.3, 0.5, 0.5, 0.02, 0.05, 0.05],
+        quadratic: [0.9, 3.6, 2.8, 0.0, 0.0, 0.0],
+    };
+    let a = Airship::new(p).unwrap();
+    let w = [2.0, -1.5, 0.3];
+    let air = airship_model::Air {
+        velocity_m_s: airship_model::Vec3(w),
+        acceleration_m_s2: airship_model::Vec3::ZERO,
+    };
+    let step = |x: &State, h: f64, windy: bool| -> State {
+        let f = |x: &State| {
+            let kin = Kinematics::new(&x.eta).unwrap();
+            if windy {
+                a.derivative_in_air(x, &kin, &[0.0; 6], &air)
+            } else {
+                a.derivative(x, &kin, &[0.0; 6])
+            }
+        };
+        let k1 = f(x);
+        let k2 = f(&x.add_scaled(h / 2.0, &k1));
+        let k3 = f(&x.add_scaled(h / 2.0, &k2));
+        let k4 = f(&x.add_scaled(h, &k3));
+        let mut out = *x;
+        for i in 0..6 {
+            out.eta[i] += h / 6.0 * (k1.eta[i] + 2.0 * k2.eta[i] + 2.0 * k3.eta[i] + k4.eta[i]);
+            out.nu[i] += h / 6.0 * (k1.nu[i] + 2.0 * k2.nu[i] + 2.0 * k3.nu[i] + k4.nu[i]);
+        }
+        out
+    };
+    let still0 = State {
+        eta: [0.0, 0.0, 0.0, 0.05, -0.1, 0.4],
+        nu: [1.5, -0.4, 0.2, 0.05, -0.03, 0.2],
+    };
+    // The same relative velocity, plus the wind in the body frame.
+    let kin = Kinematics::new(&still0.eta).unwrap();
+    let v_c = kin.r.tr_mul_vec(air.velocity_m_s);
+    let mut windy = still0;
+    for i in 0..3 {
+        windy.nu[i] += v_c.0[i];
+    }
+    let (h, n) = (0.01, 2000);
+    let (mut xs, mut xw) = (still0, windy);
+    for _ in 0..n {
+        xs = step(&xs, h, false);
+        xw = step(&xw, h, true);
+    }
+    let t = h * n as f64;
+    for i in 0..3 {
+        let carried = xs.eta[i] + w[i] * t;
+        assert!(
+            (xw.eta[i] - carried).abs() < 1e-6,
+            "axis {i}: {} vs {carried}",
+            xw.eta[i]
+        );
+    }
+    for i in 3..6 {
+        assert!((xw.eta[i] - xs.eta[i]).abs() < 1e-8, "angle {i}");
+    }
+    // The drag slowed the still-air flight: the test is not of a coast.
+    assert!(xs.nu[0].abs() < 0.5 * still0.nu[0].abs(), "{:?}", xs.nu);
+}

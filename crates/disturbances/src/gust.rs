@@ -235,6 +235,46 @@ impl GustField {
         v
     }
 
+    /// The gust velocity in the earth (NED) frame, m/s: gust axes turned
+    /// about the down axis by the azimuth (the wind of a `DrydenWind`).
+    #[inline]
+    pub fn velocity_earth_m_s(&self, t_s: f64) -> Vec3 {
+        self.to_earth(self.velocity_m_s(t_s))
+    }
+
+    /// The time derivative of [`GustField::velocity_earth_m_s`], m/s²:
+    /// `-a_i sum_k omega_ik sin(omega_ik t + phi_ik)` per gust axis, written
+    /// `a_i sum_k omega_ik cos(omega_ik t + phi_ik + pi/2)` with the same
+    /// portable cosine.
+    #[inline]
+    pub fn acceleration_earth_m_s2(&self, t_s: f64) -> Vec3 {
+        let n = self.n_components;
+        let mut a = [0.0; 3];
+        for (i, ai) in a.iter_mut().enumerate() {
+            let amp = self.amplitude_m_s[i];
+            if amp == 0.0 {
+                continue;
+            }
+            let om = &self.omega_rad_s[i * n..(i + 1) * n];
+            let ph = &self.phase_rad[i * n..(i + 1) * n];
+            let mut acc = 0.0;
+            for (o, p) in om.iter().zip(ph) {
+                acc += o * cos_portable(o * t_s + p + std::f64::consts::FRAC_PI_2);
+            }
+            *ai = amp * acc;
+        }
+        self.to_earth(a)
+    }
+
+    #[inline(always)]
+    fn to_earth(&self, v: [f64; 3]) -> Vec3 {
+        Vec3::new(
+            self.cos_az * v[0] - self.sin_az * v[1],
+            self.sin_az * v[0] + self.cos_az * v[1],
+            v[2],
+        )
+    }
+
     /// The gust force in the earth (NED) frame, N: the gain times the gust
     /// velocity in gust axes, turned about the down axis by the azimuth.
     #[inline]
@@ -250,6 +290,145 @@ impl GustField {
             self.sin_az * f[0] + self.cos_az * f[1],
             f[2],
         )
+    }
+}
+
+/// Dryden turbulence as a wind: the spectral sum of a [`GustField`]
+/// sampled at knots `t_i = i h` (velocity and its derivative, exact) and
+/// joined by cubic Hermite interpolation, so that its velocity is `C^1` and
+/// its acceleration is the derivative of its velocity.
+///
+/// The knots are a pure function of their index, so a table of them
+/// ([`WindField::tabulate`]) is a cache: a tabulated field gives the bits
+/// of an untabulated one, at a cost independent of the number of
+/// sinusoids (two knots per call instead of `6 N` cosines per call; the
+/// run loop asks at three times per step). The spacing is `h = 0.25 /
+/// omega_max` (at most 0.1 s), where `omega_max` is the fastest component:
+/// the interpolation error of a component is below `(omega h)^4 / 384`,
+/// 1e-5 of its amplitude.
+#[derive(Clone, PartialEq)]
+pub struct WindField {
+    gust: GustField,
+    knot_dt_s: f64,
+    inv_knot_dt: f64,
+    /// Intervals `[t_i, t_i+1]` for `i` in `0..len`: per axis the cubic's
+    /// coefficients in `s = t / h - i` ([`WindField::cubic`]).
+    table: Option<std::sync::Arc<[[f64; 12]]>>,
+}
+
+impl std::fmt::Debug for WindField {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("WindField")
+            .field("gust", &self.gust)
+            .field("knot_dt_s", &self.knot_dt_s)
+            .field(
+                "tabulated_intervals",
+                &self.table.as_ref().map_or(0, |t| t.len()),
+            )
+            .finish()
+    }
+}
+
+impl WindField {
+    /// The wind of `gust`'s velocity (its force gains are not used).
+    pub(crate) fn new(gust: GustField) -> Self {
+        let omega_max = DrydenAxis::ALL
+            .iter()
+            .filter(|&&a| gust.amplitude_m_s(a) > 0.0)
+            .flat_map(|&a| gust.frequencies_rad_s(a).iter().copied())
+            .fold(0.0_f64, f64::max);
+        let knot_dt_s = if omega_max > 0.0 {
+            (0.25 / omega_max).min(0.1)
+        } else {
+            0.1
+        };
+        WindField {
+            gust,
+            knot_dt_s,
+            inv_knot_dt: 1.0 / knot_dt_s,
+            table: None,
+        }
+    }
+
+    /// The spectral sum it samples.
+    pub fn gust(&self) -> &GustField {
+        &self.gust
+    }
+
+    /// The knot spacing `h`, s.
+    pub fn knot_dt_s(&self) -> f64 {
+        self.knot_dt_s
+    }
+
+    /// Computes and keeps the intervals that cover `[0, t_end_s]` (one
+    /// allocation, `96 t_end_s / h` bytes); later calls beyond them
+    /// compute theirs on the fly, with the same bits.
+    pub fn tabulate(&mut self, t_end_s: f64) {
+        let n = (t_end_s.max(0.0) * self.inv_knot_dt).ceil() as u64 + 1;
+        let mut right = self.knot_exact(0);
+        let table: Vec<[f64; 12]> = (0..n)
+            .map(|i| {
+                let left = right;
+                right = self.knot_exact(i + 1);
+                self.cubic(&left, &right)
+            })
+            .collect();
+        self.table = Some(table.into());
+    }
+
+    #[inline]
+    fn knot_exact(&self, i: u64) -> [f64; 6] {
+        let t = i as f64 * self.knot_dt_s;
+        let v = self.gust.velocity_earth_m_s(t);
+        let a = self.gust.acceleration_earth_m_s2(t);
+        [v.0[0], v.0[1], v.0[2], a.0[0], a.0[1], a.0[2]]
+    }
+
+    /// The Hermite cubic between two knots, per axis `[c0, c1, c2, c3]`
+    /// with `v(s) = c0 + c1 s + c2 s² + c3 s³`:
+    /// `c0 = v0`, `c1 = h a0`, `c2 = 3 (v1 - v0) - h (2 a0 + a1)`,
+    /// `c3 = 2 (v0 - v1) + h (a0 + a1)`.
+    #[inline]
+    fn cubic(&self, k0: &[f64; 6], k1: &[f64; 6]) -> [f64; 12] {
+        let h = self.knot_dt_s;
+        let mut c = [0.0; 12];
+        for j in 0..3 {
+            let (v0, a0, v1, a1) = (k0[j], k0[3 + j], k1[j], k1[3 + j]);
+            c[4 * j] = v0;
+            c[4 * j + 1] = h * a0;
+            c[4 * j + 2] = 3.0 * (v1 - v0) - h * (2.0 * a0 + a1);
+            c[4 * j + 3] = 2.0 * (v0 - v1) + h * (a0 + a1);
+        }
+        c
+    }
+
+    /// Interval `i`'s cubic, from the table or computed.
+    #[inline(always)]
+    fn interval(&self, i: u64) -> [f64; 12] {
+        match self.table.as_ref().and_then(|t| t.get(i as usize)) {
+            Some(c) => *c,
+            None => self.cubic(&self.knot_exact(i), &self.knot_exact(i + 1)),
+        }
+    }
+
+    /// Wind velocity (m/s) and acceleration (m/s²) in the earth frame at
+    /// `t_s >= 0`.
+    #[inline]
+    pub fn at(&self, t_s: f64) -> (Vec3, Vec3) {
+        let x = t_s.max(0.0) * self.inv_knot_dt;
+        // x >= 0, so truncation is the floor (and needs no libm call
+        // where SSE4.1's round is not assumed).
+        let i = x as u64;
+        let s = x - i as f64;
+        let c = self.interval(i);
+        let mut v = [0.0; 3];
+        let mut a = [0.0; 3];
+        for j in 0..3 {
+            let [c0, c1, c2, c3] = [c[4 * j], c[4 * j + 1], c[4 * j + 2], c[4 * j + 3]];
+            v[j] = c0 + s * (c1 + s * (c2 + s * c3));
+            a[j] = (c1 + s * (2.0 * c2 + s * (3.0 * c3))) * self.inv_knot_dt;
+        }
+        (Vec3(v), Vec3(a))
     }
 }
 

@@ -102,7 +102,7 @@ mod seed;
 
 pub use dispersion::{Dispersion, Distribution};
 pub use error::DisturbanceError;
-pub use gust::{DrydenAxis, GustField, dryden_psd};
+pub use gust::{DrydenAxis, GustField, WindField, dryden_psd};
 pub use model::{
     BodyAxis, BuiltDisturbance, CustomDisturbance, Disturbance, DisturbanceModel, DisturbanceSet,
     MAX_GUST_COMPONENTS, TimeParts,

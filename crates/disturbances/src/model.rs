@@ -5,12 +5,12 @@
 use std::fmt;
 use std::sync::Arc;
 
-use airship_model::{Kinematics, Real, State, Vec3, Vec6};
+use airship_model::{Air, Kinematics, Real, State, Vec3, Vec6};
 use serde::{Deserialize, Serialize};
 
 use crate::DisturbanceError;
 use crate::error::check;
-use crate::gust::GustField;
+use crate::gust::{DrydenAxis, GustField, WindField};
 use crate::seed::{DOMAIN_GUST_SAMPLE, derive_seed};
 
 /// The most sinusoids a gust may have per axis (the cost of one evaluation
@@ -48,6 +48,14 @@ pub trait Disturbance {
     /// default, `None`, means the wrench depends on the state otherwise.
     #[inline]
     fn time_parts(&self, _t_s: f64) -> Option<TimeParts> {
+        None
+    }
+
+    /// The air this member moves at `t_s` (earth frame, uniform over the
+    /// hull), if it is a wind: the plant feels it through the relative
+    /// velocity, not as a wrench. The default, `None`, is still air.
+    #[inline]
+    fn air(&self, _t_s: f64) -> Option<Air> {
         None
     }
 }
@@ -213,6 +221,37 @@ pub enum DisturbanceModel {
         #[serde(default)]
         azimuth_rad: f64,
     },
+    /// A steady wind: air moving at a constant velocity in the earth frame.
+    /// Not a force: the plant feels it through the relative velocity in
+    /// its damping and added mass (`airship_model::Air`), so an undamped
+    /// airship (the paper's) only drifts with it. Winds add up.
+    SteadyWind {
+        /// Where the air goes, `[north, east, down]`, m/s (a 3 m/s wind
+        /// from the west is `[0, 3, 0]`).
+        velocity_m_s: [f64; 3],
+    },
+    /// Dryden turbulence (MIL-F-8785C spectra) as air velocity, the gust
+    /// of [`DisturbanceModel::DrydenGust`] without its force gains: the
+    /// earth-frame wind `Rz(azimuth) v_gust(t)` and its derivative enter
+    /// the plant as [`DisturbanceModel::SteadyWind`] does. Add a
+    /// `SteadyWind` for the mean wind the turbulence rides on.
+    DrydenWind {
+        /// Turbulence intensities `[sigma_u, sigma_v, sigma_w]`, m/s (>= 0).
+        sigma_m_s: [f64; 3],
+        /// Length scales `[L_u, L_v, L_w]`, m (> 0).
+        length_scale_m: [f64; 3],
+        /// Airspeed through the turbulence (Taylor's frozen turbulence),
+        /// m/s (> 0).
+        airspeed_m_s: f64,
+        /// Sinusoids per axis, 1 to [`MAX_GUST_COMPONENTS`].
+        n_components: usize,
+        /// Seed of the phase table.
+        seed: u64,
+        /// Azimuth of the longitudinal gust axis from north towards east,
+        /// rad (default 0).
+        #[serde(default)]
+        azimuth_rad: f64,
+    },
 }
 
 fn idx(variant: &'static str, field: &'static str, i: usize) -> impl FnOnce() -> String {
@@ -287,6 +326,8 @@ impl DisturbanceModel {
             DisturbanceModel::ConstantBody { .. } => "ConstantBody",
             DisturbanceModel::ConstantEarthForce { .. } => "ConstantEarthForce",
             DisturbanceModel::DrydenGust { .. } => "DrydenGust",
+            DisturbanceModel::SteadyWind { .. } => "SteadyWind",
+            DisturbanceModel::DrydenWind { .. } => "DrydenWind",
         }
     }
 
@@ -331,6 +372,26 @@ impl DisturbanceModel {
                 for (i, f) in force_n.iter().enumerate() {
                     check(f.is_finite(), idx(v, "force_n", i), *f, FINITE)?;
                 }
+            }
+            DisturbanceModel::SteadyWind { velocity_m_s } => {
+                for (i, w) in velocity_m_s.iter().enumerate() {
+                    check(w.is_finite(), idx(v, "velocity_m_s", i), *w, FINITE)?;
+                }
+            }
+            // The gust's fields and checks, named as this variant's.
+            DisturbanceModel::DrydenWind { .. } => {
+                self.as_gust().validate().map_err(|e| match e {
+                    DisturbanceError::InvalidParam {
+                        field,
+                        value,
+                        reason,
+                    } => DisturbanceError::InvalidParam {
+                        field: field.replacen("DrydenGust.", "DrydenWind.", 1),
+                        value,
+                        reason,
+                    },
+                    other => other,
+                })?;
             }
             DisturbanceModel::DrydenGust {
                 sigma_m_s,
@@ -431,7 +492,39 @@ impl DisturbanceModel {
                 force_per_m_s,
                 azimuth_rad,
             )),
+            DisturbanceModel::SteadyWind { velocity_m_s } => BuiltDisturbance::SteadyWind {
+                velocity_m_s: Vec3(velocity_m_s),
+            },
+            DisturbanceModel::DrydenWind { .. } => match self.as_gust().build()? {
+                BuiltDisturbance::DrydenGust(g) => BuiltDisturbance::DrydenWind(WindField::new(g)),
+                _ => unreachable!("a DrydenGust builds a gust"),
+            },
         })
+    }
+
+    /// A `DrydenWind` as the `DrydenGust` of the same spectrum and seed,
+    /// with no force (its velocity tables are the wind's); any other
+    /// model unchanged.
+    fn as_gust(&self) -> DisturbanceModel {
+        match *self {
+            DisturbanceModel::DrydenWind {
+                sigma_m_s,
+                length_scale_m,
+                airspeed_m_s,
+                n_components,
+                seed,
+                azimuth_rad,
+            } => DisturbanceModel::DrydenGust {
+                sigma_m_s,
+                length_scale_m,
+                airspeed_m_s,
+                n_components,
+                seed,
+                force_per_m_s: [0.0; 3],
+                azimuth_rad,
+            },
+            ref other => other.clone(),
+        }
     }
 
     /// This model for Monte Carlo sample `sample_index`: a gust gets its own
@@ -440,7 +533,9 @@ impl DisturbanceModel {
     /// unchanged.
     pub fn for_sample(&self, sample_index: u64) -> Self {
         let mut out = self.clone();
-        if let DisturbanceModel::DrydenGust { seed, .. } = &mut out {
+        if let DisturbanceModel::DrydenGust { seed, .. }
+        | DisturbanceModel::DrydenWind { seed, .. } = &mut out
+        {
             *seed = derive_seed(*seed, DOMAIN_GUST_SAMPLE, sample_index);
         }
         out
@@ -475,6 +570,48 @@ pub enum BuiltDisturbance {
     },
     /// A Dryden gust force at the CG.
     DrydenGust(GustField),
+    /// A steady wind (m/s, earth frame): no wrench, air.
+    SteadyWind {
+        /// `[north, east, down]`, m/s.
+        velocity_m_s: Vec3,
+    },
+    /// Dryden turbulence as wind: no wrench, air.
+    DrydenWind(WindField),
+}
+
+impl BuiltDisturbance {
+    /// The air it moves (earth frame), for the wind models; `None` for a
+    /// wrench.
+    #[inline]
+    fn wind(&self, t_s: f64) -> Option<Air> {
+        match self {
+            BuiltDisturbance::SteadyWind { velocity_m_s } => Some(Air {
+                velocity_m_s: *velocity_m_s,
+                acceleration_m_s2: Vec3::ZERO,
+            }),
+            BuiltDisturbance::DrydenWind(w) => {
+                let (velocity_m_s, acceleration_m_s2) = w.at(t_s);
+                Some(Air {
+                    velocity_m_s,
+                    acceleration_m_s2,
+                })
+            }
+            _ => None,
+        }
+    }
+
+    /// A wind that moves no air at all (zero velocity, or zero
+    /// intensities): the set leaves it out, so still air flies the bits
+    /// of no wind.
+    fn is_still_wind(&self) -> bool {
+        match self {
+            BuiltDisturbance::SteadyWind { velocity_m_s } => velocity_m_s.0 == [0.0; 3],
+            BuiltDisturbance::DrydenWind(w) => DrydenAxis::ALL
+                .iter()
+                .all(|&a| w.gust().amplitude_m_s(a) == 0.0),
+            _ => false,
+        }
+    }
 }
 
 #[inline(always)]
@@ -501,7 +638,13 @@ impl Disturbance for BuiltDisturbance {
                 force_only(kin.r.tr_mul_vec(*force_n))
             }
             BuiltDisturbance::DrydenGust(g) => force_only(kin.r.tr_mul_vec(g.force_earth_n(t_s))),
+            BuiltDisturbance::SteadyWind { .. } | BuiltDisturbance::DrydenWind(_) => [0.0; 6],
         }
+    }
+
+    #[inline]
+    fn air(&self, t_s: f64) -> Option<Air> {
+        self.wind(t_s)
     }
 
     #[inline]
@@ -517,6 +660,7 @@ impl Disturbance for BuiltDisturbance {
             BuiltDisturbance::ConstantBody { wrench } => p.body = *wrench,
             BuiltDisturbance::ConstantEarthForce { force_n } => p.earth_force_n = *force_n,
             BuiltDisturbance::DrydenGust(g) => p.earth_force_n = g.force_earth_n(t_s),
+            BuiltDisturbance::SteadyWind { .. } | BuiltDisturbance::DrydenWind(_) => {}
         }
         Some(p)
     }
@@ -546,6 +690,8 @@ pub struct DisturbanceSet {
     constant_earth_n: Vec3,
     has_earth: bool,
     members: Vec<BuiltDisturbance>,
+    /// The winds that move air (still ones are left out).
+    winds: Vec<BuiltDisturbance>,
     custom: Vec<CustomDisturbance>,
     count: usize,
 }
@@ -556,6 +702,7 @@ impl fmt::Debug for DisturbanceSet {
             .field("constant_body", &self.constant_body)
             .field("constant_earth_n", &self.constant_earth_n)
             .field("members", &self.members)
+            .field("winds", &self.winds)
             .field("custom", &self.custom.len())
             .finish()
     }
@@ -613,8 +760,31 @@ impl DisturbanceSet {
                 self.constant_earth_n += force_n;
                 self.has_earth = true;
             }
+            w @ (BuiltDisturbance::SteadyWind { .. } | BuiltDisturbance::DrydenWind(_)) => {
+                if !w.is_still_wind() {
+                    self.winds.push(w);
+                }
+            }
             other => self.members.push(other),
         }
+    }
+
+    /// Tabulates the members' Dryden winds over `[0, t_end_s]`
+    /// ([`WindField::tabulate`]): the same bits, at a cost per call that
+    /// does not grow with their number of sinusoids. The runner does it
+    /// for a scenario's horizon.
+    pub fn tabulate(&mut self, t_end_s: f64) {
+        for w in &mut self.winds {
+            if let BuiltDisturbance::DrydenWind(f) = w {
+                f.tabulate(t_end_s);
+            }
+        }
+    }
+
+    /// Whether any member may move air: a wind that is not still, or a
+    /// custom member (those are asked at each call).
+    pub fn has_wind(&self) -> bool {
+        !self.winds.is_empty() || !self.custom.is_empty()
     }
 
     /// Adds a user-defined disturbance (any `Disturbance + Send + Sync`,
@@ -676,5 +846,31 @@ impl Disturbance for DisturbanceSet {
             p.add(&c.time_parts(t_s)?);
         }
         Some(p)
+    }
+
+    /// The sum of the members' winds, `None` when none moves air.
+    #[inline]
+    fn air(&self, t_s: f64) -> Option<Air> {
+        if self.winds.is_empty() && self.custom.is_empty() {
+            return None;
+        }
+        let mut sum = Air::default();
+        let mut any = false;
+        let mut add = |a: Air| {
+            sum.velocity_m_s += a.velocity_m_s;
+            sum.acceleration_m_s2 += a.acceleration_m_s2;
+            any = true;
+        };
+        for w in &self.winds {
+            if let Some(a) = w.wind(t_s) {
+                add(a);
+            }
+        }
+        for c in &self.custom {
+            if let Some(a) = c.air(t_s) {
+                add(a);
+            }
+        }
+        any.then_some(sum)
     }
 }

@@ -1040,3 +1040,207 @@ mod time_parts {
         assert!(DisturbanceSet::paper().time_parts(1.0).is_some());
     }
 }
+
+mod wind {
+    use disturbances::{Disturbance, DisturbanceModel, DisturbanceSet};
+    use proptest::prelude::*;
+
+    use super::*;
+
+    fn dryden_wind(seed: u64) -> DisturbanceModel {
+        DisturbanceModel::DrydenWind {
+            sigma_m_s: [1.5, 1.5, 1.0],
+            length_scale_m: [20.0, 20.0, 10.0],
+            airspeed_m_s: 10.0,
+            n_components: 64,
+            seed,
+            azimuth_rad: 0.7,
+        }
+    }
+
+    fn steady(w: [f64; 3]) -> DisturbanceModel {
+        DisturbanceModel::SteadyWind { velocity_m_s: w }
+    }
+
+    #[test]
+    fn winds_are_air_not_wrenches_and_add_up() {
+        let set = DisturbanceSet::from_models(&[
+            DisturbanceModel::paper_lateral(),
+            steady([2.0, -1.0, 0.0]),
+            steady([0.5, 0.5, 0.1]),
+        ])
+        .unwrap();
+        let (s, k) = paper_state();
+        // The wrench is the paper's force alone, in both forms.
+        let paper = DisturbanceSet::paper();
+        assert_eq!(set.wrench(3.0, &s, &k), paper.wrench(3.0, &s, &k));
+        assert_eq!(set.time_parts(3.0), paper.time_parts(3.0));
+        let air = set.air(3.0).expect("a wind");
+        assert_eq!(air.velocity_m_s.0, [2.5, -0.5, 0.1]);
+        assert_eq!(air.acceleration_m_s2.0, [0.0; 3]);
+        assert!(set.has_wind() && !paper.has_wind() && paper.air(3.0).is_none());
+    }
+
+    #[test]
+    fn still_winds_leave_the_air_still() {
+        let mut calm = dryden_wind(3);
+        if let DisturbanceModel::DrydenWind { sigma_m_s, .. } = &mut calm {
+            *sigma_m_s = [0.0; 3];
+        }
+        let set = DisturbanceSet::from_models(&[steady([0.0; 3]), calm]).unwrap();
+        assert!(!set.has_wind());
+        assert!(set.air(0.0).is_none());
+        assert_eq!(set.len(), 2);
+    }
+
+    #[test]
+    fn the_dryden_wind_is_the_gusts_velocity_turned_by_its_azimuth() {
+        // The same spectrum and seed as a DrydenGust: the same realisation,
+        // sampled at knots and interpolated.
+        let gust = DisturbanceModel::DrydenGust {
+            sigma_m_s: [1.5, 1.5, 1.0],
+            length_scale_m: [20.0, 20.0, 10.0],
+            airspeed_m_s: 10.0,
+            n_components: 64,
+            seed: 9,
+            force_per_m_s: [1.0; 3],
+            azimuth_rad: 0.7,
+        };
+        let gust = DisturbanceSet::from_models(&[gust]).unwrap();
+        let wind = DisturbanceSet::from_models(&[dryden_wind(9)]).unwrap();
+        // Exactly at the first knot, to the interpolation's 1e-5 between.
+        let at = |t: f64| {
+            (
+                gust.time_parts(t).unwrap().earth_force_n,
+                wind.air(t).unwrap().velocity_m_s,
+            )
+        };
+        let (f, v) = at(0.0);
+        assert_eq!(f, v);
+        for t in [1.25, 77.0, 399.9] {
+            let (f, v) = at(t);
+            for i in 0..3 {
+                assert!(
+                    (f.0[i] - v.0[i]).abs() < 1e-5 * 1.5,
+                    "t = {t}: {f:?} vs {v:?}"
+                );
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn the_winds_acceleration_is_its_velocitys_derivative(t in 0.0..1.0e3f64, seed in 0u64..20) {
+            let set = DisturbanceSet::from_models(&[dryden_wind(seed), steady([3.0, 1.0, 0.0])]).unwrap();
+            let h = 1e-5;
+            let (a, b) = (set.air(t - h).unwrap(), set.air(t + h).unwrap());
+            let fd = (b.velocity_m_s - a.velocity_m_s) * (0.5 / h);
+            let an = set.air(t).unwrap().acceleration_m_s2;
+            // Central differences err by h² v''' / 6: about 2e-6 m/s² for
+            // the fastest component here (80 rad/s, the vertical axis' top
+            // power bin), and by rounding, 1e-16 |v| / h.
+            for i in 0..3 {
+                prop_assert!((fd.0[i] - an.0[i]).abs() < 1e-4 * (1.0 + an.0[i].abs()), "{fd:?} vs {an:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn each_sample_gets_its_own_dryden_wind() {
+        let m = dryden_wind(5);
+        let (a, b) = (m.for_sample(0), m.for_sample(1));
+        assert_ne!(a, b);
+        assert_eq!(a, m.for_sample(0));
+        let air = |m: &DisturbanceModel| {
+            DisturbanceSet::from_models(std::slice::from_ref(m))
+                .unwrap()
+                .air(10.0)
+                .unwrap()
+                .velocity_m_s
+        };
+        assert_ne!(air(&a), air(&b));
+        // A steady wind is the same for every sample.
+        assert_eq!(
+            steady([1.0, 0.0, 0.0]).for_sample(4),
+            steady([1.0, 0.0, 0.0])
+        );
+    }
+
+    #[test]
+    fn bad_winds_are_named() {
+        let e = DisturbanceSet::from_models(&[
+            DisturbanceModel::paper_lateral(),
+            steady([1.0, f64::NAN, 0.0]),
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("[1].SteadyWind.velocity_m_s[1]"), "{e}");
+        let mut bad = dryden_wind(1);
+        if let DisturbanceModel::DrydenWind { length_scale_m, .. } = &mut bad {
+            length_scale_m[2] = -1.0;
+        }
+        let e = DisturbanceSet::from_models(&[bad]).unwrap_err().to_string();
+        assert!(e.contains("[0].DrydenWind.length_scale_m[2]"), "{e}");
+        assert!(!e.contains("DrydenGust"), "{e}");
+    }
+}
+
+mod wind_table {
+    use disturbances::{BuiltDisturbance, Disturbance, DisturbanceModel, DisturbanceSet};
+    use proptest::prelude::*;
+
+    fn model(seed: u64) -> DisturbanceModel {
+        DisturbanceModel::DrydenWind {
+            sigma_m_s: [0.6, 0.6, 0.35],
+            length_scale_m: [200.0, 200.0, 50.0],
+            airspeed_m_s: 2.0,
+            n_components: 64,
+            seed,
+            azimuth_rad: 0.3,
+        }
+    }
+
+    proptest! {
+        // The table is a cache: the same bits before, inside and past it.
+        #[test]
+        fn a_tabulated_wind_gives_the_bits_of_an_untabulated_one(t in 0.0..150.0f64, seed in 0u64..8) {
+            let plain = DisturbanceSet::from_models(&[model(seed)]).unwrap();
+            let mut table = plain.clone();
+            table.tabulate(100.0);
+            let (a, b) = (plain.air(t).unwrap(), table.air(t).unwrap());
+            for i in 0..3 {
+                prop_assert_eq!(a.velocity_m_s.0[i].to_bits(), b.velocity_m_s.0[i].to_bits());
+                prop_assert_eq!(a.acceleration_m_s2.0[i].to_bits(), b.acceleration_m_s2.0[i].to_bits());
+            }
+        }
+
+        // Between its knots the wind is the spectral sum to 1e-5 of its
+        // intensity, and so is its acceleration to the gust's own scale.
+        #[test]
+        fn the_wind_interpolates_the_spectral_sum(t in 0.0..400.0f64, seed in 0u64..8) {
+            let built = model(seed).build().unwrap();
+            let BuiltDisturbance::DrydenWind(w) = &built else { panic!("{built:?}") };
+            let (v, a) = w.at(t);
+            let v_exact = w.gust().velocity_earth_m_s(t);
+            let a_exact = w.gust().acceleration_earth_m_s2(t);
+            for i in 0..3 {
+                prop_assert!((v.0[i] - v_exact.0[i]).abs() < 1e-5 * 0.6, "{v:?} vs {v_exact:?}");
+                prop_assert!((a.0[i] - a_exact.0[i]).abs() < 1e-3 * 0.6, "{a:?} vs {a_exact:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn knots_follow_the_fastest_component() {
+        let built = model(1).build().unwrap();
+        let BuiltDisturbance::DrydenWind(w) = &built else {
+            panic!("{built:?}")
+        };
+        let omega_max = disturbances::DrydenAxis::ALL
+            .iter()
+            .flat_map(|&a| w.gust().frequencies_rad_s(a).to_vec())
+            .fold(0.0, f64::max);
+        assert!(omega_max > 1.0, "{omega_max}");
+        assert_eq!(w.knot_dt_s(), 0.25 / omega_max);
+    }
+}

@@ -190,7 +190,12 @@ fn setup(
         .iter()
         .map(|d| d.for_sample(k))
         .collect();
-    let dist = DisturbanceSet::from_models(&models).map_err(|e| fail("disturbances")(e.into()))?;
+    let mut dist =
+        DisturbanceSet::from_models(&models).map_err(|e| fail("disturbances")(e.into()))?;
+    // This sample's Dryden winds tabulated over the horizon, as the
+    // scenario's are (the same bits, a cost per step that does not grow
+    // with their sinusoids).
+    dist.tabulate(prepared.sim.t_end_s());
     let sensors = prepared.sensors.as_ref().map(|s| s.for_sample(k));
     Ok(SampleSetup {
         k,

@@ -15,7 +15,7 @@
 //! stage evaluation and state check.
 
 use actuators::{Actuator, ActuatorAcc, Channels, Ideal, LagState};
-use airship_model::{Kinematics, Mask, Plant, Real, State, Vec6};
+use airship_model::{Air, Kinematics, Mask, Plant, Real, State, Vec6};
 use controllers::{AnyController, ControlOutput, Controller, RefSample, Reference};
 use disturbances::{Disturbance, TimeParts};
 use sensors::{Sensing, SensorModel};
@@ -39,6 +39,9 @@ pub trait LaneDisturbance<T: Real> {
     fn time_parts(&self, t_s: f64) -> Option<TimeParts<T>>;
     /// The body wrench of every lane at `t_s` and its state.
     fn wrench(&self, t_s: f64, x: &State<T>, kin: &Kinematics<T>) -> Vec6<T>;
+    /// The air of every lane at `t_s` (`None`: still air in every lane;
+    /// a lane without wind has still air when another has some).
+    fn air(&self, t_s: f64) -> Option<Air<T>>;
 }
 
 /// The same disturbance in every lane: one run, or a group of samples
@@ -70,6 +73,11 @@ impl<T: Real, D: Disturbance + ?Sized> LaneDisturbance<T> for Same<'_, D> {
     fn wrench(&self, t_s: f64, x: &State<T>, kin: &Kinematics<T>) -> Vec6<T> {
         per_lane(|l| self.0.wrench(t_s, &x.lane(l), &kin.lane(l)))
     }
+
+    #[inline(always)]
+    fn air(&self, t_s: f64) -> Option<Air<T>> {
+        self.0.air(t_s).map(|a| Air::splat(&a))
+    }
 }
 
 impl<T: Real, D: Disturbance> LaneDisturbance<T> for PerLane<'_, D> {
@@ -85,6 +93,19 @@ impl<T: Real, D: Disturbance> LaneDisturbance<T> for PerLane<'_, D> {
     #[inline(always)]
     fn wrench(&self, t_s: f64, x: &State<T>, kin: &Kinematics<T>) -> Vec6<T> {
         per_lane(|l| self.0[l].wrench(t_s, &x.lane(l), &kin.lane(l)))
+    }
+
+    #[inline(always)]
+    fn air(&self, t_s: f64) -> Option<Air<T>> {
+        let mut air = [Air::default(); MAX_LANES];
+        let mut any = false;
+        for (a, d) in air.iter_mut().zip(self.0.iter().take(T::LANES)) {
+            if let Some(w) = d.air(t_s) {
+                *a = w;
+                any = true;
+            }
+        }
+        any.then(|| Air::from_lanes(&air[..T::LANES]))
     }
 }
 
@@ -120,7 +141,7 @@ impl<T: Real, A: Actuator<T>> Copy for Stage<T, A> {}
 /// hold). The actuators turn the law's wrench into the achieved one from
 /// their state `lag` (`None`: settled on this stage's command, the start
 /// of a run). `parts` is the disturbance's time-only split at `t`, when it
-/// has one.
+/// has one; `air`, the wind at `t` (`None`: still air).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn eval<T, P, C, A, D>(
@@ -134,6 +155,7 @@ pub(crate) fn eval<T, P, C, A, D>(
     held: Option<&Stage<T, A>>,
     lag: Option<&A::Lag>,
     parts: Option<&TimeParts<T>>,
+    air: Option<&Air<T>>,
     seen: Option<&State<T>>,
 ) -> Stage<T, A>
 where
@@ -175,7 +197,10 @@ where
     };
     let total: Vec6<T> = airship_model::array_from_fn(|i| tau_a[i] + d[i]);
     Stage {
-        xdot: plant.derivative(x, &kin, &total),
+        xdot: match air {
+            Some(a) => plant.derivative_in_air(x, &kin, &total, a),
+            None => plant.derivative(x, &kin, &total),
+        },
         out,
         tau,
         cmd,
@@ -202,6 +227,7 @@ fn eval_out_of_line<T, P, C, A, D>(
     held: Option<&Stage<T, A>>,
     lag: Option<&A::Lag>,
     parts: Option<&TimeParts<T>>,
+    air: Option<&Air<T>>,
     seen: Option<&State<T>>,
 ) -> Stage<T, A>
 where
@@ -211,7 +237,7 @@ where
     A: Actuator<T>,
     D: LaneDisturbance<T> + ?Sized,
 {
-    eval(plant, law, act, dist, t, x, r, held, lag, parts, seen)
+    eval(plant, law, act, dist, t, x, r, held, lag, parts, air, seen)
 }
 
 /// `||e_pos||`, summed x, y, z.
@@ -542,7 +568,18 @@ where
                 m.period_s() / m.period_steps() as f64
             )
         });
-    if let Some(why) = wrong_rate.or_else(|| explain(&x0, &r, &sim.bounds)) {
+    // Wind needs a plant that models moving air ([`Plant::models_air`]);
+    // a plant that does not is refused rather than flown in still air.
+    let windy = plant.models_air();
+    let air_at = |t_s: f64| if windy { dist.air(t_s) } else { None };
+    let no_air = (!windy && dist.air(0.0).is_some()).then(|| {
+        "the disturbances move air (a wind) and the plant does not model moving air (Plant::models_air)"
+            .to_string()
+    });
+    if let Some(why) = wrong_rate
+        .or(no_air)
+        .or_else(|| explain(&x0, &r, &sim.bounds))
+    {
         let acc = || MetricsAcc::new(metrics, 0.0);
         return Some(
             (0..n)
@@ -563,6 +600,7 @@ where
     // The actuators' state: settled on the first command (step 0's stage 1).
     let mut a: Option<A::Lag> = None;
     let mut d_now = dist.time_parts(0.0);
+    let mut air_now = air_at(0.0);
     let mut held: Option<Stage<T, A>> = None;
     for k in 0..sim.n_steps {
         let t = k as f64 * dt;
@@ -570,6 +608,8 @@ where
         let t_next = (k + 1) as f64 * dt;
         let d_mid = dist.time_parts(t_mid);
         let d_next = dist.time_parts(t_next);
+        let air_mid = air_at(t_mid);
+        let air_next = air_at(t_next);
         let fresh = continuous || k % hold_every == 0;
         let seen = sense(sensors, k, &x, fresh);
         let rm = reference.sample(t_mid);
@@ -586,6 +626,12 @@ where
             d_mid.as_ref(),
             d_mid.as_ref(),
             d_next.as_ref(),
+        ];
+        let airs = [
+            air_now.as_ref(),
+            air_mid.as_ref(),
+            air_mid.as_ref(),
+            air_next.as_ref(),
         ];
         let steps = [0.0, 0.5 * dt, 0.5 * dt, dt];
         let mut xs = [x; 4];
@@ -620,6 +666,7 @@ where
                 hold,
                 lag_i.as_ref(),
                 parts[i],
+                airs[i],
                 if i == 0 { seen.as_ref() } else { None },
             ));
         }
@@ -740,6 +787,7 @@ where
         a = Some(a0.rk4(dt, [&s1.lag_dot, &s2.lag_dot, &s3.lag_dot, &s4.lag_dot]));
         r = r_next;
         d_now = d_next;
+        air_now = air_next;
         for l in lanes.retired.drain(..) {
             x.set_lane(l, &x0);
         }
@@ -762,6 +810,7 @@ where
             hold,
             a.as_ref(),
             d_now.as_ref(),
+            air_now.as_ref(),
             seen.as_ref(),
         );
         for l in 0..n {
@@ -885,9 +934,27 @@ where
     if let Some(why) = explain(&x, &r, &sim.bounds) {
         return diverged(0.0, why, acc, 0, x, &r, 0.0);
     }
+    let windy = plant.models_air();
+    if !windy && dist.air(0.0).is_some() {
+        let why = "the disturbances move air (a wind) and the plant does not model moving air (Plant::models_air)";
+        return diverged(0.0, why.into(), acc, 0, x, &r, 0.0);
+    }
+    let air_at = |t_s: f64| if windy { dist.air(t_s) } else { None };
     // First-same-as-last: k1 of a step is the last stage of the previous one.
+    let air0 = air_at(t);
     let mut k1 = eval(
-        plant, law, &mut Ideal, dist, t, &x, &r, None, None, None, None,
+        plant,
+        law,
+        &mut Ideal,
+        dist,
+        t,
+        &x,
+        &r,
+        None,
+        None,
+        None,
+        air0.as_ref(),
+        None,
     );
     if !k1.ok {
         return diverged(t, kinematics_error(&x, 0), acc, 0, x, &r, t);
@@ -926,6 +993,7 @@ where
                 }
             }
             let ts = t + C[s] * h_try;
+            let air = air_at(ts);
             let st = eval(
                 plant,
                 law,
@@ -937,6 +1005,7 @@ where
                 None,
                 None,
                 None,
+                air.as_ref(),
                 None,
             );
             if !st.ok {

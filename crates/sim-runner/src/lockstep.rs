@@ -334,6 +334,12 @@ fn group_of<C: Controller<F64x<4>>>(
     if group.iter().any(|s| period(s) != period(&group[0])) {
         return None;
     }
+    // So too a group that mixes wind and still air: a lane in still air
+    // flies the still-air equation alone, not the wind's with zero wind.
+    let windy = |s: &Sample<'_>| s.disturbances.has_wind();
+    if group.iter().any(|s| windy(s) != windy(&group[0])) {
+        return None;
+    }
     #[cfg(not(target_arch = "x86_64"))]
     {
         let _ = (prepared, law, isa, group_obs);

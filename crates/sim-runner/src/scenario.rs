@@ -498,6 +498,8 @@ impl Scenario {
             set.push_built(built);
         }
         let sim = self.sim_settings_with(limits)?;
+        // The Dryden winds' knots over the horizon, once (the same bits).
+        set.tabulate(sim.t_end_s());
         let actuators = self.actuators.build(sim.dt_s).map_err(|e| match e {
             ActuatorError::Invalid {
                 field,

@@ -12,6 +12,7 @@ mod runner;
 mod scenario_files;
 mod sensors;
 mod validation;
+mod wind;
 
 /// The example of a user-defined plant, run as a test.
 #[allow(dead_code)]

@@ -709,6 +709,43 @@ fn table() -> Vec<Row> {
         "disturbances[0].DrydenGust.azimuth_rad",
         "azimuth_rad: NaN",
     ));
+    // Winds: air, not wrenches, with the same checks and their own names.
+    for i in 0..3 {
+        let tuple = tuple_with(&zeros[..3], i, non_finite(i));
+        add(inv(
+            format!("steady_wind_{i}"),
+            Paper,
+            rep(
+                sinusoid,
+                format!("{sinusoid}\n        SteadyWind(velocity_m_s: {tuple}),"),
+            ),
+            format!("disturbances[1].SteadyWind.velocity_m_s[{i}]"),
+            "SteadyWind(velocity_m_s:",
+        ));
+    }
+    let wind = |field: &str| {
+        format!(
+            "{sinusoid}\n        DrydenWind(sigma_m_s: (0.5, 0.5, 0.3), length_scale_m: (200.0, 200.0, 50.0), airspeed_m_s: 3.0, n_components: 32, seed: 1, {field}),"
+        )
+    };
+    add(inv(
+        "dryden_wind_azimuth",
+        Paper,
+        rep(sinusoid, wind("azimuth_rad: NaN")),
+        "disturbances[1].DrydenWind.azimuth_rad",
+        "DrydenWind(sigma_m_s:",
+    ));
+    add(inv(
+        "dryden_wind_sigma",
+        Paper,
+        rep(
+            sinusoid,
+            wind("azimuth_rad: 0.0")
+                .replace("sigma_m_s: (0.5, 0.5, 0.3)", "sigma_m_s: (0.5, -0.5, 0.3)"),
+        ),
+        "disturbances[1].DrydenWind.sigma_m_s[1]",
+        "DrydenWind(sigma_m_s:",
+    ));
 
     // ---- disturbances dispersion.rs `Distribution` / `Dispersion` --------
     for (k, bad) in ["1.0", "-0.01", "NaN", "inf"].iter().enumerate() {
