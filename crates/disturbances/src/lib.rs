@@ -28,6 +28,18 @@
 //!   `a_i = sqrt(2 sigma_i² / N)` (so `sum a²/2 = sigma²` exactly), and the
 //!   phases are drawn once from the model's seed. See [`GustField`].
 //!
+//!
+//! ## Winds
+//! `SteadyWind` and `DrydenWind` move the air instead of pushing the hull:
+//! [`Disturbance::air`] gives the earth-frame wind `w(t)` and `w_dot(t)`,
+//! which the plant turns into relative-velocity damping and added mass
+//! (`airship_model::Dynamics::body_acceleration_in_air`). Winds add up; a
+//! still one (all zero) is left out of the set. A `DrydenWind` is the
+//! spectral sum of a [`GustField`] sampled at knots `t_i = i h` (velocity
+//! and derivative, exact) and joined by cubic Hermite interpolation
+//! ([`WindField`]), which [`DisturbanceSet::tabulate`] caches over a
+//! horizon with the same bits.
+//!
 //! Every wrench is a deterministic, smooth function of `(t, state)` with no
 //! hidden state, so RK4 and adaptive integrators may evaluate it at any stage
 //! time, in any order. Building ([`DisturbanceModel::build`],
