@@ -296,14 +296,17 @@ impl<T: Real> Dynamics<T> {
     /// current's acceleration; Thomasson 2000 for the displaced fluid):
     ///
     /// `M_RB V_dot + C_RB(V) V + M_A V_r_dot + C_A(V_r) V_r + D(V_r) V_r + g(eta)
-    ///  = tau + [rho_vol R^T w_dot ; 0]`,
+    ///  = tau + [f_FK ; r_b x f_FK]`, `f_FK = rho_vol R^T w_dot`,
     ///
     /// with the relative velocity `V_r = V - V_c`, `V_c = [R^T w ; 0]` (the
     /// air is uniform, so it does not turn the hull),
     /// `V_c_dot = [R^T w_dot - omega x R^T w ; 0]`, `C_RB(V) V = [m omega x v ;
     /// omega x I omega]`, `C_A` as [`Dynamics::coriolis`] with the added mass
     /// alone, and `rho_vol = B / g0` the displaced air's mass, whose
-    /// pressure gradient pushes the hull along an accelerating wind. Damping
+    /// pressure gradient pushes the hull along an accelerating wind at the
+    /// centre of buoyancy `r_b` (so a pendulum hull pitches in a gust, as
+    /// buoyancy itself acts there; the added mass is taken about the CG,
+    /// as in still air). Damping
     /// and added mass see the air, the rigid body sees the ground. In a
     /// steady wind it is the still-air equation in `V_r`
     /// ([`Dynamics::body_acceleration`]) plus `-omega x v_c`, so the airship
@@ -331,8 +334,8 @@ impl<T: Real> Dynamics<T> {
         );
         let d = self.damping(&join(v_r, w));
         let g = self.restoring(kin);
-        let push = self.m_a1.hadamard(vc_dot) + a_c * self.displaced_kg;
-        let push = join(push, Vec3::new(T::zero(), T::zero(), T::zero()));
+        let f_fk = a_c * self.displaced_kg;
+        let push = join(self.m_a1.hadamard(vc_dot) + f_fk, self.r_b_m.cross(f_fk));
         let minv = join(self.m1_inv, self.m2_inv);
         lanes::array_from_fn(|i| minv[i] * (tau[i] + push[i] - c_rb[i] - c_a[i] - d[i] - g[i]))
     }

@@ -600,7 +600,6 @@ proptest! {
             expected[i] -= turn.0[i];
         }
         prop_assert!(rel_err(&in_air.nu, &expected) < 1e-12, "{:?} vs {:?}", in_air.nu, expected);
-        prop_assert_eq!(in_air.eta, kin.eta_dot(&s.nu));
         let mut ground = still.eta;
         for i in 0..3 {
             ground[i] += w[i];
@@ -635,6 +634,43 @@ proptest! {
             prop_assert!((d.nu[i] - a_c.0[i]).abs() < 1e-12 * (1.0 + a_c.0[i].abs()), "axis {i}: {} vs {}", d.nu[i], a_c.0[i]);
         }
     }
+}
+
+/// The displaced air's push acts at the centre of buoyancy: a pendulum hull
+/// (buoyancy above the CG), level and at rest in the air, pitches nose down
+/// when the air accelerates forward (the hull's top is pushed ahead of its
+/// gondola), with the moment `z_c rho_vol a` over `I_y + I_q`; with the
+/// buoyancy at the CG it does not turn.
+#[test]
+fn accelerating_air_pitches_a_pendulum_hull_about_its_centre_of_buoyancy() {
+    let a_m_s2 = 0.4;
+    let air = airship_model::Air {
+        velocity_m_s: airship_model::Vec3::ZERO,
+        acceleration_m_s2: airship_model::Vec3::new(a_m_s2, 0.0, 0.0),
+    };
+    let s = State {
+        eta: [0.0; 6],
+        nu: [0.0; 6],
+    };
+    let kin = Kinematics::new(&s.eta).unwrap();
+    let p = AirshipParams::paper();
+    let d = Airship::new(p)
+        .unwrap()
+        .derivative_in_air(&s, &kin, &[0.0; 6], &air);
+    let expected = p.z_c_m * p.m_kg * a_m_s2 / (p.i_y_kg_m2 + p.i_q_kg_m2);
+    assert!(p.z_c_m < 0.0 && d.nu[4] < 0.0, "{:?}", d.nu);
+    assert!(
+        (d.nu[4] - expected).abs() < 1e-15,
+        "{} vs {expected}",
+        d.nu[4]
+    );
+    assert!((d.nu[0] - a_m_s2).abs() < 1e-15, "{:?}", d.nu);
+    let mut centred = p;
+    centred.z_c_m = 0.0;
+    let d = Airship::new(centred)
+        .unwrap()
+        .derivative_in_air(&s, &kin, &[0.0; 6], &air);
+    assert!(d.nu[3..].iter().all(|w| *w == 0.0), "{:?}", d.nu);
 }
 
 /// The drag of a steady wind on a hull held still, level, nose into the

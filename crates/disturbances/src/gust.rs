@@ -300,12 +300,18 @@ impl GustField {
 ///
 /// The knots are a pure function of their index, so a table of them
 /// ([`WindField::tabulate`]) is a cache: a tabulated field gives the bits
-/// of an untabulated one, at a cost independent of the number of
-/// sinusoids (two knots per call instead of `6 N` cosines per call; the
-/// run loop asks at three times per step). The spacing is `h = 0.25 /
-/// omega_max` (at most 0.1 s), where `omega_max` is the fastest component:
-/// the interpolation error of a component is below `(omega h)^4 / 384`,
-/// 1e-5 of its amplitude.
+/// of an untabulated one, at a cost per call independent of the number of
+/// sinusoids (one cubic per call instead of `6 N` cosines; the run loop
+/// asks at two new times per step). The spacing is `h = 0.25 / omega_max`
+/// within `[1 ms, 0.1 s]`, where `omega_max` is the fastest component:
+/// the interpolation error of a component is about `(omega h)^4 / 384`,
+/// 1e-5 of its amplitude, up to `omega = 250 rad/s`. Faster components
+/// (many sinusoids on a short length scale: Dryden's top power bin grows
+/// with their number) are smoothed rather than tabulated at ever finer
+/// steps, which bounds the table at 96 bytes per millisecond of horizon.
+/// The Dryden spectra fall as `omega^-2`, so the wind's acceleration grows
+/// with the number of sinusoids instead of converging: a few dozen is the
+/// physical choice, as a hull averages out gusts shorter than itself.
 #[derive(Clone, PartialEq)]
 pub struct WindField {
     gust: GustField,
@@ -338,7 +344,7 @@ impl WindField {
             .flat_map(|&a| gust.frequencies_rad_s(a).iter().copied())
             .fold(0.0_f64, f64::max);
         let knot_dt_s = if omega_max > 0.0 {
-            (0.25 / omega_max).min(0.1)
+            (0.25 / omega_max).clamp(1e-3, 0.1)
         } else {
             0.1
         };

@@ -1240,7 +1240,30 @@ mod wind_table {
             .iter()
             .flat_map(|&a| w.gust().frequencies_rad_s(a).to_vec())
             .fold(0.0, f64::max);
-        assert!(omega_max > 1.0, "{omega_max}");
+        assert!(
+            0.25 / omega_max > 1e-3 && 0.25 / omega_max < 0.1,
+            "{omega_max}"
+        );
         assert_eq!(w.knot_dt_s(), 0.25 / omega_max);
+        // A still axis does not count; a slow spectrum is capped at 0.1 s,
+        // a fast one at 1 ms.
+        let knot = |sigma: [f64; 3], l: [f64; 3], n: usize| {
+            let m = DisturbanceModel::DrydenWind {
+                sigma_m_s: sigma,
+                length_scale_m: l,
+                airspeed_m_s: 2.0,
+                n_components: n,
+                seed: 1,
+                azimuth_rad: 0.0,
+            };
+            match m.build().unwrap() {
+                BuiltDisturbance::DrydenWind(w) => w.knot_dt_s(),
+                other => panic!("{other:?}"),
+            }
+        };
+        let vertical_off = knot([0.6, 0.6, 0.0], [200.0, 200.0, 50.0], 64);
+        assert!(vertical_off > w.knot_dt_s(), "{vertical_off}");
+        assert_eq!(knot([0.6; 3], [5000.0; 3], 4), 0.1);
+        assert_eq!(knot([0.6; 3], [1.0; 3], 4096), 1e-3);
     }
 }

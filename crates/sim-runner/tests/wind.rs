@@ -212,10 +212,19 @@ fn windy_samples_give_the_same_bits_alone_and_in_lock_step() {
                 .collect()
         })
         .collect();
-    let sets: Vec<DisturbanceSet> = models
+    // The group flies tabulated winds, as a batch's samples do; alone,
+    // each sample computes its knots on the fly.
+    let plain: Vec<DisturbanceSet> = models
         .iter()
         .map(|m| DisturbanceSet::from_models(m).unwrap())
         .collect();
+    let mut sets = plain.clone();
+    for s in &mut sets {
+        s.tabulate(scenario.sim.t_end_s);
+    }
+    use disturbances::Disturbance;
+    let gust = |k: usize| sets[k].air(1.0).unwrap().velocity_m_s;
+    assert_ne!(gust(0), gust(1), "each sample its own gusts");
     let samples: Vec<Sample<'_>> = (0..n as usize)
         .map(|k| Sample {
             plant: &plants[k],
@@ -231,7 +240,10 @@ fn windy_samples_give_the_same_bits_alone_and_in_lock_step() {
                 assert_eq!(summary.outcome, Outcome::Completed, "{summary:?}");
                 let mut alone_law = *law;
                 let mut alone_rec = Recorder::default();
-                let s = &samples[k];
+                let s = &Sample {
+                    disturbances: &plain[k],
+                    ..samples[k]
+                };
                 let alone = sim_runner::simulate_sample(&p, &mut alone_law, s, &mut alone_rec);
                 assert!(same_bits(&alone, summary), "{isa} sample {k}");
                 assert_eq!(&alone_rec, rec, "{isa} sample {k}");
@@ -315,21 +327,33 @@ fn a_plant_that_does_not_model_air_is_refused_wind() {
         hull: Airship::paper(),
         drag_n_s2_m2: [0.02, 0.05, 0.05],
     };
-    let run = sim_runner::simulate(
-        &plant,
-        &mut law,
-        &p.reference,
-        &p.disturbances,
-        p.initial,
-        &p.sim,
-        &p.metrics,
-        &mut (),
-    );
-    match &run.outcome {
-        Outcome::Diverged { why, t_s } => {
-            assert!(why.contains("does not model moving air"), "{why}");
-            assert_eq!(*t_s, 0.0);
+    let mut sim = p.sim;
+    for integrator in [
+        sim.integrator,
+        IntegratorConfig::DormandPrince {
+            rtol: 1e-8,
+            atol: 1e-9,
+            max_dt_s: 0.01,
+            min_dt_s: 1e-9,
+        },
+    ] {
+        sim.integrator = integrator;
+        let run = sim_runner::simulate(
+            &plant,
+            &mut law,
+            &p.reference,
+            &p.disturbances,
+            p.initial,
+            &sim,
+            &p.metrics,
+            &mut (),
+        );
+        match &run.outcome {
+            Outcome::Diverged { why, t_s } => {
+                assert!(why.contains("does not model moving air"), "{why}");
+                assert_eq!(*t_s, 0.0);
+            }
+            other => panic!("{integrator:?}: {other:?}"),
         }
-        other => panic!("{other:?}"),
     }
 }
