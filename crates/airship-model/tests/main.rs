@@ -58,7 +58,15 @@ fn vec6(range: f64) -> impl Strategy<Value = Vec6> {
 
 fn rk4(airship: &Airship, s: &State, h: f64) -> State {
     let zero = [0.0; 6];
-    let f = |x: &State| airship.derivative(x, &Kinematics::new(&x.eta).unwrap(), &zero);
+    rk4_of(
+        |x| airship.derivative(x, &Kinematics::new(&x.eta).unwrap(), &zero),
+        s,
+        h,
+    )
+}
+
+/// One classical RK4 step of `d/dt x = f(x)`.
+fn rk4_of(f: impl Fn(&State) -> State, s: &State, h: f64) -> State {
     let k1 = f(s);
     let k2 = f(&s.add_scaled(h / 2.0, &k1));
     let k3 = f(&s.add_scaled(h / 2.0, &k2));
@@ -739,16 +747,7 @@ fn in_a_steady_wind_an_airship_flies_its_still_air_flight_carried_by_the_wind() 
                 a.derivative(x, &kin, &[0.0; 6])
             }
         };
-        let k1 = f(x);
-        let k2 = f(&x.add_scaled(h / 2.0, &k1));
-        let k3 = f(&x.add_scaled(h / 2.0, &k2));
-        let k4 = f(&x.add_scaled(h, &k3));
-        let mut out = *x;
-        for i in 0..6 {
-            out.eta[i] += h / 6.0 * (k1.eta[i] + 2.0 * k2.eta[i] + 2.0 * k3.eta[i] + k4.eta[i]);
-            out.nu[i] += h / 6.0 * (k1.nu[i] + 2.0 * k2.nu[i] + 2.0 * k3.nu[i] + k4.nu[i]);
-        }
-        out
+        rk4_of(f, x, h)
     };
     let still0 = State {
         eta: [0.0, 0.0, 0.0, 0.05, -0.1, 0.4],
