@@ -327,10 +327,7 @@ impl std::fmt::Debug for WindField {
         f.debug_struct("WindField")
             .field("gust", &self.gust)
             .field("knot_dt_s", &self.knot_dt_s)
-            .field(
-                "tabulated_intervals",
-                &self.table.as_ref().map_or(0, |t| t.len()),
-            )
+            .field("tabulated_intervals", &self.tabulated_intervals())
             .finish()
     }
 }
@@ -366,11 +363,22 @@ impl WindField {
         self.knot_dt_s
     }
 
+    /// How many intervals [`WindField::tabulate`] kept (0 before).
+    pub fn tabulated_intervals(&self) -> usize {
+        self.table.as_ref().map_or(0, |t| t.len())
+    }
+
+    /// The most intervals a table keeps (96 MiB): a longer horizon
+    /// computes the rest on the fly, with the same bits.
+    pub const MAX_TABULATED_INTERVALS: usize = 1 << 20;
+
     /// Computes and keeps the intervals that cover `[0, t_end_s]` (one
-    /// allocation, `96 t_end_s / h` bytes); later calls beyond them
+    /// allocation, `96 t_end_s / h` bytes, at most
+    /// [`WindField::MAX_TABULATED_INTERVALS`]); later calls beyond them
     /// compute theirs on the fly, with the same bits.
     pub fn tabulate(&mut self, t_end_s: f64) {
-        let n = (t_end_s.max(0.0) * self.inv_knot_dt).ceil() as u64 + 1;
+        let wanted = (t_end_s.max(0.0) * self.inv_knot_dt).ceil() + 1.0;
+        let n = wanted.min(Self::MAX_TABULATED_INTERVALS as f64) as u64;
         let mut right = self.knot_exact(0);
         let table: Vec<[f64; 12]> = (0..n)
             .map(|i| {

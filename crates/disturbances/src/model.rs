@@ -224,7 +224,8 @@ pub enum DisturbanceModel {
     /// A steady wind: air moving at a constant velocity in the earth frame.
     /// Not a force: the plant feels it through the relative velocity in
     /// its damping and added mass (`airship_model::Air`), so an undamped
-    /// airship (the paper's) only drifts with it. Winds add up.
+    /// airship (the paper's) feels it only through its added mass (a Munk
+    /// moment when the air meets it off its axis). Winds add up.
     SteadyWind {
         /// Where the air goes, `[north, east, down]`, m/s (a 3 m/s wind
         /// from the west is `[0, 3, 0]`).

@@ -1231,6 +1231,35 @@ mod wind_table {
     }
 
     #[test]
+    fn a_table_covers_the_horizon_within_its_cap() {
+        let mut slow = DisturbanceModel::DrydenWind {
+            sigma_m_s: [0.6, 0.6, 0.35],
+            length_scale_m: [200.0, 200.0, 50.0],
+            airspeed_m_s: 2.0,
+            n_components: 1,
+            seed: 3,
+            azimuth_rad: 0.0,
+        }
+        .build()
+        .unwrap();
+        let BuiltDisturbance::DrydenWind(w) = &mut slow else {
+            panic!("{slow:?}")
+        };
+        assert_eq!(w.tabulated_intervals(), 0);
+        w.tabulate(400.0);
+        let h = w.knot_dt_s();
+        assert_eq!(w.tabulated_intervals(), (400.0 / h).ceil() as usize + 1);
+        // A horizon of years asks for more than the cap: the cap is kept.
+        w.tabulate(1e9);
+        let cap = disturbances::WindField::MAX_TABULATED_INTERVALS;
+        assert_eq!(w.tabulated_intervals(), cap);
+        // Past the table the wind is computed, and continuous across.
+        let t = cap as f64 * h;
+        let (a, b) = (w.at(t - 1e-9).0, w.at(t + 1e-9).0);
+        assert!((a - b).norm() < 1e-6, "{a:?} vs {b:?}");
+    }
+
+    #[test]
     fn knots_follow_the_fastest_component() {
         let built = model(1).build().unwrap();
         let BuiltDisturbance::DrydenWind(w) = &built else {
