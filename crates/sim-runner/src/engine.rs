@@ -49,9 +49,32 @@ pub trait LaneDisturbance<T: Real> {
 #[derive(Clone, Copy, Debug)]
 pub struct Same<'a, D: ?Sized>(pub &'a D);
 
-/// Lane `l` disturbed by `self.0[l]` (`T::LANES` of them).
+/// Lane `l` disturbed by `lanes[l]` (`T::LANES` of them).
 #[derive(Clone, Copy, Debug)]
-pub struct PerLane<'a, D>(pub &'a [&'a D]);
+pub struct PerLane<'a, D> {
+    lanes: &'a [&'a D],
+    /// Whose time parts every lane shares, if any.
+    parts: Option<&'a D>,
+}
+
+impl<'a, D> PerLane<'a, D> {
+    /// Every lane its own disturbance.
+    pub fn new(lanes: &'a [&'a D]) -> Self {
+        PerLane { lanes, parts: None }
+    }
+
+    /// Every lane its own disturbance, whose time parts are all those of
+    /// `parts`: samples whose models differ only in their winds (a
+    /// gust's per-sample seed), whose wrench is computed once for the
+    /// group while each lane flies its own air. The caller vouches for
+    /// the equality; the bits are those of [`PerLane::new`].
+    pub fn sharing_parts(parts: &'a D, lanes: &'a [&'a D]) -> Self {
+        PerLane {
+            lanes,
+            parts: Some(parts),
+        }
+    }
+}
 
 /// `f(l)` for every lane, assembled into lane vectors.
 #[inline(always)]
@@ -83,8 +106,11 @@ impl<T: Real, D: Disturbance + ?Sized> LaneDisturbance<T> for Same<'_, D> {
 impl<T: Real, D: Disturbance> LaneDisturbance<T> for PerLane<'_, D> {
     #[inline(always)]
     fn time_parts(&self, t_s: f64) -> Option<TimeParts<T>> {
+        if let Some(shared) = self.parts {
+            return shared.time_parts(t_s).map(|p| TimeParts::splat(&p));
+        }
         let mut parts = [TimeParts::default(); MAX_LANES];
-        for (p, d) in parts.iter_mut().zip(self.0.iter().take(T::LANES)) {
+        for (p, d) in parts.iter_mut().zip(self.lanes.iter().take(T::LANES)) {
             *p = d.time_parts(t_s)?;
         }
         Some(TimeParts::from_lanes(&parts[..T::LANES]))
@@ -92,14 +118,14 @@ impl<T: Real, D: Disturbance> LaneDisturbance<T> for PerLane<'_, D> {
 
     #[inline(always)]
     fn wrench(&self, t_s: f64, x: &State<T>, kin: &Kinematics<T>) -> Vec6<T> {
-        per_lane(|l| self.0[l].wrench(t_s, &x.lane(l), &kin.lane(l)))
+        per_lane(|l| self.lanes[l].wrench(t_s, &x.lane(l), &kin.lane(l)))
     }
 
     #[inline(always)]
     fn air(&self, t_s: f64) -> Option<Air<T>> {
         let mut air = [Air::default(); MAX_LANES];
         let mut any = false;
-        for (a, d) in air.iter_mut().zip(self.0.iter().take(T::LANES)) {
+        for (a, d) in air.iter_mut().zip(self.lanes.iter().take(T::LANES)) {
             if let Some(w) = d.air(t_s) {
                 *a = w;
                 any = true;

@@ -358,9 +358,28 @@ fn group_of<C: Controller<F64x<4>>>(
             .take(N)
             .collect();
         // The disturbances' time parts once for the group when every sample
-        // has the same models (no per-sample gust seed), else lane by lane.
+        // has the same models (no per-sample gust seed), or the same but for
+        // their winds (which have no time parts: each lane flies its own
+        // air); else lane by lane.
         let shared = group.iter().all(|s| s.models == group[0].models);
+        let is_wind = |m: &&DisturbanceModel| {
+            matches!(
+                m,
+                DisturbanceModel::SteadyWind { .. } | DisturbanceModel::DrydenWind { .. }
+            )
+        };
+        let wrenches = |models: &[DisturbanceModel]| -> Vec<DisturbanceModel> {
+            models.iter().filter(|m| !is_wind(m)).cloned().collect()
+        };
+        let first = wrenches(group[0].models);
+        let same_parts =
+            !group[0].models.is_empty() && group.iter().all(|s| wrenches(s.models) == first);
         let dists: [&DisturbanceSet; N] = std::array::from_fn(|l| lane(l).disturbances);
+        let per_lane = if same_parts {
+            PerLane::sharing_parts(group[0].disturbances, &dists)
+        } else {
+            PerLane::new(&dists)
+        };
         let (r, x0, sim, m) = (
             &prepared.reference,
             prepared.initial,
@@ -386,13 +405,13 @@ fn group_of<C: Controller<F64x<4>>>(
                 fly_avx2(isa, &plant, law, &mut Ideal, sn, r, d, x0, sim, m, obs)?
             }
             None => {
-                let d = &PerLane(&dists);
+                let d = &per_lane;
                 fly_avx2(isa, &plant, law, &mut Ideal, sn, r, d, x0, sim, m, obs)?
             }
             // Lane by lane even when shared (the same bits): one
             // instantiation of the loop fewer to compile.
             Some(ch) => {
-                let d = &PerLane(&dists);
+                let d = &per_lane;
                 let act = &mut ch.clone();
                 fly_avx2(isa, &plant, law, act, sn, r, d, x0, sim, m, obs)?
             }
