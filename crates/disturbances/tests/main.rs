@@ -1189,15 +1189,29 @@ mod wind_table {
     use disturbances::{BuiltDisturbance, Disturbance, DisturbanceModel, DisturbanceSet};
     use proptest::prelude::*;
 
-    fn model(seed: u64) -> DisturbanceModel {
+    /// A Dryden wind at 2 m/s through the turbulence.
+    fn spectrum(
+        sigma_m_s: [f64; 3],
+        length_scale_m: [f64; 3],
+        n_components: usize,
+        seed: u64,
+        azimuth_rad: f64,
+    ) -> DisturbanceModel {
         DisturbanceModel::DrydenWind {
-            sigma_m_s: [0.6, 0.6, 0.35],
-            length_scale_m: [200.0, 200.0, 50.0],
+            sigma_m_s,
+            length_scale_m,
             airspeed_m_s: 2.0,
-            n_components: 64,
+            n_components,
             seed,
-            azimuth_rad: 0.3,
+            azimuth_rad,
         }
+    }
+
+    const SIGMA: [f64; 3] = [0.6, 0.6, 0.35];
+    const L: [f64; 3] = [200.0, 200.0, 50.0];
+
+    fn model(seed: u64) -> DisturbanceModel {
+        spectrum(SIGMA, L, 64, seed, 0.3)
     }
 
     proptest! {
@@ -1232,16 +1246,7 @@ mod wind_table {
 
     #[test]
     fn a_table_covers_the_horizon_within_its_cap() {
-        let mut slow = DisturbanceModel::DrydenWind {
-            sigma_m_s: [0.6, 0.6, 0.35],
-            length_scale_m: [200.0, 200.0, 50.0],
-            airspeed_m_s: 2.0,
-            n_components: 1,
-            seed: 3,
-            azimuth_rad: 0.0,
-        }
-        .build()
-        .unwrap();
+        let mut slow = spectrum(SIGMA, L, 1, 3, 0.0).build().unwrap();
         let BuiltDisturbance::DrydenWind(w) = &mut slow else {
             panic!("{slow:?}")
         };
@@ -1276,19 +1281,12 @@ mod wind_table {
         assert_eq!(w.knot_dt_s(), 0.25 / omega_max);
         // A still axis does not count; a slow spectrum is capped at 0.1 s,
         // a fast one at 1 ms.
-        let knot = |sigma: [f64; 3], l: [f64; 3], n: usize| {
-            let m = DisturbanceModel::DrydenWind {
-                sigma_m_s: sigma,
-                length_scale_m: l,
-                airspeed_m_s: 2.0,
-                n_components: n,
-                seed: 1,
-                azimuth_rad: 0.0,
-            };
-            match m.build().unwrap() {
-                BuiltDisturbance::DrydenWind(w) => w.knot_dt_s(),
-                other => panic!("{other:?}"),
-            }
+        let knot = |sigma: [f64; 3], l: [f64; 3], n: usize| match spectrum(sigma, l, n, 1, 0.0)
+            .build()
+            .unwrap()
+        {
+            BuiltDisturbance::DrydenWind(w) => w.knot_dt_s(),
+            other => panic!("{other:?}"),
         };
         let vertical_off = knot([0.6, 0.6, 0.0], [200.0, 200.0, 50.0], 64);
         assert!(vertical_off > w.knot_dt_s(), "{vertical_off}");

@@ -362,18 +362,17 @@ fn group_of<C: Controller<F64x<4>>>(
         // their winds (which have no time parts: each lane flies its own
         // air); else lane by lane.
         let shared = group.iter().all(|s| s.models == group[0].models);
-        let is_wind = |m: &&DisturbanceModel| {
-            matches!(
+        let wrench = |m: &&DisturbanceModel| {
+            !matches!(
                 m,
                 DisturbanceModel::SteadyWind { .. } | DisturbanceModel::DrydenWind { .. }
             )
         };
-        let wrenches = |models: &[DisturbanceModel]| -> Vec<DisturbanceModel> {
-            models.iter().filter(|m| !is_wind(m)).cloned().collect()
-        };
-        let first = wrenches(group[0].models);
-        let same_parts =
-            !group[0].models.is_empty() && group.iter().all(|s| wrenches(s.models) == first);
+        let first = || group[0].models.iter().filter(wrench);
+        let same_parts = !group[0].models.is_empty()
+            && group
+                .iter()
+                .all(|s| s.models.iter().filter(wrench).eq(first()));
         let dists: [&DisturbanceSet; N] = std::array::from_fn(|l| lane(l).disturbances);
         let per_lane = if same_parts {
             PerLane::sharing_parts(group[0].disturbances, &dists)
