@@ -302,7 +302,11 @@ impl GustField {
 /// ([`WindField::tabulate`]) is a cache: a tabulated field gives the bits
 /// of an untabulated one, at a cost per call independent of the number of
 /// sinusoids (one cubic per call instead of `6 N` cosines; the run loop
-/// asks at two new times per step). The spacing is `h = 0.25 / omega_max`
+/// asks at two new times per step). Every [`WindField::ANCHOR_KNOTS`]-th
+/// knot is the spectral sum itself; the knots between advance each
+/// sinusoid from its anchor by the rotation `e^{i omega h}` (6 flops
+/// instead of a cosine: a table is built about 6x faster), which drifts
+/// by a few ulp over the block. The spacing is `h = 0.25 / omega_max`
 /// within `[1 ms, 0.1 s]`, where `omega_max` is the fastest component:
 /// the interpolation error of a component is about `(omega h)^4 / 384`,
 /// 1e-5 of its amplitude, up to `omega = 250 rad/s`. Faster components
@@ -317,6 +321,8 @@ pub struct WindField {
     gust: GustField,
     knot_dt_s: f64,
     inv_knot_dt: f64,
+    /// Per sinusoid (the gust's layout), `(cos, sin)` of `omega h`.
+    rotation: Vec<(f64, f64)>,
     /// Intervals `[t_i, t_i+1]` for `i` in `0..len`: per axis the cubic's
     /// coefficients in `s = t / h - i` ([`WindField::cubic`]).
     table: Option<std::sync::Arc<[[f64; 12]]>>,
@@ -345,10 +351,19 @@ impl WindField {
         } else {
             0.1
         };
+        let rotation = gust
+            .omega_rad_s
+            .iter()
+            .map(|o| {
+                let (s, c) = sin_cos_portable(o * knot_dt_s);
+                (c, s)
+            })
+            .collect();
         WindField {
             gust,
             knot_dt_s,
             inv_knot_dt: 1.0 / knot_dt_s,
+            rotation,
             table: None,
         }
     }
@@ -379,22 +394,82 @@ impl WindField {
     pub fn tabulate(&mut self, t_end_s: f64) {
         let wanted = (t_end_s.max(0.0) * self.inv_knot_dt).ceil() + 1.0;
         let n = wanted.min(Self::MAX_TABULATED_INTERVALS as f64) as u64;
-        let mut right = self.knot_exact(0);
-        let table: Vec<[f64; 12]> = (0..n)
+        // Every sinusoid's `(cos, sin)` at the current knot, advanced knot
+        // by knot as `knot` advances them from their anchor.
+        let mut phasors = vec![(1.0, 0.0); self.rotation.len()];
+        self.anchor(0, &mut phasors);
+        let mut right = self.knot_of(|k| phasors[k]);
+        // Collected straight into the shared slice (no copy of the table).
+        let table: std::sync::Arc<[[f64; 12]]> = (0..n)
             .map(|i| {
                 let left = right;
-                right = self.knot_exact(i + 1);
+                let next = i + 1;
+                if next % Self::ANCHOR_KNOTS == 0 {
+                    self.anchor(next, &mut phasors);
+                } else {
+                    for (z, r) in phasors.iter_mut().zip(&self.rotation) {
+                        *z = rotate(*z, *r);
+                    }
+                }
+                right = self.knot_of(|k| phasors[k]);
                 self.cubic(&left, &right)
             })
             .collect();
-        self.table = Some(table.into());
+        self.table = Some(table);
     }
 
-    #[inline]
-    fn knot_exact(&self, i: u64) -> [f64; 6] {
+    /// Knots between exact anchors: every `ANCHOR_KNOTS`-th knot is the
+    /// spectral sum, the others its sinusoids rotated from there.
+    pub const ANCHOR_KNOTS: u64 = 32;
+
+    /// The sinusoids' `(cos, sin)` of their phase at knot `i`, exactly.
+    fn anchor(&self, i: u64, phasors: &mut [(f64, f64)]) {
         let t = i as f64 * self.knot_dt_s;
-        let v = self.gust.velocity_earth_m_s(t);
-        let a = self.gust.acceleration_earth_m_s2(t);
+        let g = &self.gust;
+        for ((z, o), p) in phasors.iter_mut().zip(&g.omega_rad_s).zip(&g.phase_rad) {
+            let (s, c) = sin_cos_portable(o * t + p);
+            *z = (c, s);
+        }
+    }
+
+    /// Knot `i` computed alone: each sinusoid from its anchor, rotated as
+    /// [`WindField::tabulate`] rotates it (so the bits are the table's).
+    fn knot(&self, i: u64) -> [f64; 6] {
+        let anchor = i - i % Self::ANCHOR_KNOTS;
+        let t = anchor as f64 * self.knot_dt_s;
+        let g = &self.gust;
+        self.knot_of(|k| {
+            let (s, c) = sin_cos_portable(g.omega_rad_s[k] * t + g.phase_rad[k]);
+            let mut z = (c, s);
+            for _ in anchor..i {
+                z = rotate(z, self.rotation[k]);
+            }
+            z
+        })
+    }
+
+    /// The knot (earth-frame velocity and acceleration) of the sinusoids'
+    /// `(cos, sin)` given by `phasor(k)`: per gust axis `a_i sum cos` and
+    /// `-a_i sum omega sin`, summed in `cos_sum`'s order (so an anchor's
+    /// velocity is the spectral sum's bits).
+    #[inline]
+    fn knot_of(&self, phasor: impl Fn(usize) -> (f64, f64)) -> [f64; 6] {
+        let g = &self.gust;
+        let n = g.n_components;
+        let (mut v, mut a) = ([0.0; 3], [0.0; 3]);
+        for i in 0..3 {
+            let amp = g.amplitude_m_s[i];
+            if amp == 0.0 {
+                continue;
+            }
+            let (c, s) = pair_sum(n, |k| {
+                let (c, s) = phasor(i * n + k);
+                (c, -g.omega_rad_s[i * n + k] * s)
+            });
+            v[i] = amp * c;
+            a[i] = amp * s;
+        }
+        let (v, a) = (g.to_earth(v), g.to_earth(a));
         [v.0[0], v.0[1], v.0[2], a.0[0], a.0[1], a.0[2]]
     }
 
@@ -421,7 +496,7 @@ impl WindField {
     fn interval(&self, i: u64) -> [f64; 12] {
         match self.table.as_ref().and_then(|t| t.get(i as usize)) {
             Some(c) => *c,
-            None => self.cubic(&self.knot_exact(i), &self.knot_exact(i + 1)),
+            None => self.cubic(&self.knot(i), &self.knot(i + 1)),
         }
     }
 
@@ -465,7 +540,44 @@ fn cos_sum(omega: &[f64], phase: &[f64], t: f64) -> f64 {
     ((acc[0] + acc[1]) + (acc[2] + acc[3])) + tail
 }
 
-/// `cos(x)` from `+`, `*` and one float-to-integer trick only, so it gives
+/// `z` turned by `r`, both `(cos, sin)`: the complex product.
+#[inline(always)]
+fn rotate((c, s): (f64, f64), (rc, rs): (f64, f64)) -> (f64, f64) {
+    (c * rc - s * rs, s * rc + c * rs)
+}
+
+/// `(sum_k f(k).0, sum_k f(k).1)` for `k` in `0..n`, each in `cos_sum`'s
+/// order (four partial sums over whole chunks of four, then the tail).
+#[inline(always)]
+fn pair_sum(n: usize, mut f: impl FnMut(usize) -> (f64, f64)) -> (f64, f64) {
+    let (mut acc0, mut acc1) = ([0.0; 4], [0.0; 4]);
+    let whole = n / 4 * 4;
+    for k0 in (0..whole).step_by(4) {
+        for j in 0..4 {
+            let (x, y) = f(k0 + j);
+            acc0[j] += x;
+            acc1[j] += y;
+        }
+    }
+    let (mut tail0, mut tail1) = (0.0, 0.0);
+    for k in whole..n {
+        let (x, y) = f(k);
+        tail0 += x;
+        tail1 += y;
+    }
+    (
+        ((acc0[0] + acc0[1]) + (acc0[2] + acc0[3])) + tail0,
+        ((acc1[0] + acc1[1]) + (acc1[2] + acc1[3])) + tail1,
+    )
+}
+
+/// `cos(x)`: [`sin_cos_portable`]'s cosine.
+#[inline(always)]
+pub(crate) fn cos_portable(x: f64) -> f64 {
+    sin_cos_portable(x).1
+}
+
+/// `(sin x, cos x)` from `+`, `*` and one float-to-integer trick only, so it gives
 /// the same bits on every IEEE-754 platform and vectorises.
 ///
 /// Cody-Waite reduction `x = q pi/2 + r` with `|r| <= pi/4` (three-part
@@ -475,7 +587,7 @@ fn cos_sum(omega: &[f64], phase: &[f64], t: f64) -> f64 {
 /// grows like `ulp(x)`, no worse than the rounding already in `x = omega t + phi`.
 /// Not for `|x| >= 2^51` (never met: `x` is a phase of a gust component).
 #[inline(always)]
-pub(crate) fn cos_portable(x: f64) -> f64 {
+pub(crate) fn sin_cos_portable(x: f64) -> (f64, f64) {
     const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
     // fdlibm's pio2_1, pio2_2, pio2_2t (33 + 33 + 53 bits of pi/2).
     const PIO2_1: f64 = 1.570_796_326_734_125_6;
@@ -507,17 +619,70 @@ pub(crate) fn cos_portable(x: f64) -> f64 {
     let sin_r = r + r * z * (S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5])))));
     let cos_r = 1.0 - 0.5 * z
         + z * z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
-    // cos(q pi/2 + r) = cos r, -sin r, -cos r, sin r for q mod 4 = 0, 1, 2, 3:
-    // a bitwise select and a sign flip (branch-free, so it vectorises).
+    // cos(q pi/2 + r) = cos r, -sin r, -cos r, sin r and
+    // sin(q pi/2 + r) = sin r, cos r, -sin r, -cos r for q mod 4 = 0, 1, 2, 3:
+    // bitwise selects and sign flips (branch-free, so it vectorises).
     let odd = (quadrant & 1).wrapping_neg();
-    let v = (cos_r.to_bits() & !odd) | (sin_r.to_bits() & odd);
-    let flip = ((quadrant + 1) & 2) << 62;
-    f64::from_bits(v ^ flip)
+    let c = (cos_r.to_bits() & !odd) | (sin_r.to_bits() & odd);
+    let s = (sin_r.to_bits() & !odd) | (cos_r.to_bits() & odd);
+    let flip_c = ((quadrant + 1) & 2) << 62;
+    let flip_s = (quadrant & 2) << 62;
+    (f64::from_bits(s ^ flip_s), f64::from_bits(c ^ flip_c))
 }
 
 #[cfg(test)]
 mod tests {
-    use super::cos_portable;
+    use super::{GustField, WindField, cos_portable, sin_cos_portable};
+
+    #[test]
+    fn sin_portable_matches_std() {
+        let mut worst = 0.0_f64;
+        let mut x = -2.0e6_f64;
+        while x < 2.0e6 {
+            let (s, c) = sin_cos_portable(x);
+            worst = worst.max((s - x.sin()).abs());
+            assert_eq!(c.to_bits(), cos_portable(x).to_bits());
+            x += 0.618_033_988_7 * 3.7;
+        }
+        for k in -1000..1000 {
+            let x = k as f64 * std::f64::consts::FRAC_PI_4;
+            worst = worst.max((sin_cos_portable(x).0 - x.sin()).abs());
+        }
+        assert!(worst < 5e-16, "worst abs error {worst:e}");
+    }
+
+    #[test]
+    fn rotated_knots_are_the_spectral_sum_to_rounding() {
+        // Fast components (short length scale), where a rotation's error
+        // would show first; over several anchor blocks and far in time.
+        let gust = GustField::new([1.0, 0.8, 0.5], [5.0, 5.0, 2.0], 10.0, 48, 3, [0.0; 3], 0.4);
+        let w = WindField::new(gust);
+        let h = w.knot_dt_s();
+        let omega_max = w.gust.omega_rad_s.iter().fold(0.0_f64, |m, &o| m.max(o));
+        let blocks = 5 * WindField::ANCHOR_KNOTS;
+        for i in (0..blocks).chain(3_000_000..3_000_000 + blocks) {
+            let k = w.knot(i);
+            let t = i as f64 * h;
+            let (v, a) = (
+                w.gust.velocity_earth_m_s(t),
+                w.gust.acceleration_earth_m_s2(t),
+            );
+            // Far in time both sides carry the rounding of the phase
+            // `omega t + phi` itself (an ulp of it per sinusoid).
+            let phase_ulp = (omega_max * t).max(1.0) * f64::EPSILON;
+            let tol = 1e-13 + 3.0 * 48.0 * phase_ulp;
+            for j in 0..3 {
+                assert!((k[j] - v.0[j]).abs() < tol, "knot {i}: {k:?} vs {v:?}");
+                assert!(
+                    (k[3 + j] - a.0[j]).abs() < tol * omega_max,
+                    "knot {i}: {k:?} vs {a:?}"
+                );
+            }
+        }
+        // An anchor's velocity is the spectral sum's bits.
+        let v = w.gust.velocity_earth_m_s(0.0);
+        assert_eq!(w.knot(0)[..3], v.0[..]);
+    }
 
     #[test]
     fn cos_portable_matches_std() {

@@ -691,8 +691,11 @@ pub struct DisturbanceSet {
     constant_earth_n: Vec3,
     has_earth: bool,
     members: Vec<BuiltDisturbance>,
-    /// The winds that move air (still ones are left out).
-    winds: Vec<BuiltDisturbance>,
+    /// The steady winds' sum, if any moves air (still ones are left
+    /// out), and the Dryden winds that move air: a call adds the steady
+    /// sum first (one add, whatever their number).
+    steady_wind_m_s: Option<Vec3>,
+    dryden_winds: Vec<WindField>,
     custom: Vec<CustomDisturbance>,
     count: usize,
 }
@@ -703,7 +706,8 @@ impl fmt::Debug for DisturbanceSet {
             .field("constant_body", &self.constant_body)
             .field("constant_earth_n", &self.constant_earth_n)
             .field("members", &self.members)
-            .field("winds", &self.winds)
+            .field("steady_wind_m_s", &self.steady_wind_m_s)
+            .field("dryden_winds", &self.dryden_winds)
             .field("custom", &self.custom.len())
             .finish()
     }
@@ -763,7 +767,13 @@ impl DisturbanceSet {
             }
             w @ (BuiltDisturbance::SteadyWind { .. } | BuiltDisturbance::DrydenWind(_)) => {
                 if !w.is_still_wind() {
-                    self.winds.push(w);
+                    match w {
+                        BuiltDisturbance::SteadyWind { velocity_m_s } => {
+                            *self.steady_wind_m_s.get_or_insert(Vec3::ZERO) += velocity_m_s;
+                        }
+                        BuiltDisturbance::DrydenWind(f) => self.dryden_winds.push(f),
+                        _ => unreachable!("matched above"),
+                    }
                 }
             }
             other => self.members.push(other),
@@ -775,17 +785,15 @@ impl DisturbanceSet {
     /// does not grow with their number of sinusoids. The runner does it
     /// for a scenario's horizon.
     pub fn tabulate(&mut self, t_end_s: f64) {
-        for w in &mut self.winds {
-            if let BuiltDisturbance::DrydenWind(f) = w {
-                f.tabulate(t_end_s);
-            }
+        for f in &mut self.dryden_winds {
+            f.tabulate(t_end_s);
         }
     }
 
     /// Whether any member may move air: a wind that is not still, or a
     /// custom member (those are asked at each call).
     pub fn has_wind(&self) -> bool {
-        !self.winds.is_empty() || !self.custom.is_empty()
+        self.steady_wind_m_s.is_some() || !self.dryden_winds.is_empty() || !self.custom.is_empty()
     }
 
     /// Adds a user-defined disturbance (any `Disturbance + Send + Sync`,
@@ -852,21 +860,37 @@ impl Disturbance for DisturbanceSet {
     /// The sum of the members' winds, `None` when none moves air.
     #[inline]
     fn air(&self, t_s: f64) -> Option<Air> {
-        if self.winds.is_empty() && self.custom.is_empty() {
+        if !self.has_wind() {
             return None;
         }
+        self.wind_at(t_s)
+    }
+}
+
+impl DisturbanceSet {
+    /// [`Disturbance::air`] of a set that has wind. Out of line, so that
+    /// the run loop inlines only the still-air test: inlined, the sum
+    /// changed the code generated for the whole loop, and a batch in still
+    /// air ran 10 % slower (measured).
+    #[inline(never)]
+    fn wind_at(&self, t_s: f64) -> Option<Air> {
         let mut sum = Air::default();
         let mut any = false;
+        if let Some(v) = self.steady_wind_m_s {
+            sum.velocity_m_s += v;
+            any = true;
+        }
+        for w in &self.dryden_winds {
+            let (v, a) = w.at(t_s);
+            sum.velocity_m_s += v;
+            sum.acceleration_m_s2 += a;
+            any = true;
+        }
         let mut add = |a: Air| {
             sum.velocity_m_s += a.velocity_m_s;
             sum.acceleration_m_s2 += a.acceleration_m_s2;
             any = true;
         };
-        for w in &self.winds {
-            if let Some(a) = w.wind(t_s) {
-                add(a);
-            }
-        }
         for c in &self.custom {
             if let Some(a) = c.air(t_s) {
                 add(a);
