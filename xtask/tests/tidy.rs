@@ -91,6 +91,9 @@ fn dependencies_point_one_way() {
             "tuning",
             &["controllers", "sim-runner", "montecarlo", "plots"][..],
         ),
+        // The Python door: over the runner and the batch engine, depended
+        // on by nothing.
+        ("py", &["sim-runner", "montecarlo"][..]),
         (
             "xtask",
             &["montecarlo", "tuning", "sim-runner", "controllers"][..],

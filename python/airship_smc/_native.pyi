@@ -1,0 +1,78 @@
+"""Type stubs of the extension module (crates/py). Use the package's
+functions (``airship_smc.run``, ``airship_smc.montecarlo``, ...), which wrap
+these in typed results."""
+
+from typing import Any, Callable, Dict, List, Optional, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+CODE_VERSION: str
+"""The code that computes results: version and git commit."""
+
+TRACE_COLUMNS: List[str]
+"""The columns of a run's trace (``trace.csv``), in order."""
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be read or is invalid: the command line's
+    message (``path:line:col: `field` = value: reason`` for a file)."""
+
+    field: Optional[str]
+    """The field path, e.g. ``controllers[1].law.t_s``."""
+    path: Optional[str]
+    line: Optional[int]
+    col: Optional[int]
+
+class MonteCarloError(ValueError):
+    """A batch that cannot run (an argument out of range, a sample's plant
+    or disturbances refused)."""
+
+    field: Optional[str]
+    """The argument at fault (``samples``, ``jobs``), if one is."""
+
+class Scenario:
+    """A validated scenario (immutable)."""
+
+    @staticmethod
+    def load(path: str) -> "Scenario":
+        """Reads and validates a RON scenario file."""
+    @staticmethod
+    def from_ron(text: str, path: str = "<string>") -> "Scenario":
+        """Parses and validates RON text (``path`` names it in messages)."""
+    @staticmethod
+    def from_dict(d: Dict[str, Any]) -> "Scenario":
+        """Builds and validates a scenario from a dict of the RON's fields."""
+    def to_dict(self) -> Dict[str, Any]:
+        """The scenario as nested dicts and lists (SI units)."""
+    def to_ron(self) -> str:
+        """The scenario as RON text."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def path(self) -> Optional[str]:
+        """The file it was loaded from (None for text or a dict)."""
+    @property
+    def controllers(self) -> List[str]:
+        """The controllers' labels, in scenario order."""
+
+def run(
+    scenario: Scenario, trace: bool = True
+) -> List[Tuple[str, Dict[str, Any], Optional[Dict[str, npt.NDArray[np.float64]]]]]:
+    """Per controller: label, summary, trace columns (or None)."""
+
+def montecarlo(
+    scenario: Scenario,
+    samples: int,
+    seed: int,
+    jobs: Optional[int] = None,
+    progress: Optional[Callable[[int, int], Any]] = None,
+) -> Tuple[Dict[str, Union[np.ndarray, List[Any]]], Dict[str, str], Dict[str, Any]]:
+    """The table's columns, their pandas dtypes, and the batch summary."""
+
+def feasibility(
+    scenario: Scenario,
+    t_s: Optional[List[float]] = None,
+    step_s: float = 0.01,
+    controller: Optional[str] = None,
+) -> Dict[str, Any]:
+    """``feasibility.json`` as a dict."""

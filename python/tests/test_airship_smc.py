@@ -1,0 +1,309 @@
+"""The Python package against the command lines it mirrors.
+
+The binaries come from the workspace's release build (``cargo build
+--release``; CI's ``cargo test --workspace --release`` builds them), found
+under ``$CARGO_TARGET_DIR`` or ``target/``; ``AIRSHIP_SIM`` and
+``AIRSHIP_XTASK`` override the paths.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import airship_smc as smc
+
+ROOT = Path(__file__).resolve().parents[2]
+PAPER = ROOT / "scenarios" / "paper.ron"
+
+
+def _binary(env: str, name: str) -> Path:
+    if os.environ.get(env):
+        return Path(os.environ[env])
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    path = target / "release" / name
+    if not path.exists():
+        pytest.skip(f"{path} not built (cargo build --release -p sim-runner -p xtask)")
+    return path
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return smc.load_scenario(PAPER)
+
+
+@pytest.fixture(scope="module")
+def paper_runs(paper):
+    return smc.run(paper)
+
+
+@pytest.fixture(scope="module")
+def short():
+    """The paper's scenario over 30 s: a batch in well under a second."""
+    return smc.with_changes(smc.load_scenario(PAPER), {"sim": {"t_end_s": 30.0}})
+
+
+# --- runs --------------------------------------------------------------
+
+
+def test_the_paper_numbers(paper_runs):
+    t = {k: r.summary["convergence_time_s"] for k, r in paper_runs.items()}
+    assert list(t) == ["ntsmc", "ts-ntsmc-20", "ts-ntsmc-30"]
+    assert round(t["ntsmc"], 3) == 338.113
+    assert round(t["ts-ntsmc-20"], 3) == 19.625
+    assert round(t["ts-ntsmc-30"], 3) == 29.489
+    assert paper_runs["ntsmc"].summary["guard_activations"] == 62492
+
+
+def test_a_run_is_the_clis_bit_for_bit(paper_runs, tmp_path):
+    sim = _binary("AIRSHIP_SIM", "airship-sim")
+    out = tmp_path / "paper"
+    subprocess.run([sim, "run", PAPER, "--out", out, "--no-plots"], check=True, capture_output=True)
+    cli = json.loads((out / "summary.json").read_text())
+    for entry in cli["runs"]:
+        ours = paper_runs[entry["label"]]
+        # The same dict, every float to the bit (JSON keeps shortest
+        # round-trip floats; NaN never appears in a summary), but for the
+        # wall-clock time of the run.
+        assert ours.summary["wall_s"] > 0
+        assert {**ours.summary, "wall_s": 0} == {**entry, "wall_s": 0}
+        with open(out / entry["label"] / "trace.csv", newline="") as f:
+            rows = list(csv.reader(f))
+        header, values = rows[0], np.array(rows[1:], dtype=np.float64)
+        assert header == list(ours.trace)
+        for j, name in enumerate(header):
+            assert np.array_equal(ours.trace[name], values[:, j]), name
+
+
+def test_traces_are_float_arrays_and_frames(paper_runs):
+    r = paper_runs["ts-ntsmc-20"]
+    assert list(r.trace) == smc.TRACE_COLUMNS
+    n = len(r.trace["t_s"])
+    assert n == 8001  # 400 s logged every 50 ms, both ends
+    for name, col in r.trace.items():
+        assert col.dtype == np.float64 and col.shape == (n,) and col.flags.c_contiguous, name
+    # The errors are the state less the reference.
+    assert np.array_equal(r.trace["e_x"], r.trace["x"] - r.trace["x_d"])
+    df = r.frame()
+    assert df.shape == (n, 37) and list(df.columns) == smc.TRACE_COLUMNS
+    assert (df.dtypes == np.float64).all()
+    no_trace = smc.run(smc.with_changes(PAPER, {"sim": {"t_end_s": 5.0}}), trace=False)
+    assert all(v.trace is None for v in no_trace.values())
+    with pytest.raises(ValueError, match="trace=True"):
+        no_trace["ntsmc"].frame()
+
+
+# --- scenarios as data ----------------------------------------------------
+
+
+def test_a_scenario_round_trips_through_dict_and_ron(paper):
+    d = paper.to_dict()
+    assert d["name"] == paper.name and d["sim"]["t_end_s"] == 400.0
+    again = smc.Scenario.from_dict(d)
+    assert again.to_ron() == paper.to_ron()
+    assert smc.Scenario.from_ron(paper.to_ron()).to_dict() == d
+    assert paper.controllers == ["ntsmc", "ts-ntsmc-20", "ts-ntsmc-30"]
+    assert paper.path == str(PAPER) and again.path is None
+
+
+def test_edits_merge_and_are_validated(paper):
+    edited = smc.with_changes(paper, {"sim": {"t_end_s": 60.0}})
+    assert edited.to_dict()["sim"]["t_end_s"] == 60.0
+    assert edited.to_dict()["sim"]["dt_s"] == paper.to_dict()["sim"]["dt_s"]
+    law = paper.to_dict()["controllers"][1]["law"]
+    assert list(law) == ["TsNtsmc"], law
+    controllers = paper.to_dict()["controllers"]
+    controllers[1]["law"]["TsNtsmc"]["t_s"] = -1.0
+    with pytest.raises(smc.ScenarioError) as e:
+        smc.with_changes(paper, {"controllers": controllers})
+    assert e.value.field == "controllers[1].law.t_s"
+    assert "-1" in str(e.value) and e.value.path is None
+
+
+# --- errors -------------------------------------------------------------------
+
+
+def test_a_malformed_file_names_its_position(tmp_path):
+    bad = tmp_path / "bad.ron"
+    text = PAPER.read_text().replace("t_end_s: 400.0", "t_end_s: \"long\"", 1)
+    bad.write_text(text)
+    with pytest.raises(smc.ScenarioError) as e:
+        smc.load_scenario(bad)
+    line = next(i for i, l in enumerate(text.splitlines(), 1) if '"long"' in l)
+    assert e.value.path == str(bad) and e.value.line == line and e.value.col > 0
+    assert e.value.field == "sim.t_end_s"
+    assert str(e.value).startswith(f"{bad}:{line}:")
+    assert isinstance(e.value, ValueError)
+
+
+def test_an_invalid_value_in_a_file_names_field_line_and_cli_message(tmp_path):
+    bad = tmp_path / "bad.ron"
+    text = PAPER.read_text().replace("t_end_s: 400.0", "t_end_s: -4.0", 1)
+    bad.write_text(text)
+    with pytest.raises(smc.ScenarioError) as e:
+        smc.load_scenario(bad)
+    line = next(i for i, l in enumerate(text.splitlines(), 1) if "-4.0" in l)
+    assert (e.value.field, e.value.path, e.value.line) == ("sim.t_end_s", str(bad), line)
+    sim = ROOT / "target" / "release" / "airship-sim"
+    if sim.exists() or os.environ.get("AIRSHIP_SIM"):
+        cli = subprocess.run([_binary("AIRSHIP_SIM", "airship-sim"), "check", bad], capture_output=True, text=True)
+        assert cli.returncode == 2
+        assert cli.stderr.strip() == f"error: {e.value}"
+
+
+def test_a_bad_dict_names_the_field():
+    d = smc.load_scenario(PAPER).to_dict()
+    d["sim"]["t_end_s"] = "long"
+    with pytest.raises(smc.ScenarioError) as e:
+        smc.Scenario.from_dict(d)
+    assert e.value.field == "sim.t_end_s"
+    d = smc.load_scenario(PAPER).to_dict()
+    d["airship"]["m_kg"] = float("nan")
+    with pytest.raises(smc.ScenarioError) as e:
+        smc.Scenario.from_dict(d)
+    assert e.value.field == "airship.m_kg"
+    d = smc.load_scenario(PAPER).to_dict()
+    d["sim"]["typo"] = 1
+    with pytest.raises(smc.ScenarioError, match="typo"):
+        smc.Scenario.from_dict(d)
+    with pytest.raises(smc.ScenarioError) as e:
+        smc.load_scenario("/no/such/file.ron")
+    assert e.value.path == "/no/such/file.ron"
+
+
+def test_bad_batch_arguments_name_the_argument(short):
+    with pytest.raises(smc.MonteCarloError) as e:
+        smc.montecarlo(short, samples=0)
+    assert e.value.field == "samples" and str(e.value).startswith("samples = 0:")
+    with pytest.raises(smc.MonteCarloError) as e:
+        smc.montecarlo(short, samples=4, jobs=0)
+    assert e.value.field == "jobs"
+    with pytest.raises(OverflowError):
+        smc.montecarlo(short, samples=-1)
+
+
+# --- Monte Carlo ------------------------------------------------------------
+
+
+def test_a_batch_is_the_clis_bit_for_bit(short, tmp_path):
+    xtask = _binary("AIRSHIP_XTASK", "xtask")
+    file = tmp_path / "short.ron"
+    file.write_text(short.to_ron())
+    out = tmp_path / "batch"
+    subprocess.run(
+        [xtask, "montecarlo", "--scenario", file, "--samples", "12", "--seed", "7", "--out", out],
+        check=True,
+        capture_output=True,
+    )
+    batch = smc.montecarlo(smc.load_scenario(file), samples=12, seed=7, jobs=2)
+    cli = pd.read_csv(out / "samples.csv", dtype={"label": "string", "controller": "string", "outcome": "string", "why": "string"})
+    ours = batch.samples
+    assert list(ours.columns) == list(cli.columns)
+    for name in cli.columns:
+        a, b = ours[name], cli[name]
+        if a.dtype == np.float64:
+            assert np.array_equal(a.to_numpy(), b.to_numpy(dtype=np.float64), equal_nan=True), name
+        elif a.dtype == "boolean":
+            assert list(a.astype(object).where(a.notna(), None)) == list(b.astype(object).where(b.notna(), None)), name
+        else:
+            assert list(a.astype(str)) == list(b.astype(str)), name
+    summary = json.loads((out / "summary.json").read_text())
+    assert batch.summary["controllers"] == summary["controllers"]
+    assert batch.summary["samples"] == summary["samples"] == 12
+
+
+def test_a_batch_does_not_depend_on_threads(short):
+    one = smc.montecarlo(short, samples=9, seed=3, jobs=1)
+    two = smc.montecarlo(short, samples=9, seed=3, jobs=2)
+    for name, col in one.columns.items():
+        if isinstance(col, np.ndarray):
+            assert np.array_equal(col, two.columns[name], equal_nan=True), name
+        else:
+            assert col == two.columns[name], name
+    assert one.summary == two.summary
+
+
+def test_the_table_has_one_row_per_sample_and_law_with_pandas_dtypes(short):
+    batch = smc.montecarlo(short, samples=5, seed=1)
+    df = batch.samples
+    assert df.shape[0] == 5 * 3
+    assert list(df["sample"]) == [k for k in range(5) for _ in range(3)]
+    assert df["sample"].dtype == np.uint64 and df["steps"].dtype == np.uint64
+    assert df["iae"].dtype == np.float64 and df["convergence_time_s"].dtype == np.float64
+    assert df["label"].dtype == "string" and df["converged_by_t_s"].dtype == "boolean"
+    # The NTSMC has no specified time: its column is missing, not False.
+    ntsmc = df[df["label"] == "ntsmc"]
+    assert ntsmc["converged_by_t_s"].isna().all()
+    assert df[df["label"] == "ts-ntsmc-20"]["converged_by_t_s"].all()
+    # The dispersion's parameters and factors.
+    assert "m_kg" in df.columns and "f_m_kg" in df.columns
+    assert ((df["f_m_kg"] >= 0.85) & (df["f_m_kg"] <= 1.15)).all()
+    assert batch.controller("ts-ntsmc-20")["label"] == "ts-ntsmc-20"
+    with pytest.raises(KeyError, match="ts-ntsmc-99"):
+        batch.controller("ts-ntsmc-99")
+
+
+def test_progress_is_reported_to_the_end(short):
+    calls = []
+    smc.montecarlo(short, samples=40, seed=2, jobs=1, progress=lambda d, n: calls.append((d, n)))
+    assert calls and calls[-1] == (40, 40)
+    assert [d for d, _ in calls] == sorted({d for d, _ in calls})
+    assert len(calls) > 1
+    smc.montecarlo(short, samples=3, seed=2, progress=True)  # the bar
+
+
+def test_a_callback_error_stops_the_batch(short):
+    def boom(done, total):
+        raise RuntimeError("stop here")
+
+    with pytest.raises(RuntimeError, match="stop here"):
+        smc.montecarlo(short, samples=40, seed=2, jobs=1, progress=boom)
+
+
+def test_the_gil_is_released_while_samples_fly():
+    longer = smc.with_changes(PAPER, {"sim": {"t_end_s": 120.0}})
+    ticks = []
+    done = threading.Event()
+
+    def batch():
+        smc.montecarlo(longer, samples=8, seed=1, jobs=1)
+        done.set()
+
+    worker = threading.Thread(target=batch)
+    start = time.perf_counter()
+    worker.start()
+    while not done.is_set():
+        ticks.append(time.perf_counter())
+        time.sleep(0.001)
+    worker.join()
+    wall = time.perf_counter() - start
+    assert wall > 0.2, f"the batch took {wall:.3f} s: too short to tell"
+    # Held, the GIL would stop this thread until the batch returned (the
+    # chunk's samples fly in one call): it ticked throughout instead.
+    gaps = np.diff([start] + ticks)
+    assert len(ticks) > 50 and gaps.max() < 0.1, (len(ticks), gaps.max(), wall)
+
+
+# --- feasibility ---------------------------------------------------------------
+
+
+def test_feasibility_of_the_specified_time():
+    f = smc.feasibility(ROOT / "scenarios" / "paper-limited.ron", t_s=[10.0, 20.0, 60.0])
+    assert [c["t_s"] for c in f["cases"]] == [10.0, 20.0, 60.0]
+    assert all(isinstance(c["feasible_worst"], bool) for c in f["cases"])
+    # A longer specified time asks for less of the actuators.
+    u = [c["utilisation_worst"] for c in f["cases"]]
+    assert all(math.isfinite(x) for x in u) and u[0] > u[1] > u[2], u
+    assert isinstance(f["verdict"], str) and f["verdict"]
+    with pytest.raises(smc.ScenarioError):
+        smc.feasibility(PAPER, t_s=[-1.0])
