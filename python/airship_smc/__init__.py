@@ -2,7 +2,8 @@
 
 The Rust toolkit (``airship-smc``) behind a thin door: load or build a
 scenario, fly its controllers, run Monte Carlo batches over the parameter
-dispersion, check the feasibility of a specified time. Results are dicts,
+dispersion, check the feasibility of a specified time, tune gains over the
+dispersion. Results are dicts,
 numpy arrays and (with pandas installed) DataFrames, bit for bit the numbers
 of the ``airship-sim`` and ``cargo xtask montecarlo`` command lines.
 
@@ -14,8 +15,8 @@ of the ``airship-sim`` and ``cargo xtask montecarlo`` command lines.
     >>> batch = smc.montecarlo(paper, samples=64, seed=1)
     >>> batch.samples.groupby("label")["convergence_time_s"].median()
 
-Errors raise :class:`ScenarioError` (the scenario) or
-:class:`MonteCarloError` (the batch), with the command line's message and
+Errors raise :class:`ScenarioError` (the scenario), :class:`MonteCarloError`
+(the batch) or :class:`TuneError` (the tuning), with the command line's message and
 the field, file, line and column as attributes.
 """
 
@@ -34,6 +35,7 @@ from ._native import (
     MonteCarloError,
     Scenario,
     ScenarioError,
+    TuneError,
 )
 from . import _native
 
@@ -45,10 +47,13 @@ __all__ = [
     "RunResult",
     "Scenario",
     "ScenarioError",
+    "TuneError",
+    "TuneResult",
     "feasibility",
     "load_scenario",
     "montecarlo",
     "run",
+    "tune",
     "with_changes",
 ]
 
@@ -69,11 +74,17 @@ def _scenario(s: ScenarioLike) -> Scenario:
     return load_scenario(s)
 
 
+def _is_variant(v: Any) -> bool:
+    return isinstance(v, Mapping) and len(v) == 1 and str(next(iter(v)))[:1].isupper()
+
+
 def _merge(base: Dict[str, Any], changes: Mapping[str, Any]) -> Dict[str, Any]:
     out = dict(base)
     for k, v in changes.items():
-        if isinstance(v, Mapping) and isinstance(out.get(k), dict):
-            out[k] = _merge(out[k], v)
+        old = out.get(k)
+        switch = _is_variant(v) and _is_variant(old) and set(v) != set(old)
+        if isinstance(v, Mapping) and isinstance(old, dict) and not switch:
+            out[k] = _merge(old, v)
         else:
             out[k] = v
     return out
@@ -82,9 +93,10 @@ def _merge(base: Dict[str, Any], changes: Mapping[str, Any]) -> Dict[str, Any]:
 def with_changes(scenario: ScenarioLike, changes: Mapping[str, Any]) -> Scenario:
     """A new scenario: ``scenario`` with ``changes`` merged into its dict.
 
-    Nested dicts merge key by key; any other value (a list, a number, an
-    enum as ``{"Variant": {...}}``) replaces the old one. The result is
-    validated like a file::
+    Nested dicts merge key by key, an enum of the same variant too
+    (``{"TsNtsmc": {"t_s": 25.0}}`` changes one gain); another variant
+    (``{"Helix": {...}}`` for a ``{"Axes": {...}}``), a list or a number
+    replaces the old value. The result is validated like a file::
 
         short = smc.with_changes(paper, {"sim": {"t_end_s": 60.0}})
     """
@@ -130,16 +142,23 @@ class RunResult:
         return _frame(self.trace)
 
 
-def run(scenario: ScenarioLike, trace: bool = True) -> Dict[str, RunResult]:
+def run(
+    scenario: ScenarioLike,
+    trace: bool = True,
+    max_steps: Optional[int] = None,
+    max_trace_rows: Optional[int] = None,
+) -> Dict[str, RunResult]:
     """Flies every controller of ``scenario`` (a :class:`Scenario`, a file
     path or a dict), each on its own thread with the GIL released.
 
-    Returns the runs by label, in scenario order.
+    ``max_steps`` and ``max_trace_rows`` are the command line's limits on a
+    run's cost, checked before it starts (None: its defaults, 1e9 steps and
+    1e6 rows). Returns the runs by label, in scenario order.
     """
     s = _scenario(scenario)
     return {
         label: RunResult(label, summary, columns)
-        for label, summary, columns in _native.run(s, trace)
+        for label, summary, columns in _native.run(s, trace, max_steps, max_trace_rows)
     }
 
 
@@ -203,6 +222,7 @@ def montecarlo(
     seed: int = 1,
     jobs: Optional[int] = None,
     progress: Progress = None,
+    max_steps: Optional[int] = None,
 ) -> MonteCarloResult:
     """Runs samples ``0..samples`` of the batch with master ``seed`` over
     the scenario's dispersion, on ``jobs`` threads (None: every core).
@@ -210,8 +230,9 @@ def montecarlo(
     The same numbers as ``cargo xtask montecarlo --samples N --seed S``
     (whatever the thread count). The GIL is released while samples fly.
     ``progress``: True for a bar on stderr (tqdm's if installed), or a
-    callable ``progress(done, total)`` called after each chunk of samples;
-    Ctrl-C stops the batch.
+    callable ``progress(done, total)``, called at most every 100 ms as
+    samples complete; an exception from it, or Ctrl-C, stops the batch.
+    ``max_steps``: the limit on one run's steps (``--max-steps``; None: 1e9).
     """
     s = _scenario(scenario)
     cb: Optional[Callable[[int, int], Any]]
@@ -221,7 +242,7 @@ def montecarlo(
         cb = None
     else:
         cb = progress
-    columns, dtypes, summary = _native.montecarlo(s, samples, seed, jobs, cb)
+    columns, dtypes, summary = _native.montecarlo(s, samples, seed, jobs, cb, max_steps)
     return MonteCarloResult(columns, summary, dtypes)
 
 
@@ -241,3 +262,76 @@ def feasibility(
     """
     s = _scenario(scenario)
     return _native.feasibility(s, None if t_s is None else [float(t) for t in t_s], step_s, controller)
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """A tuning: ``report`` is ``tune.json`` (every candidate, the winner,
+    both sides of the held-out check, a verdict); ``tuned`` the scenario
+    with the winner's gains (``tuned.ron``; None when no candidate beat
+    the scenario's own); ``files`` what was written under the folder."""
+
+    report: Dict[str, Any] = field(repr=False)
+    tuned: Optional[Scenario]
+    files: Sequence[str]
+
+    @property
+    def best(self) -> Optional[Dict[str, Any]]:
+        """The winning candidate (its gains and in-sample evaluation)."""
+        i = self.report["best"]
+        return None if i is None else self.report["candidates"][i]
+
+
+def tune(
+    scenario: ScenarioLike,
+    out: Union[str, "PathLike[str]"],
+    *,
+    controller: Optional[str] = None,
+    params: Sequence[str] = (),
+    objective: Optional[str] = None,
+    max_diverged: Optional[float] = None,
+    min_converged_by_t_s: Optional[float] = None,
+    limits: Sequence[str] = (),
+    optimiser: Optional[str] = None,
+    samples: Optional[int] = None,
+    seed: Optional[int] = None,
+    holdout_samples: Optional[int] = None,
+    holdout_seed: Optional[int] = None,
+    max_evals: Optional[int] = None,
+    t_end_s: Optional[float] = None,
+    jobs: Optional[int] = None,
+    progress: bool = False,
+) -> TuneResult:
+    """Tunes one controller's gains over the dispersion (SPEC 9.4), as
+    ``cargo xtask tune`` does with the same arguments; each overrides the
+    field of its name in the scenario's ``tuning:`` section.
+
+    ``params`` are ``"name=lo:hi"`` or ``"name=lo:hi:log"``; ``objective``
+    ``"p95:convergence_time_s"``-like; ``limits`` ``"p99:peak_force_n<=2000"``-like.
+    Candidates are journalled under ``out``, so a rerun resumes; the GIL is
+    released while they fly. ``progress`` prints a line per candidate on
+    stderr.
+    """
+    s = _scenario(scenario)
+    report, files = _native.tune(
+        s,
+        str(out),
+        controller=controller,
+        params=list(params),
+        objective=objective,
+        max_diverged=max_diverged,
+        min_converged_by_t_s=min_converged_by_t_s,
+        limits=list(limits),
+        optimiser=optimiser,
+        samples=samples,
+        seed=seed,
+        holdout_samples=holdout_samples,
+        holdout_seed=holdout_seed,
+        max_evals=max_evals,
+        t_end_s=t_end_s,
+        jobs=jobs,
+        progress=progress,
+    )
+    tuned_ron = [f for f in files if f.endswith("tuned.ron")]
+    tuned = load_scenario(tuned_ron[0]) if tuned_ron else None
+    return TuneResult(report, tuned, files)

@@ -30,6 +30,16 @@ class MonteCarloError(ValueError):
     field: Optional[str]
     """The argument at fault (``samples``, ``jobs``), if one is."""
 
+class TuneError(ValueError):
+    """A tuning that cannot run: a bad argument or ``tuning:`` section, an
+    output folder that holds another tuning."""
+
+    field: Optional[str]
+    """The argument (``max_evals``) or section field at fault."""
+    path: Optional[str]
+    line: Optional[int]
+    col: Optional[int]
+
 class Scenario:
     """A validated scenario (immutable)."""
 
@@ -56,7 +66,10 @@ class Scenario:
         """The controllers' labels, in scenario order."""
 
 def run(
-    scenario: Scenario, trace: bool = True
+    scenario: Scenario,
+    trace: bool = True,
+    max_steps: Optional[int] = None,
+    max_trace_rows: Optional[int] = None,
 ) -> List[Tuple[str, Dict[str, Any], Optional[Dict[str, npt.NDArray[np.float64]]]]]:
     """Per controller: label, summary, trace columns (or None)."""
 
@@ -66,6 +79,7 @@ def montecarlo(
     seed: int,
     jobs: Optional[int] = None,
     progress: Optional[Callable[[int, int], Any]] = None,
+    max_steps: Optional[int] = None,
 ) -> Tuple[Dict[str, Union[np.ndarray, List[Any]]], Dict[str, str], Dict[str, Any]]:
     """The table's columns, their pandas dtypes, and the batch summary."""
 
@@ -76,3 +90,25 @@ def feasibility(
     controller: Optional[str] = None,
 ) -> Dict[str, Any]:
     """``feasibility.json`` as a dict."""
+
+def tune(
+    scenario: Scenario,
+    out: str,
+    *,
+    controller: Optional[str] = None,
+    params: List[str] = ...,
+    objective: Optional[str] = None,
+    max_diverged: Optional[float] = None,
+    min_converged_by_t_s: Optional[float] = None,
+    limits: List[str] = ...,
+    optimiser: Optional[str] = None,
+    samples: Optional[int] = None,
+    seed: Optional[int] = None,
+    holdout_samples: Optional[int] = None,
+    holdout_seed: Optional[int] = None,
+    max_evals: Optional[int] = None,
+    t_end_s: Optional[float] = None,
+    jobs: Optional[int] = None,
+    progress: bool = False,
+) -> Tuple[Dict[str, Any], List[str]]:
+    """``tune.json`` as a dict, and the files written under ``out``."""

@@ -27,6 +27,23 @@ ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "scenarios" / "paper.ron"
 
 
+def _nan_to_none(v):
+    """JSON writes NaN and infinities as null: the same value for comparison."""
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, dict):
+        return {k: _nan_to_none(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_nan_to_none(x) for x in v]
+    return v
+
+
+def _read_trace(path: Path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], np.array(rows[1:], dtype=np.float64)
+
+
 def _binary(env: str, name: str) -> Path:
     if os.environ.get(env):
         return Path(os.environ[env])
@@ -65,24 +82,38 @@ def test_the_paper_numbers(paper_runs):
     assert paper_runs["ntsmc"].summary["guard_activations"] == 62492
 
 
-def test_a_run_is_the_clis_bit_for_bit(paper_runs, tmp_path):
+def _assert_runs_are_the_clis(runs, scenario_file: Path, out: Path):
     sim = _binary("AIRSHIP_SIM", "airship-sim")
-    out = tmp_path / "paper"
-    subprocess.run([sim, "run", PAPER, "--out", out, "--no-plots"], check=True, capture_output=True)
+    subprocess.run([sim, "run", scenario_file, "--out", out, "--no-plots"], check=True, capture_output=True)
     cli = json.loads((out / "summary.json").read_text())
+    assert [e["label"] for e in cli["runs"]] == list(runs)
     for entry in cli["runs"]:
-        ours = paper_runs[entry["label"]]
+        ours = runs[entry["label"]]
         # The same dict, every float to the bit (JSON keeps shortest
-        # round-trip floats; NaN never appears in a summary), but for the
-        # wall-clock time of the run.
+        # round-trip floats), but for the wall-clock time of the run.
         assert ours.summary["wall_s"] > 0
-        assert {**ours.summary, "wall_s": 0} == {**entry, "wall_s": 0}
-        with open(out / entry["label"] / "trace.csv", newline="") as f:
-            rows = list(csv.reader(f))
-        header, values = rows[0], np.array(rows[1:], dtype=np.float64)
+        assert _nan_to_none({**ours.summary, "wall_s": 0}) == {**entry, "wall_s": 0}
+        header, values = _read_trace(out / entry["label"] / "trace.csv")
         assert header == list(ours.trace)
         for j, name in enumerate(header):
             assert np.array_equal(ours.trace[name], values[:, j]), name
+
+
+def test_a_run_is_the_clis_bit_for_bit(paper_runs, tmp_path):
+    _assert_runs_are_the_clis(paper_runs, PAPER, tmp_path / "paper")
+
+
+@pytest.mark.parametrize("name", ["actuated.ron", "actuated-thrusters.ron"])
+def test_an_actuated_run_is_the_clis_with_its_actuator_columns(name, tmp_path):
+    short = smc.with_changes(ROOT / "scenarios" / name, {"sim": {"t_end_s": 20.0}})
+    file = tmp_path / name
+    file.write_text(short.to_ron())
+    runs = smc.run(smc.load_scenario(file))
+    columns = list(next(iter(runs.values())).trace)
+    assert columns[:37] == smc.TRACE_COLUMNS
+    assert columns[37:43] == [f"tau_a{i}" for i in range(1, 7)]
+    assert any(c.startswith("thrust_") for c in columns) == (name == "actuated-thrusters.ron")
+    _assert_runs_are_the_clis(runs, file, tmp_path / "out")
 
 
 def test_traces_are_float_arrays_and_frames(paper_runs):
@@ -114,6 +145,16 @@ def test_a_scenario_round_trips_through_dict_and_ron(paper):
     assert smc.Scenario.from_ron(paper.to_ron()).to_dict() == d
     assert paper.controllers == ["ntsmc", "ts-ntsmc-20", "ts-ntsmc-30"]
     assert paper.path == str(PAPER) and again.path is None
+
+
+def test_an_edit_to_another_variant_replaces_it(paper):
+    helix = smc.load_scenario(ROOT / "scenarios" / "helix_gusts.ron").to_dict()["reference"]
+    assert list(paper.to_dict()["reference"]) != list(helix)
+    edited = smc.with_changes(paper, {"reference": helix})
+    assert edited.to_dict()["reference"] == helix
+    # The same variant merges: one gain changes, the others stay.
+    law = smc.with_changes(paper, {"controllers": paper.to_dict()["controllers"]})
+    assert law.to_ron() == paper.to_ron()
 
 
 def test_edits_merge_and_are_validated(paper):
@@ -154,11 +195,9 @@ def test_an_invalid_value_in_a_file_names_field_line_and_cli_message(tmp_path):
         smc.load_scenario(bad)
     line = next(i for i, l in enumerate(text.splitlines(), 1) if "-4.0" in l)
     assert (e.value.field, e.value.path, e.value.line) == ("sim.t_end_s", str(bad), line)
-    sim = ROOT / "target" / "release" / "airship-sim"
-    if sim.exists() or os.environ.get("AIRSHIP_SIM"):
-        cli = subprocess.run([_binary("AIRSHIP_SIM", "airship-sim"), "check", bad], capture_output=True, text=True)
-        assert cli.returncode == 2
-        assert cli.stderr.strip() == f"error: {e.value}"
+    cli = subprocess.run([_binary("AIRSHIP_SIM", "airship-sim"), "check", bad], capture_output=True, text=True)
+    assert cli.returncode == 2
+    assert cli.stderr.strip() == f"error: {e.value}"
 
 
 def test_a_bad_dict_names_the_field():
@@ -176,6 +215,12 @@ def test_a_bad_dict_names_the_field():
     d["sim"]["typo"] = 1
     with pytest.raises(smc.ScenarioError, match="typo"):
         smc.Scenario.from_dict(d)
+    # Inside an enum the field is named as in the file, not by its variant.
+    d = smc.load_scenario(PAPER).to_dict()
+    d["controllers"][1]["law"]["TsNtsmc"]["t_s"] = "soon"
+    with pytest.raises(smc.ScenarioError) as e:
+        smc.Scenario.from_dict(d)
+    assert e.value.field == "controllers[1].law.t_s", e.value.field
     with pytest.raises(smc.ScenarioError) as e:
         smc.load_scenario("/no/such/file.ron")
     assert e.value.path == "/no/such/file.ron"
@@ -206,7 +251,14 @@ def test_a_batch_is_the_clis_bit_for_bit(short, tmp_path):
         capture_output=True,
     )
     batch = smc.montecarlo(smc.load_scenario(file), samples=12, seed=7, jobs=2)
-    cli = pd.read_csv(out / "samples.csv", dtype={"label": "string", "controller": "string", "outcome": "string", "why": "string"})
+    _assert_batch_is_the_clis(batch, out)
+
+
+def _assert_batch_is_the_clis(batch, out: Path):
+    text = {"label": "string", "controller": "string", "outcome": "string", "why": "string"}
+    # pandas 3 parses floats to the bit by default (and deprecates asking).
+    exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+    cli = pd.read_csv(out / "samples.csv", dtype=text, **exact)
     ours = batch.samples
     assert list(ours.columns) == list(cli.columns)
     for name in cli.columns:
@@ -217,9 +269,20 @@ def test_a_batch_is_the_clis_bit_for_bit(short, tmp_path):
             assert list(a.astype(object).where(a.notna(), None)) == list(b.astype(object).where(b.notna(), None)), name
         else:
             assert list(a.astype(str)) == list(b.astype(str)), name
+    # The whole summary: quantiles, sensitivities, divergences, manifest.
     summary = json.loads((out / "summary.json").read_text())
-    assert batch.summary["controllers"] == summary["controllers"]
-    assert batch.summary["samples"] == summary["samples"] == 12
+    assert _nan_to_none(batch.summary) == summary
+
+
+def test_the_paper_batch_is_the_clis_bit_for_bit(paper, tmp_path):
+    # The paper's 400 s: NTSMC samples converge, never converge and diverge.
+    xtask = _binary("AIRSHIP_XTASK", "xtask")
+    out = tmp_path / "batch"
+    subprocess.run([xtask, "montecarlo", "--scenario", PAPER, "--samples", "8", "--seed", "1", "--out", out], check=True, capture_output=True)
+    batch = smc.montecarlo(paper, samples=8, seed=1)
+    outcomes = set(batch.samples["outcome"])
+    assert "completed" in outcomes
+    _assert_batch_is_the_clis(batch, out)
 
 
 def test_a_batch_does_not_depend_on_threads(short):
@@ -263,11 +326,31 @@ def test_progress_is_reported_to_the_end(short):
 
 
 def test_a_callback_error_stops_the_batch(short):
+    calls = []
+
     def boom(done, total):
+        calls.append(done)
         raise RuntimeError("stop here")
 
     with pytest.raises(RuntimeError, match="stop here"):
-        smc.montecarlo(short, samples=40, seed=2, jobs=1, progress=boom)
+        smc.montecarlo(short, samples=200, seed=2, jobs=1, progress=boom)
+    assert len(calls) == 1 and calls[0] < 200
+
+
+def test_ctrl_c_stops_a_batch_soon():
+    import _thread
+
+    long = smc.load_scenario(PAPER)  # 64 samples of 400 s: some 20 s here
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    start = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            smc.montecarlo(long, samples=64, seed=1, jobs=1)
+    finally:
+        timer.cancel()
+    # Within the groups in flight (one of 4 airships × 3 laws, about 1.3 s).
+    assert time.perf_counter() - start < 5.0
 
 
 def test_the_gil_is_released_while_samples_fly():
@@ -276,8 +359,10 @@ def test_the_gil_is_released_while_samples_fly():
     done = threading.Event()
 
     def batch():
-        smc.montecarlo(longer, samples=8, seed=1, jobs=1)
-        done.set()
+        try:
+            smc.montecarlo(longer, samples=8, seed=1, jobs=1)
+        finally:
+            done.set()
 
     worker = threading.Thread(target=batch)
     start = time.perf_counter()
@@ -297,6 +382,15 @@ def test_the_gil_is_released_while_samples_fly():
 # --- feasibility ---------------------------------------------------------------
 
 
+def test_feasibility_is_the_clis(tmp_path):
+    sim = _binary("AIRSHIP_SIM", "airship-sim")
+    limited = ROOT / "scenarios" / "paper-limited.ron"
+    out = tmp_path / "f"
+    subprocess.run([sim, "feasibility", limited, "--out", out, "--no-plots"], check=True, capture_output=True)
+    cli = json.loads((out / "feasibility.json").read_text())
+    assert _nan_to_none(smc.feasibility(limited)) == cli
+
+
 def test_feasibility_of_the_specified_time():
     f = smc.feasibility(ROOT / "scenarios" / "paper-limited.ron", t_s=[10.0, 20.0, 60.0])
     assert [c["t_s"] for c in f["cases"]] == [10.0, 20.0, 60.0]
@@ -307,3 +401,52 @@ def test_feasibility_of_the_specified_time():
     assert isinstance(f["verdict"], str) and f["verdict"]
     with pytest.raises(smc.ScenarioError):
         smc.feasibility(PAPER, t_s=[-1.0])
+
+
+# --- tuning ---------------------------------------------------------------------
+
+
+TUNE_ARGS = dict(
+    controller="ntsmc",
+    params=["kappa=1:30:log", "c_att=0.5:5:log"],
+    objective="mean:iae",
+    samples=4,
+    holdout_samples=4,
+    max_evals=6,
+    t_end_s=20.0,
+)
+
+
+def test_a_tuning_is_the_clis_bit_for_bit(tmp_path):
+    xtask = _binary("AIRSHIP_XTASK", "xtask")
+    cli_out, py_out = tmp_path / "cli", tmp_path / "py"
+    subprocess.run(
+        [xtask, "tune", "--scenario", PAPER, "--controller", "ntsmc", "--param", "kappa=1:30:log",
+         "--param", "c_att=0.5:5:log", "--objective", "mean:iae", "--samples", "4",
+         "--holdout-samples", "4", "--max-evals", "6", "--t-end-s", "20", "--out", cli_out],
+        check=True,
+        capture_output=True,
+    )
+    result = smc.tune(smc.load_scenario(PAPER), py_out, **TUNE_ARGS)
+    assert _nan_to_none(result.report) == json.loads((cli_out / "tune.json").read_text())
+    assert 1 <= len(result.report["candidates"]) <= 6
+    if result.best is not None:
+        assert result.tuned is not None and result.tuned.to_ron() == smc.load_scenario(cli_out / "tuned.ron").to_ron()
+        law = result.tuned.to_dict()["controllers"][0]["law"]["Ntsmc"]
+        assert 1.0 <= law["kappa"] <= 30.0
+    assert any(f.endswith("tune.json") for f in result.files)
+    # A rerun resumes from the journal: the same report, nothing flown.
+    again = smc.tune(smc.load_scenario(PAPER), py_out, **TUNE_ARGS)
+    assert again.report == result.report
+
+
+def test_bad_tuning_arguments_name_the_argument(tmp_path):
+    with pytest.raises(smc.TuneError) as e:
+        smc.tune(PAPER, tmp_path / "t", **{**TUNE_ARGS, "params": ["kappa=30:1"]})
+    assert e.value.field is not None and "kappa" in str(e.value)
+    with pytest.raises(smc.TuneError) as e:
+        smc.tune(PAPER, tmp_path / "t", **{**TUNE_ARGS, "controller": "nope"})
+    assert "nope" in str(e.value)
+    with pytest.raises(smc.TuneError) as e:
+        smc.tune(PAPER, tmp_path / "t", **{**TUNE_ARGS, "jobs": 0})
+    assert e.value.field == "jobs" and str(e.value).startswith("jobs = 0:")

@@ -93,7 +93,7 @@ fn dependencies_point_one_way() {
         ),
         // The Python door: over the runner and the batch engine, depended
         // on by nothing.
-        ("py", &["sim-runner", "montecarlo"][..]),
+        ("py", &["sim-runner", "montecarlo", "tuning"][..]),
         (
             "xtask",
             &["montecarlo", "tuning", "sim-runner", "controllers"][..],
@@ -229,4 +229,67 @@ fn montecarlo_composes_no_closed_loop() {
     // And it does fly its samples through the runner.
     let sample = std::fs::read_to_string(root.join("crates/montecarlo/src/sample.rs")).unwrap();
     assert!(sample.contains("fly_samples("));
+}
+
+/// Each package's features in `cargo tree`'s view of `args`.
+fn tree_features(args: &[&str]) -> BTreeMap<String, BTreeSet<String>> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let out = std::process::Command::new(env!("CARGO"))
+        .args([
+            "tree",
+            "--offline",
+            "--locked",
+            "--prefix",
+            "none",
+            "-f",
+            "{p} [{f}]",
+        ])
+        .args(args)
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut map: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        let (Some(open), Some(close)) = (line.rfind('['), line.rfind(']')) else {
+            continue;
+        };
+        let mut words = line[..open].split_whitespace();
+        let (Some(name), Some(version)) = (words.next(), words.next()) else {
+            continue;
+        };
+        map.entry(format!("{name} {version}")).or_default().extend(
+            line[open + 1..close]
+                .split(',')
+                .filter(|f| !f.is_empty())
+                .map(String::from),
+        );
+    }
+    map
+}
+
+/// maturin builds `crates/py` alone. Where a shared dependency's features
+/// differed from the test build's (which its dev-dependencies widen), CI
+/// compiled the runner, the batch engine and faer a second time (225 s):
+/// `crates/py/Cargo.toml` asks for the same features, and this keeps it so.
+#[test]
+fn the_python_crate_builds_with_the_test_builds_features() {
+    let tests = tree_features(&["--workspace", "-e", "normal,build,dev"]);
+    let python = tree_features(&["-p", "airship-smc-py", "-e", "normal,build"]);
+    assert!(python.contains_key("sim-runner v0.1.0"), "{python:?}");
+    let differ: Vec<String> = python
+        .iter()
+        .filter_map(|(pkg, f)| {
+            let t = tests.get(pkg)?;
+            (t != f).then(|| {
+                let missing: Vec<_> = t.difference(f).collect();
+                format!("{pkg}: add {missing:?} in crates/py/Cargo.toml")
+            })
+        })
+        .collect();
+    assert!(differ.is_empty(), "{differ:#?}");
 }

@@ -6,17 +6,22 @@
 //! validates it); [`sim_runner::run_all`] flies its controllers; a Monte
 //! Carlo batch is [`montecarlo::run_samples`] over the samples, summarised
 //! by [`montecarlo::BatchAcc`] into the `summary.json` of
-//! `cargo xtask montecarlo`, with the columns of its `samples.csv`.
-//! Computation runs with the GIL released. The Python package
+//! `cargo xtask montecarlo`, with the columns of its `samples.csv`;
+//! [`sim_runner::feasibility`] and [`tuning::tune`] are called as their
+//! command lines call them. Computation runs with the GIL released. The Python package
 //! (`python/airship_smc`) wraps these functions in typed results and
 //! pandas frames.
 //!
-//! Errors raise `ScenarioError` or `MonteCarloError` (both `ValueError`s)
+//! Errors raise `ScenarioError`, `MonteCarloError` or `TuneError` (all `ValueError`s)
 //! with the CLI's message and, as attributes, the field path and, for a
 //! file, its path, line and column.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::time::Duration;
 
 use montecarlo::table::{Cell, Kind};
 use montecarlo::{BatchAcc, EXACT_UP_TO, Manifest, MonteCarloError, SampleRecord};
@@ -25,14 +30,22 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
-use rayon::prelude::*;
-use sim_runner::{Feasibility, FeasibilityOptions, Isa, Prepared, Scenario, ScenarioError};
+use sim_runner::{
+    Feasibility, FeasibilityOptions, Isa, Limits, MAX_SCENARIO_BYTES, Prepared, Scenario,
+    ScenarioError,
+};
 
 create_exception!(
     _native,
     ScenarioErrorPy,
     PyValueError,
     "A scenario that cannot be read or is invalid: the CLI's message, with `field`, `path`, `line` and `col` attributes (None where they do not apply)."
+);
+create_exception!(
+    _native,
+    TuneErrorPy,
+    PyValueError,
+    "A tuning that cannot run (a bad argument or `tuning:` section, an output folder holding another tuning): the CLI's message, with `field`, `path`, `line` and `col` attributes (None where they do not apply)."
 );
 create_exception!(
     _native,
@@ -43,7 +56,12 @@ create_exception!(
 
 /// A `ScenarioError` exception with the CLI's message and its context.
 fn scenario_err(e: &ScenarioError) -> PyErr {
-    let err = ScenarioErrorPy::new_err(e.to_string());
+    // The CLI's limit flags are arguments of `run` / `montecarlo` here.
+    let message = e
+        .to_string()
+        .replace("--max-steps", "max_steps=")
+        .replace("--max-trace-rows", "max_trace_rows=");
+    let err = ScenarioErrorPy::new_err(message);
     let (field, path, line, col) = match e {
         ScenarioError::Parse {
             path,
@@ -101,6 +119,26 @@ fn montecarlo_err(e: MonteCarloError) -> PyErr {
     err
 }
 
+/// A dict's field path as the CLI writes it (`controllers[1].law.t_s`: an
+/// enum's variant is not a field); `None` at the root.
+fn field_path(path: &serde_path_to_error::Path) -> Option<String> {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for seg in path.iter() {
+        match seg {
+            Segment::Seq { index } => out.push_str(&format!("[{index}]")),
+            Segment::Map { key } => {
+                if !out.is_empty() {
+                    out.push('.');
+                }
+                out.push_str(key);
+            }
+            Segment::Enum { .. } | Segment::Unknown => {}
+        }
+    }
+    (!out.is_empty()).then_some(out)
+}
+
 /// A serde value to Python: dicts, lists, floats and None, as `json.load`
 /// gives for the same value in JSON (so a summary compares equal to the
 /// CLI's `summary.json`), but for non-finite floats, which stay floats.
@@ -143,16 +181,30 @@ struct Loaded {
     prepared: Prepared,
     /// The file it came from, if any (`None` for text or a dict).
     path: Option<PathBuf>,
+    /// The RON it was read from (a file's or text's; `None` for a dict),
+    /// whose `tuning:` section `tune` reads.
+    text: Option<String>,
 }
 
 impl PyScenario {
-    fn new(scenario: Scenario, path: Option<PathBuf>) -> PyResult<Self> {
-        let prepared = scenario.prepare().map_err(|e| scenario_err(&e))?;
+    /// Validates and builds `scenario` (the GIL released: a Dryden wind's
+    /// table is built here). The cost limits are checked when it runs,
+    /// against that call's arguments.
+    fn new(
+        py: Python<'_>,
+        scenario: Scenario,
+        path: Option<PathBuf>,
+        text: Option<String>,
+    ) -> PyResult<Self> {
+        let prepared = py
+            .detach(|| scenario.prepare_with(&Limits::NONE))
+            .map_err(|e| scenario_err(&e))?;
         Ok(PyScenario {
             inner: Arc::new(Loaded {
                 scenario,
                 prepared,
                 path,
+                text,
             }),
         })
     }
@@ -163,33 +215,26 @@ impl PyScenario {
     /// Reads and validates a RON scenario file.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let scenario = py
-            .detach(|| Scenario::load(&path))
-            .map_err(|e| scenario_err(&e))?;
-        let prepared = scenario.prepare().map_err(|e| scenario_err(&e))?;
-        Ok(PyScenario {
-            inner: Arc::new(Loaded {
-                scenario,
-                prepared,
-                path: Some(path),
-            }),
-        })
+        // What Scenario::load does (parse, then validate: an error names
+        // the file, line, column and field), keeping the text.
+        let (scenario, text) = py
+            .detach(|| {
+                let text = sim_runner::scenario::read_capped(&path, MAX_SCENARIO_BYTES)?;
+                Ok((Scenario::from_ron_with(&text, &path, &Limits::NONE)?, text))
+            })
+            .map_err(|e: ScenarioError| scenario_err(&e))?;
+        PyScenario::new(py, scenario, Some(path), Some(text))
     }
 
     /// Parses and validates RON text (`path` names it in messages).
     #[staticmethod]
     #[pyo3(signature = (text, path = "<string>"))]
-    fn from_ron(text: &str, path: &str) -> PyResult<Self> {
+    fn from_ron(py: Python<'_>, text: &str, path: &str) -> PyResult<Self> {
         let file = PathBuf::from(path);
-        let scenario = Scenario::from_ron(text, &file).map_err(|e| scenario_err(&e))?;
-        let prepared = scenario.prepare().map_err(|e| scenario_err(&e))?;
-        Ok(PyScenario {
-            inner: Arc::new(Loaded {
-                scenario,
-                prepared,
-                path: None,
-            }),
-        })
+        let scenario = py
+            .detach(|| Scenario::from_ron_with(text, &file, &Limits::NONE))
+            .map_err(|e| scenario_err(&e))?;
+        PyScenario::new(py, scenario, None, Some(text.to_string()))
     }
 
     /// Builds and validates a scenario from a dict of the RON's field
@@ -199,15 +244,19 @@ impl PyScenario {
     fn from_dict(d: &Bound<'_, PyAny>) -> PyResult<Self> {
         let mut de = pythonize::Depythonizer::from_object(d);
         let scenario: Scenario = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let field = e.path().to_string();
-            let err = ScenarioErrorPy::new_err(format!("`{field}`: {}", e.inner()));
+            let field = field_path(e.path());
+            let message = match &field {
+                Some(f) => format!("`{f}`: {}", e.inner()),
+                None => e.inner().to_string(),
+            };
+            let err = ScenarioErrorPy::new_err(message);
             let _ = err.value(d.py()).setattr("field", field);
             for a in ["path", "line", "col"] {
                 let _ = err.value(d.py()).setattr(a, d.py().None());
             }
             err
         })?;
-        PyScenario::new(scenario, None)
+        PyScenario::new(d.py(), scenario, None, None)
     }
 
     /// The scenario as a dict (nested dicts and lists, floats in SI units).
@@ -302,19 +351,32 @@ impl Column {
 type RunTuple<'py> = (String, Bound<'py, PyAny>, Option<Bound<'py, PyDict>>);
 
 /// Flies every controller of `scenario` on its single-run plant (one
-/// thread per controller, the GIL released). Returns, per controller in
+/// thread per controller, the GIL released), within the CLI's limits on
+/// steps and trace rows (`max_steps`, `max_trace_rows`: its defaults). Returns, per controller in
 /// scenario order, `(label, summary, trace)`: the summary as in
 /// `summary.json`'s `runs`, the trace a dict of column arrays (the
 /// columns of `trace.csv`) or None without `trace`.
 #[pyfunction]
-#[pyo3(name = "run", signature = (scenario, trace = true))]
+#[pyo3(name = "run", signature = (scenario, trace = true, max_steps = None, max_trace_rows = None))]
 fn run_py<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
     trace: bool,
+    max_steps: Option<u64>,
+    max_trace_rows: Option<u64>,
 ) -> PyResult<Vec<RunTuple<'py>>> {
     let inner = Arc::clone(&scenario.inner);
-    let results = py.detach(|| sim_runner::run_all(&inner.scenario, &inner.prepared, trace));
+    // The CLI's limits (its defaults unless given), checked before any step.
+    let limits = Limits {
+        max_steps: max_steps.unwrap_or(Limits::DEFAULT_MAX_STEPS),
+        max_trace_rows: trace.then(|| max_trace_rows.unwrap_or(Limits::DEFAULT_MAX_TRACE_ROWS)),
+    };
+    let results = py
+        .detach(|| {
+            let prepared = inner.scenario.prepare_with(&limits)?;
+            Ok(sim_runner::run_all(&inner.scenario, &prepared, trace))
+        })
+        .map_err(|e: ScenarioError| scenario_err(&e))?;
     results
         .into_iter()
         .map(|r| {
@@ -359,14 +421,16 @@ fn trace_columns(py: Python<'_>, t: sim_runner::trace::Trace) -> PyResult<Bound<
 
 /// Runs samples `0..samples` of the batch with master seed `seed` on
 /// `jobs` threads (None: one per core), the GIL released while they fly.
-/// After each chunk of samples `progress(done, total)` is called (with
-/// the GIL), and Ctrl-C stops the batch. Returns `(columns, dtypes,
-/// summary)`: the columns of `samples.csv` (arrays of numbers, lists of
-/// text and optional booleans; a missing number is NaN), each column's
-/// pandas dtype, and `summary.json`: the values of `cargo xtask
-/// montecarlo` with this seed.
+/// The calling thread folds their records in sample order as they come,
+/// and at least every 100 ms calls `progress(done, total)` when samples
+/// were added (with the GIL) and checks for Ctrl-C; an exception from
+/// either stops the batch (the workers finish the groups they are flying).
+/// Returns `(columns, dtypes, summary)`: the columns of `samples.csv`
+/// (arrays of numbers, lists of text and optional booleans; a missing
+/// number is NaN), each column's pandas dtype, and `summary.json`: the
+/// values of `cargo xtask montecarlo` with this seed and `--max-steps`.
 #[pyfunction]
-#[pyo3(name = "montecarlo", signature = (scenario, samples, seed, jobs = None, progress = None))]
+#[pyo3(name = "montecarlo", signature = (scenario, samples, seed, jobs = None, progress = None, max_steps = None))]
 fn montecarlo_py<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
@@ -374,8 +438,9 @@ fn montecarlo_py<'py>(
     seed: u64,
     jobs: Option<usize>,
     progress: Option<Bound<'py, PyAny>>,
+    max_steps: Option<u64>,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyAny>)> {
-    // The CLI's checks, with its messages (named after its flags).
+    // The CLI's checks, with its messages (named after the arguments).
     let mut config = montecarlo::BatchConfig::new(".")
         .samples(samples)
         .seed(seed);
@@ -383,40 +448,32 @@ fn montecarlo_py<'py>(
     config.validate().map_err(montecarlo_err)?;
     let threads =
         jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| MonteCarloErrorPy::new_err(format!("worker threads: {e}")))?;
     let inner = Arc::clone(&scenario.inner);
-    let (sc, prep) = (&inner.scenario, &inner.prepared);
+    let sc = &inner.scenario;
+    let limits = Limits {
+        max_steps: max_steps.unwrap_or(Limits::DEFAULT_MAX_STEPS),
+        max_trace_rows: None,
+    };
+    let prep = py
+        .detach(|| sc.prepare_with(&limits))
+        .map_err(|e| scenario_err(&e))?;
+    let file = inner
+        .path
+        .as_ref()
+        .map_or_else(|| "<python>".to_string(), |p| p.display().to_string());
+    let manifest = Manifest::new(&sc.name, &file, sc.to_ron(), seed, samples, None);
+    manifest.check_size().map_err(montecarlo_err)?;
+
     let isa = Isa::detect();
     let group = isa.lanes() as u64;
-    // A chunk keeps every thread busy with a few groups; its records are
-    // folded into the summary and the table, then dropped (the memory of
-    // a batch is its table, not its records).
-    let chunk = group * threads as u64 * 4;
+    let n_groups = samples.div_ceil(group);
     let defs = montecarlo::table::columns(sc);
     let mut columns: Vec<Column> = defs.iter().map(|c| Column::new(c.kind)).collect();
     let mut acc = BatchAcc::new(sc, EXACT_UP_TO);
     let actuated = !sc.actuators.is_ideal();
-    let mut done = 0;
-    while done < samples {
-        let end = (done + chunk).min(samples);
-        let ks: Vec<u64> = (done..end).collect();
-        let records: Vec<SampleRecord> = py
-            .detach(|| {
-                pool.install(|| {
-                    ks.par_chunks(group as usize)
-                        .map(|g| montecarlo::run_samples(sc, prep, seed, g, isa))
-                        .collect::<Result<Vec<_>, _>>()
-                })
-            })
-            .map_err(montecarlo_err)?
-            .into_iter()
-            .flatten()
-            .collect();
+    let mut fold = |records: &[SampleRecord]| {
         let mut cells = Vec::new();
-        for rec in &records {
+        for rec in records {
             acc.push(rec);
             for run in &rec.runs {
                 montecarlo::table::cells(seed, actuated, rec, run, &mut cells);
@@ -425,18 +482,70 @@ fn montecarlo_py<'py>(
                 }
             }
         }
-        done = end;
-        if let Some(cb) = &progress {
-            cb.call1((done, samples))?;
+    };
+
+    // Workers take groups in order from one counter, so the records that
+    // wait for an earlier group are at most a few groups' (memory does not
+    // grow with the sample count).
+    let next_group = AtomicU64::new(0);
+    let stop = AtomicBool::new(false);
+    type Message = (u64, Result<Vec<SampleRecord>, MonteCarloError>);
+    let (tx, mut rx) = mpsc::channel::<Message>();
+    let outcome: PyResult<()> = std::thread::scope(|scope| {
+        for _ in 0..threads.min(n_groups.max(1) as usize) {
+            let (tx, next_group, stop, prep) = (tx.clone(), &next_group, &stop, &prep);
+            scope.spawn(move || {
+                while !stop.load(Ordering::Relaxed) {
+                    let g = next_group.fetch_add(1, Ordering::Relaxed);
+                    if g >= n_groups {
+                        break;
+                    }
+                    let ks: Vec<u64> = (g * group..((g + 1) * group).min(samples)).collect();
+                    let records = montecarlo::run_samples(sc, prep, seed, &ks, isa);
+                    if tx.send((g, records)).is_err() {
+                        break;
+                    }
+                }
+            });
         }
-        py.check_signals()?;
-    }
-    let file = inner
-        .path
-        .as_ref()
-        .map_or_else(|| "<python>".to_string(), |p| p.display().to_string());
-    let manifest = Manifest::new(&sc.name, &file, sc.to_ron(), seed, samples, None);
-    let summary = acc.summary(&manifest, sc, prep, None);
+        drop(tx);
+        let mut waiting: BTreeMap<u64, Vec<SampleRecord>> = BTreeMap::new();
+        let (mut folded, mut done, mut reported) = (0u64, 0u64, 0u64);
+        let result = loop {
+            let (msg, back) = py.detach(move || (rx.recv_timeout(Duration::from_millis(100)), rx));
+            rx = back;
+            match msg {
+                Ok((g, Ok(records))) => {
+                    waiting.insert(g, records);
+                }
+                Ok((_, Err(e))) => break Err(montecarlo_err(e)),
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => break Ok(()),
+            }
+            while let Some(records) = waiting.remove(&folded) {
+                fold(&records);
+                done += records.len() as u64;
+                folded += 1;
+            }
+            if done > reported {
+                reported = done;
+                if let Some(cb) = &progress
+                    && let Err(e) = cb.call1((done, samples))
+                {
+                    break Err(e);
+                }
+            }
+            if let Err(e) = py.check_signals() {
+                break Err(e);
+            }
+        };
+        // Stop the workers and wait for them without the GIL.
+        stop.store(true, Ordering::Relaxed);
+        py.detach(move || for _ in rx {});
+        result
+    });
+    outcome?;
+    let summary = py.detach(|| acc.summary(&manifest, sc, &prep, None));
     let (table, dtypes) = (PyDict::new(py), PyDict::new(py));
     for (def, col) in defs.iter().zip(columns) {
         dtypes.set_item(&def.name, col.dtype())?;
@@ -470,6 +579,136 @@ fn feasibility_py<'py>(
     to_py(py, &f)
 }
 
+/// A `TuneError` exception (scenario and batch errors keep their class).
+fn tune_err(e: tuning::TuneError) -> PyErr {
+    use tuning::TuneError as E;
+    let (message, field, path, line, col) = match e {
+        E::Scenario { source } => return scenario_err(&source),
+        E::Batch { source } => return montecarlo_err(*source),
+        E::InvalidArgument { arg, value, reason } => {
+            // The CLI's `--max-evals` is `max_evals` here, its repeated
+            // `--param` and `--limit` the lists `params` and `limits`.
+            let arg = match arg {
+                "--param" => "params".to_string(),
+                "--limit" => "limits".to_string(),
+                a => a.trim_start_matches("--").replace('-', "_"),
+            };
+            (
+                format!("{arg} = {value}: {reason}"),
+                Some(arg),
+                None,
+                None,
+                None,
+            )
+        }
+        E::Section {
+            ref path,
+            line,
+            col,
+            ref field,
+            ..
+        } => (
+            e.to_string(),
+            Some(field.clone()),
+            Some(path.display().to_string()),
+            Some(line),
+            Some(col),
+        ),
+        other => (other.to_string(), None, None, None, None),
+    };
+    let err = TuneErrorPy::new_err(message);
+    Python::attach(|py| {
+        let v = err.value(py);
+        let _ = v.setattr("field", field);
+        let _ = v.setattr("path", path);
+        let _ = v.setattr("line", line);
+        let _ = v.setattr("col", col);
+    });
+    err
+}
+
+/// Tunes one controller's gains over the dispersion (SPEC 9.4), as
+/// `cargo xtask tune` does with the same arguments (each overrides the
+/// scenario's `tuning:` section field of its name): candidates and the
+/// journal under `out` (a rerun resumes), then `tune.json` and
+/// `tuned.ron`. Returns `(report, files)`: `tune.json` as a dict and the
+/// files written. The GIL is released while candidates fly.
+#[pyfunction]
+#[pyo3(name = "tune", signature = (
+    scenario, out, *, controller = None, params = Vec::new(), objective = None,
+    max_diverged = None, min_converged_by_t_s = None, limits = Vec::new(), optimiser = None,
+    samples = None, seed = None, holdout_samples = None, holdout_seed = None,
+    max_evals = None, t_end_s = None, jobs = None, progress = false,
+))]
+#[allow(clippy::too_many_arguments)]
+fn tune_py<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    out: PathBuf,
+    controller: Option<String>,
+    params: Vec<String>,
+    objective: Option<String>,
+    max_diverged: Option<f64>,
+    min_converged_by_t_s: Option<f64>,
+    limits: Vec<String>,
+    optimiser: Option<String>,
+    samples: Option<u64>,
+    seed: Option<u64>,
+    holdout_samples: Option<u64>,
+    holdout_seed: Option<u64>,
+    max_evals: Option<usize>,
+    t_end_s: Option<f64>,
+    jobs: Option<usize>,
+    progress: bool,
+) -> PyResult<(Bound<'py, PyAny>, Vec<String>)> {
+    let args = tuning::TuneArgs {
+        controller,
+        params,
+        objective,
+        max_diverged,
+        min_converged_by_t_s,
+        limits,
+        optimiser,
+        samples,
+        seed,
+        holdout_samples,
+        holdout_seed,
+        max_evals,
+        t_end_s,
+    };
+    let inner = Arc::clone(&scenario.inner);
+    let path = inner
+        .path
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("<python>"));
+    let run = py
+        .detach(|| {
+            let (section, text) = match &inner.text {
+                Some(t) => (tuning::TuningFile::section(t, &path)?, t.clone()),
+                None => (None, inner.scenario.to_ron()),
+            };
+            let file = tuning::TuningFile {
+                scenario: inner.scenario.clone(),
+                section,
+                path,
+                text,
+            };
+            let (spec, t_end_s) = file.spec(&args)?;
+            let cfg = tuning::TuneConfig {
+                spec,
+                jobs,
+                out,
+                stop_after: None,
+                progress,
+                t_end_s,
+            };
+            tuning::tune(&file.scenario, &cfg)
+        })
+        .map_err(tune_err)?;
+    let files = run.files.iter().map(|f| f.display().to_string()).collect();
+    Ok((to_py(py, &run.report)?, files))
+}
+
 /// The module.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -477,6 +716,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_py, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_py, m)?)?;
     m.add_function(wrap_pyfunction!(feasibility_py, m)?)?;
+    m.add_function(wrap_pyfunction!(tune_py, m)?)?;
+    m.add("TuneError", m.py().get_type::<TuneErrorPy>())?;
     m.add("ScenarioError", m.py().get_type::<ScenarioErrorPy>())?;
     m.add("MonteCarloError", m.py().get_type::<MonteCarloErrorPy>())?;
     m.add("CODE_VERSION", sim_runner::CODE_VERSION)?;
