@@ -174,13 +174,19 @@ def test_edits_merge_and_are_validated(paper):
 # --- errors -------------------------------------------------------------------
 
 
-def test_a_malformed_file_names_its_position(tmp_path):
+def _paper_with_horizon(tmp_path, value: str):
+    """The paper's file with `t_end_s: value`, and that line's number."""
     bad = tmp_path / "bad.ron"
-    text = PAPER.read_text().replace("t_end_s: 400.0", "t_end_s: \"long\"", 1)
+    text = PAPER.read_text().replace("t_end_s: 400.0", f"t_end_s: {value}", 1)
     bad.write_text(text)
+    line = next(i for i, l in enumerate(text.splitlines(), 1) if f"t_end_s: {value}" in l)
+    return bad, line
+
+
+def test_a_malformed_file_names_its_position(tmp_path):
+    bad, line = _paper_with_horizon(tmp_path, '"long"')
     with pytest.raises(smc.ScenarioError) as e:
         smc.load_scenario(bad)
-    line = next(i for i, l in enumerate(text.splitlines(), 1) if '"long"' in l)
     assert e.value.path == str(bad) and e.value.line == line and e.value.col > 0
     assert e.value.field == "sim.t_end_s"
     assert str(e.value).startswith(f"{bad}:{line}:")
@@ -188,12 +194,9 @@ def test_a_malformed_file_names_its_position(tmp_path):
 
 
 def test_an_invalid_value_in_a_file_names_field_line_and_cli_message(tmp_path):
-    bad = tmp_path / "bad.ron"
-    text = PAPER.read_text().replace("t_end_s: 400.0", "t_end_s: -4.0", 1)
-    bad.write_text(text)
+    bad, line = _paper_with_horizon(tmp_path, "-4.0")
     with pytest.raises(smc.ScenarioError) as e:
         smc.load_scenario(bad)
-    line = next(i for i, l in enumerate(text.splitlines(), 1) if "-4.0" in l)
     assert (e.value.field, e.value.path, e.value.line) == ("sim.t_end_s", str(bad), line)
     cli = subprocess.run([_binary("AIRSHIP_SIM", "airship-sim"), "check", bad], capture_output=True, text=True)
     assert cli.returncode == 2
@@ -339,8 +342,12 @@ def test_a_callback_error_stops_the_batch(short):
 
 def test_ctrl_c_stops_a_batch_soon():
     import _thread
+    import signal
 
     long = smc.load_scenario(PAPER)  # 64 samples of 400 s: some 20 s here
+    # Python's own Ctrl-C handler, whatever this process inherited (a
+    # command started in the background of a script ignores SIGINT).
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.5, _thread.interrupt_main)
     start = time.perf_counter()
     timer.start()
@@ -349,6 +356,7 @@ def test_ctrl_c_stops_a_batch_soon():
             smc.montecarlo(long, samples=64, seed=1, jobs=1)
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, inherited)
     # Within the groups in flight (one of 4 airships × 3 laws, about 1.3 s).
     assert time.perf_counter() - start < 5.0
 
