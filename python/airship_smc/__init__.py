@@ -95,7 +95,7 @@ def with_changes(scenario: ScenarioLike, changes: Mapping[str, Any]) -> Scenario
 
     Nested dicts merge key by key, an enum of the same variant too
     (``{"TsNtsmc": {"t_s": 25.0}}`` changes one gain); another variant
-    (``{"Helix": {...}}`` for a ``{"Axes": {...}}``), a list or a number
+    (``{"Helix": {...}}`` for a ``{"PerAxis": {...}}``), a list or a number
     replaces the old value. The result is validated like a file::
 
         short = smc.with_changes(paper, {"sim": {"t_end_s": 60.0}})
