@@ -765,17 +765,11 @@ impl DisturbanceSet {
                 self.constant_earth_n += force_n;
                 self.has_earth = true;
             }
-            w @ (BuiltDisturbance::SteadyWind { .. } | BuiltDisturbance::DrydenWind(_)) => {
-                if !w.is_still_wind() {
-                    match w {
-                        BuiltDisturbance::SteadyWind { velocity_m_s } => {
-                            *self.steady_wind_m_s.get_or_insert(Vec3::ZERO) += velocity_m_s;
-                        }
-                        BuiltDisturbance::DrydenWind(f) => self.dryden_winds.push(f),
-                        _ => unreachable!("matched above"),
-                    }
-                }
+            w if w.is_still_wind() => {}
+            BuiltDisturbance::SteadyWind { velocity_m_s } => {
+                *self.steady_wind_m_s.get_or_insert(Vec3::ZERO) += velocity_m_s;
             }
+            BuiltDisturbance::DrydenWind(f) => self.dryden_winds.push(f),
             other => self.members.push(other),
         }
     }

@@ -31,8 +31,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use sim_runner::{
-    Feasibility, FeasibilityOptions, Isa, Limits, MAX_SCENARIO_BYTES, Prepared, Scenario,
-    ScenarioError,
+    Feasibility, FeasibilityOptions, Isa, Limits, MAX_SCENARIO_BYTES, Scenario, ScenarioError,
 };
 
 create_exception!(
@@ -53,6 +52,25 @@ create_exception!(
     PyValueError,
     "A Monte Carlo batch that cannot run (bad arguments, a sample's plant or disturbances refused): the CLI's message, with a `field` attribute."
 );
+
+/// Sets an exception's context attributes (None where they do not apply;
+/// setting them on a fresh exception instance cannot fail).
+fn with_context(
+    err: PyErr,
+    field: Option<String>,
+    path: Option<String>,
+    line: Option<usize>,
+    col: Option<usize>,
+) -> PyErr {
+    Python::attach(|py| {
+        let v = err.value(py);
+        let _ = v.setattr("field", field);
+        let _ = v.setattr("path", path);
+        let _ = v.setattr("line", line);
+        let _ = v.setattr("col", col);
+    });
+    err
+}
 
 /// A `ScenarioError` exception with the CLI's message and its context.
 fn scenario_err(e: &ScenarioError) -> PyErr {
@@ -86,16 +104,8 @@ fn scenario_err(e: &ScenarioError) -> PyErr {
         }
         _ => (None, None, None, None),
     };
-    Python::attach(|py| {
-        let v = err.value(py);
-        let path = path.map(|p| p.display().to_string());
-        // Setting attributes on a fresh exception instance cannot fail.
-        let _ = v.setattr("field", field);
-        let _ = v.setattr("path", path);
-        let _ = v.setattr("line", line);
-        let _ = v.setattr("col", col);
-    });
-    err
+    let path = path.map(|p| p.display().to_string());
+    with_context(err, field, path, line, col)
 }
 
 /// A `MonteCarloError` exception (a scenario error inside it keeps its
@@ -177,8 +187,9 @@ struct PyScenario {
 }
 
 struct Loaded {
+    /// Validated (every constructor checks it as `Scenario::prepare` does;
+    /// a call prepares it again with its own limits).
     scenario: Scenario,
-    prepared: Prepared,
     /// The file it came from, if any (`None` for text or a dict).
     path: Option<PathBuf>,
     /// The RON it was read from (a file's or text's; `None` for a dict),
@@ -187,26 +198,16 @@ struct Loaded {
 }
 
 impl PyScenario {
-    /// Validates and builds `scenario` (the GIL released: a Dryden wind's
-    /// table is built here). The cost limits are checked when it runs,
+    /// A validated `scenario`. The cost limits are checked when it runs,
     /// against that call's arguments.
-    fn new(
-        py: Python<'_>,
-        scenario: Scenario,
-        path: Option<PathBuf>,
-        text: Option<String>,
-    ) -> PyResult<Self> {
-        let prepared = py
-            .detach(|| scenario.prepare_with(&Limits::NONE))
-            .map_err(|e| scenario_err(&e))?;
-        Ok(PyScenario {
+    fn new(scenario: Scenario, path: Option<PathBuf>, text: Option<String>) -> Self {
+        PyScenario {
             inner: Arc::new(Loaded {
                 scenario,
-                prepared,
                 path,
                 text,
             }),
-        })
+        }
     }
 }
 
@@ -223,7 +224,7 @@ impl PyScenario {
                 Ok((Scenario::from_ron_with(&text, &path, &Limits::NONE)?, text))
             })
             .map_err(|e: ScenarioError| scenario_err(&e))?;
-        PyScenario::new(py, scenario, Some(path), Some(text))
+        Ok(PyScenario::new(scenario, Some(path), Some(text)))
     }
 
     /// Parses and validates RON text (`path` names it in messages).
@@ -234,7 +235,7 @@ impl PyScenario {
         let scenario = py
             .detach(|| Scenario::from_ron_with(text, &file, &Limits::NONE))
             .map_err(|e| scenario_err(&e))?;
-        PyScenario::new(py, scenario, None, Some(text.to_string()))
+        Ok(PyScenario::new(scenario, None, Some(text.to_string())))
     }
 
     /// Builds and validates a scenario from a dict of the RON's field
@@ -249,14 +250,13 @@ impl PyScenario {
                 Some(f) => format!("`{f}`: {}", e.inner()),
                 None => e.inner().to_string(),
             };
-            let err = ScenarioErrorPy::new_err(message);
-            let _ = err.value(d.py()).setattr("field", field);
-            for a in ["path", "line", "col"] {
-                let _ = err.value(d.py()).setattr(a, d.py().None());
-            }
-            err
+            with_context(ScenarioErrorPy::new_err(message), field, None, None, None)
         })?;
-        PyScenario::new(d.py(), scenario, None, None)
+        // What a file's parse validates (Scenario::from_ron_with).
+        d.py()
+            .detach(|| scenario.prepare_with(&Limits::NONE))
+            .map_err(|e| scenario_err(&e))?;
+        Ok(PyScenario::new(scenario, None, None))
     }
 
     /// The scenario as a dict (nested dicts and lists, floats in SI units).
@@ -574,7 +574,10 @@ fn feasibility_py<'py>(
     };
     let inner = Arc::clone(&scenario.inner);
     let f: Feasibility = py
-        .detach(|| sim_runner::feasibility(&inner.scenario, &inner.prepared, &options))
+        .detach(|| {
+            let prepared = inner.scenario.prepare_with(&Limits::NONE)?;
+            sim_runner::feasibility(&inner.scenario, &prepared, &options)
+        })
         .map_err(|e| scenario_err(&e))?;
     to_py(py, &f)
 }
@@ -616,15 +619,7 @@ fn tune_err(e: tuning::TuneError) -> PyErr {
         ),
         other => (other.to_string(), None, None, None, None),
     };
-    let err = TuneErrorPy::new_err(message);
-    Python::attach(|py| {
-        let v = err.value(py);
-        let _ = v.setattr("field", field);
-        let _ = v.setattr("path", path);
-        let _ = v.setattr("line", line);
-        let _ = v.setattr("col", col);
-    });
-    err
+    with_context(TuneErrorPy::new_err(message), field, path, line, col)
 }
 
 /// Tunes one controller's gains over the dispersion (SPEC 9.4), as
