@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use montecarlo::{BatchConfig, Progress};
-use sim_runner::{Scenario, run_all, simulate_prepared};
+use sim_runner::{Scenario, run_all};
 
 fn best_of<T>(repeats: usize, mut f: impl FnMut() -> Result<T>) -> Result<(f64, T)> {
     let mut best = f64::INFINITY;
@@ -38,15 +38,9 @@ pub fn run(scenario_file: &Path, samples: u64, repeats: usize, out: &Path) -> Re
         steps, prepared.sim.dt_s
     );
     for (entry, law) in scenario.controllers.iter().zip(&prepared.controllers) {
+        let (flight, sample) = (prepared.flight(), prepared.sample());
         let (wall, _) = best_of(repeats, || {
-            let mut law = *law;
-            Ok(simulate_prepared(
-                &prepared,
-                &mut law,
-                &prepared.plant,
-                &prepared.disturbances,
-                &mut (),
-            ))
+            Ok(closed_loop::fly_one(&flight, law, &sample, &mut ()))
         })?;
         let rate = steps as f64 / wall;
         println!(
@@ -85,7 +79,7 @@ pub fn run(scenario_file: &Path, samples: u64, repeats: usize, out: &Path) -> Re
     })?;
     let sample_steps = samples as f64 * steps as f64;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let isa = sim_runner::Isa::detect();
+    let isa = closed_loop::Isa::detect();
     println!(
         "Monte Carlo, {} samples of {} on {threads} threads ({} lanes, {isa}): {mc_wall:.2} s wall, {:.2} M sample-steps/s ({} computed)",
         samples,

@@ -12,7 +12,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use controllers::ControllerConfig;
 use montecarlo::{BatchConfig, MonteCarloError, Progress, Shard, TableFormat};
-use sim_runner::{Limits, Scenario, ScenarioError, WriteOptions, output, run_and_write, run_one};
+use sim_runner::{Limits, Scenario, ScenarioError, WriteOptions, output, run_and_write};
 
 /// A command-line argument out of range: reported like a bad scenario
 /// (exit code 2, nothing written).
@@ -318,7 +318,7 @@ fn run(cli: Cli) -> Result<()> {
                 shard,
                 out,
                 progress: Progress::Auto,
-                isa: sim_runner::Isa::detect(),
+                isa: closed_loop::Isa::detect(),
                 max_steps,
                 stop_after: None,
                 hold_first_group: None,
@@ -348,7 +348,7 @@ fn run(cli: Cli) -> Result<()> {
                 shard: None,
                 out,
                 progress: Progress::Auto,
-                isa: sim_runner::Isa::detect(),
+                isa: closed_loop::Isa::detect(),
                 max_steps,
                 stop_after: None,
                 hold_first_group: None,
@@ -653,15 +653,13 @@ fn kappa(
             p.kappa = kappa;
         }
         let prepared = scenario.prepare()?;
-        let r = run_one(
-            &prepared,
-            &scenario.controllers[index],
+        let run = closed_loop::fly_one(
+            &prepared.flight(),
             &prepared.controllers[index],
-            &prepared.plant,
-            &prepared.disturbances,
-            false,
+            &prepared.sample(),
+            &mut (),
         );
-        let t = r.summary.metrics.convergence_time_s;
+        let t = run.metrics.convergence_time_s;
         println!(
             "kappa = {kappa:.6}: convergence {}",
             t.map_or("never".into(), |t| format!("{t:.3} s"))

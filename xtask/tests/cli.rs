@@ -367,7 +367,11 @@ fn the_table_flag_and_the_journal_printer() {
     for (k, l) in lines.iter().enumerate() {
         assert_eq!(l["sample"], k as u64);
         assert_eq!(l["runs"].as_array().unwrap().len(), 3);
-        let iae: f64 = l["runs"][0]["iae"].as_str().unwrap().parse().unwrap();
+        let iae: f64 = l["runs"][0]["metrics"]["iae"]
+            .as_str()
+            .unwrap()
+            .parse()
+            .unwrap();
         assert!(iae > 0.0);
     }
     let none = xtask()

@@ -22,8 +22,8 @@ fn batch(scenario: &Path, out: &Path, isa: Option<&str>) {
         "2",
     ]);
     match isa {
-        Some(v) => cmd.env(sim_runner::ISA_ENV, v),
-        None => cmd.env_remove(sim_runner::ISA_ENV),
+        Some(v) => cmd.env(closed_loop::ISA_ENV, v),
+        None => cmd.env_remove(closed_loop::ISA_ENV),
     };
     let o = cmd.output().unwrap();
     assert!(

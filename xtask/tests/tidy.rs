@@ -63,6 +63,18 @@ fn dependencies_point_one_way() {
         ("actuators", &["airship-model"][..]),
         ("sensors", &["airship-model", "disturbances"][..]),
         ("controllers", &["airship-model", "sliding-manifolds"][..]),
+        // The loop core: the model, the laws, the disturbances, actuators
+        // and sensors; no files, formats or plots.
+        (
+            "closed-loop",
+            &[
+                "airship-model",
+                "disturbances",
+                "sensors",
+                "actuators",
+                "controllers",
+            ][..],
+        ),
         (
             "sim-runner",
             &[
@@ -72,6 +84,7 @@ fn dependencies_point_one_way() {
                 "sensors",
                 "actuators",
                 "controllers",
+                "closed-loop",
                 "plots",
             ][..],
         ),
@@ -83,20 +96,36 @@ fn dependencies_point_one_way() {
                 "disturbances",
                 "sensors",
                 "controllers",
+                "closed-loop",
                 "plots",
                 "sim-runner",
             ][..],
         ),
         (
             "tuning",
-            &["controllers", "sim-runner", "montecarlo", "plots"][..],
+            &[
+                "controllers",
+                "closed-loop",
+                "sim-runner",
+                "montecarlo",
+                "plots",
+            ][..],
         ),
         // The Python door: over the runner and the batch engine, depended
         // on by nothing.
-        ("py", &["sim-runner", "montecarlo", "tuning"][..]),
+        (
+            "py",
+            &["closed-loop", "sim-runner", "montecarlo", "tuning"][..],
+        ),
         (
             "xtask",
-            &["montecarlo", "tuning", "sim-runner", "controllers"][..],
+            &[
+                "montecarlo",
+                "tuning",
+                "closed-loop",
+                "sim-runner",
+                "controllers",
+            ][..],
         ),
     ]
     .into_iter()
@@ -189,7 +218,7 @@ fn the_only_unsafe_is_the_avx2_dispatch() {
     }
     assert_eq!(sites.len(), 1, "unsafe sites: {sites:?}");
     assert!(
-        sites[0].starts_with("crates/sim-runner/src/lockstep.rs:"),
+        sites[0].starts_with("crates/closed-loop/src/lockstep.rs:"),
         "{sites:?}"
     );
 }

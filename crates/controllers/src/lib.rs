@@ -39,16 +39,18 @@
 //! ```
 
 mod api;
-mod config;
 mod error;
+mod law;
+mod laws;
 mod linear_smc;
 mod ntsmc;
 mod pid;
 mod ts_ntsmc;
 
 pub use api::{ControlOutput, Controller, RefSample, Reference, tracking_error};
-pub use config::{AnyController, ControllerConfig};
 pub use error::ControlError;
+pub use law::{GROUP_LANES, Gain, Lanes, LawParams, LawVisitor};
+pub use laws::{AnyController, ControllerConfig};
 pub use linear_smc::{LinearSmc, LinearSmcParams};
 pub use ntsmc::{DEFAULT_EPS, Ntsmc, NtsmcParams};
 pub use pid::{Pid, PidParams, PidState};

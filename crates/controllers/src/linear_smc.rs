@@ -122,3 +122,27 @@ impl<T: Real> Controller<T> for LinearSmc<T> {
         }
     }
 }
+
+impl crate::LawParams for LinearSmcParams {
+    type Law = LinearSmc;
+    const GAINS: &'static [crate::Gain<Self>] = &[
+        crate::Gain::position("lambda_pos", |p| &mut p.lambda),
+        crate::Gain::attitude("lambda_att", |p| &mut p.lambda),
+        crate::Gain::position("k_pos", |p| &mut p.k),
+        crate::Gain::attitude("k_att", |p| &mut p.k),
+        crate::Gain::position("phi_pos", |p| &mut p.phi),
+        crate::Gain::attitude("phi_att", |p| &mut p.phi),
+    ];
+
+    fn build(&self, nominal: Airship) -> Result<LinearSmc, ControlError> {
+        LinearSmcParams::build(self, nominal)
+    }
+}
+
+impl crate::Lanes for LinearSmc {
+    type Group = LinearSmc<airship_model::F64x<{ crate::GROUP_LANES }>>;
+
+    fn group(&self) -> Self::Group {
+        LinearSmc::lanes(self)
+    }
+}

@@ -173,3 +173,24 @@ impl<T: Real> Controller<T> for Ntsmc<T> {
         }
     }
 }
+
+impl crate::LawParams for NtsmcParams {
+    type Law = Ntsmc;
+    const GAINS: &'static [crate::Gain<Self>] = &[
+        crate::Gain::scalar("kappa", |p| &mut p.kappa),
+        crate::Gain::position("c_pos", |p| &mut p.c),
+        crate::Gain::attitude("c_att", |p| &mut p.c),
+    ];
+
+    fn build(&self, nominal: Airship) -> Result<Ntsmc, ControlError> {
+        NtsmcParams::build(self, nominal)
+    }
+}
+
+impl crate::Lanes for Ntsmc {
+    type Group = Ntsmc<airship_model::F64x<{ crate::GROUP_LANES }>>;
+
+    fn group(&self) -> Self::Group {
+        Ntsmc::lanes(self)
+    }
+}

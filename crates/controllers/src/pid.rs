@@ -257,3 +257,31 @@ impl<T: Real> Controller<T> for Pid<T> {
         true
     }
 }
+
+/// A sampled law that needs no model: the nominal airship is not used.
+impl crate::LawParams for PidParams {
+    type Law = Pid;
+    const SAMPLED: bool = true;
+    const GAINS: &'static [crate::Gain<Self>] = &[
+        crate::Gain::position("pos_p_pos", |p| &mut p.pos_p),
+        crate::Gain::attitude("pos_p_att", |p| &mut p.pos_p),
+        crate::Gain::position("vel_p_pos", |p| &mut p.vel_p),
+        crate::Gain::attitude("vel_p_att", |p| &mut p.vel_p),
+        crate::Gain::position("vel_i_pos", |p| &mut p.vel_i),
+        crate::Gain::attitude("vel_i_att", |p| &mut p.vel_i),
+        crate::Gain::position("vel_d_pos", |p| &mut p.vel_d),
+        crate::Gain::attitude("vel_d_att", |p| &mut p.vel_d),
+    ];
+
+    fn build(&self, _nominal: airship_model::Airship) -> Result<Pid, ControlError> {
+        PidParams::build(self)
+    }
+}
+
+impl crate::Lanes for Pid {
+    type Group = Pid<airship_model::F64x<{ crate::GROUP_LANES }>>;
+
+    fn group(&self) -> Self::Group {
+        Pid::lanes(self)
+    }
+}

@@ -228,3 +228,31 @@ impl<T: Real> Controller<T> for TsNtsmc<T> {
         self.start = None;
     }
 }
+
+impl crate::LawParams for TsNtsmcParams {
+    type Law = TsNtsmc;
+    const GAINS: &'static [crate::Gain<Self>] = &[
+        crate::Gain::scalar("gamma", |p| &mut p.gamma),
+        crate::Gain::position("lambda1_pos", |p| &mut p.lambda1),
+        crate::Gain::attitude("lambda1_att", |p| &mut p.lambda1),
+        crate::Gain::position("lambda2_pos", |p| &mut p.lambda2),
+        crate::Gain::attitude("lambda2_att", |p| &mut p.lambda2),
+        crate::Gain::scalar("delta", |p| &mut p.delta),
+    ];
+
+    fn build(&self, nominal: Airship) -> Result<TsNtsmc, ControlError> {
+        TsNtsmcParams::build(self, nominal)
+    }
+
+    fn specified_time_s(&self) -> Option<f64> {
+        Some(self.t_s)
+    }
+}
+
+impl crate::Lanes for TsNtsmc {
+    type Group = TsNtsmc<airship_model::F64x<{ crate::GROUP_LANES }>>;
+
+    fn group(&self) -> Self::Group {
+        TsNtsmc::lanes(self)
+    }
+}

@@ -320,6 +320,14 @@ impl DisturbanceModel {
         Ok(model)
     }
 
+    /// Whether it moves air (a wind) rather than push with a wrench.
+    pub fn is_wind(&self) -> bool {
+        matches!(
+            self,
+            DisturbanceModel::SteadyWind { .. } | DisturbanceModel::DrydenWind { .. }
+        )
+    }
+
     /// The variant's name as written in a scenario file.
     pub fn variant_name(&self) -> &'static str {
         match self {

@@ -502,8 +502,8 @@ impl RegressionAcc {
 pub(crate) fn metric_of(rec: &SampleRecord, c: usize, name: &str) -> Option<f64> {
     let r = &rec.runs[c];
     let v = match name {
-        "convergence_time_s" => r.convergence_time_s?,
-        "iae" if r.completed() => r.iae,
+        "convergence_time_s" => r.metrics.convergence_time_s?,
+        "iae" if r.completed() => r.metrics.iae,
         "peak_force_n" if r.completed() => r.peak_force_n(),
         _ => return None,
     };

@@ -146,9 +146,9 @@ pub struct BatchConfig {
     /// Progress reporting.
     pub progress: Progress,
     /// The instruction set of lock-step groups (and so their width):
-    /// [`Isa::detect`](sim_runner::Isa::detect) by default. Any choice gives
+    /// [`Isa::detect`](closed_loop::Isa::detect) by default. Any choice gives
     /// the same bytes.
-    pub isa: sim_runner::Isa,
+    pub isa: closed_loop::Isa,
     /// Largest number of integration steps of one run (the scenario is
     /// refused before anything is written if a run would take more).
     pub max_steps: u64,
@@ -181,7 +181,7 @@ impl BatchConfig {
             shard: None,
             out: out.into(),
             progress: Progress::Auto,
-            isa: sim_runner::Isa::detect(),
+            isa: closed_loop::Isa::detect(),
             max_steps: sim_runner::Limits::DEFAULT_MAX_STEPS,
             stop_after: None,
             hold_first_group: None,

@@ -79,7 +79,7 @@ pub fn write_figures(
     let times: Vec<f64> = (0..=ENVELOPE_INTERVALS)
         .map(|j| t_end * j as f64 / ENVELOPE_INTERVALS as f64)
         .collect();
-    let tol = prepared.metrics.position_tol_m.log10();
+    let tol = prepared.sim.metrics.position_tol_m.log10();
     let (cols, w, hgt) = grid(3, scenario.controllers.len());
     let mut fig = Figure::new(
         format!("Position-error envelope over {n} samples (p5-p95 band, median){envelope_from}"),
@@ -118,7 +118,7 @@ pub fn write_figures(
             .with_series(Series::new("median", times.clone(), mid).color(Color::BLACK))
             .with_series(
                 Series::new(
-                    format!("tolerance {} m", prepared.metrics.position_tol_m),
+                    format!("tolerance {} m", prepared.sim.metrics.position_tol_m),
                     vec![0.0, t_end],
                     vec![tol, tol],
                 )

@@ -131,13 +131,13 @@
 //! ```
 
 pub mod accum;
+mod batch;
 mod config;
-mod engine;
 mod error;
+mod exact;
 mod figures;
 pub mod journal;
 mod progress;
-mod real;
 pub mod report;
 mod sample;
 pub mod stats;
@@ -145,8 +145,8 @@ pub mod table;
 pub mod verify;
 
 pub use accum::{EXACT_UP_TO, SKETCH_ALPHA};
+pub use batch::{BatchReport, MergeReport, merge, run_batch, run_batch_file};
 pub use config::{BatchConfig, MAX_JOBS, Progress, Shard};
-pub use engine::{BatchReport, MergeReport, merge, run_batch, run_batch_file};
 pub use error::MonteCarloError;
 pub use journal::{Manifest, fnv1a64};
 pub use report::{BatchAcc, BatchSummary, DIVERGED_LISTED, QuantileMethod, batch_table};

@@ -401,7 +401,7 @@ impl BatchAcc {
             samples_in_file: n,
             t_end_s: prepared.sim.t_end_s(),
             dt_s: prepared.sim.dt_s,
-            position_tol_m: prepared.metrics.position_tol_m,
+            position_tol_m: prepared.sim.metrics.position_tol_m,
             dispersion: scenario.dispersion.clone(),
             controllers,
             diverged: self.diverged.clone(),

@@ -1,12 +1,12 @@
 //! One Monte Carlo sample: a perturbed airship flown by every controller.
 
-use airship_model::{Airship, State, Vec6};
-use controllers::{ControlOutput, RefSample};
+use airship_model::Airship;
+use closed_loop::{Isa, Metrics, Observer, RunSummary, Sample, StepView, fly_samples};
 use disturbances::DisturbanceSet;
 use serde::{Deserialize, Serialize};
-use sim_runner::{Isa, Observer, Outcome, Prepared, RunSummary, Sample, Scenario, fly_samples};
+use sim_runner::{Prepared, Scenario};
 
-use crate::{MonteCarloError, real};
+use crate::{MonteCarloError, exact};
 
 /// Intervals of the coarse time grid on which each run records its
 /// position-error norm for the envelope figure (`ENVELOPE_INTERVALS + 1`
@@ -20,53 +20,31 @@ pub const ENVELOPE_INTERVALS: usize = 200;
 pub struct SampleRun {
     /// The scenario's label of the controller.
     pub label: String,
-    /// The law (`Ntsmc`, `TsNtsmc`, `LinearSmc`).
+    /// The law (`Ntsmc`, `TsNtsmc`, ...).
     pub controller: String,
     /// `completed` or `diverged`.
     pub outcome: String,
     /// Time of the divergence, s.
-    #[serde(with = "real::opt")]
+    #[serde(with = "exact::opt")]
     pub diverged_at_s: Option<f64>,
     /// Why it diverged.
     pub why: Option<String>,
-    /// Position convergence time, s (`None`: never, or the run diverged).
-    #[serde(with = "real::opt")]
-    pub convergence_time_s: Option<f64>,
-    /// Attitude convergence time, s (`None`: never, or the run diverged).
-    #[serde(with = "real::opt")]
-    pub attitude_convergence_s: Option<f64>,
-    /// TS-NTSMC only: converged no later than its specified time `t_s`.
+    /// SPEC 7 (a diverged run converged nowhere).
+    #[serde(with = "exact::metrics")]
+    pub metrics: Metrics,
+    /// Laws with a specified time (the TS-NTSMC): converged no later than
+    /// it.
     pub converged_by_t_s: Option<bool>,
-    /// `∫ ||e_pos|| dt`, m·s.
-    #[serde(with = "real")]
-    pub iae: f64,
-    /// `∫ ||e_pos||² dt`, m²·s.
-    #[serde(with = "real")]
-    pub ise: f64,
-    /// Peak `|tau_i|` per body axis, N or N·m.
-    #[serde(with = "real::arr6")]
-    pub peak_tau: [f64; 6],
-    /// `∫ ||tau||² dt`, N²·s.
-    #[serde(with = "real")]
-    pub control_energy: f64,
-    /// Total variation of `u` per second, N/s.
-    #[serde(with = "real")]
-    pub chattering: f64,
-    /// Steps with the NTSMC's eps guard active.
-    pub guard_activations: u64,
-    /// `||e_pos||` at the end (or at the divergence), m.
-    #[serde(with = "real")]
-    pub final_position_error_m: f64,
     /// Integration steps taken.
     pub steps: u64,
     /// With non-ideal actuators: the time-averaged allocation residual
     /// `||W (tau_c - tau_a)||`, what the law asked for and did not get
     /// (`None` with the paper's ideal actuators).
-    #[serde(default, with = "real::opt")]
+    #[serde(default, with = "exact::opt")]
     pub mean_residual: Option<f64>,
     /// With non-ideal actuators: the most any one channel spent at its
     /// limits (upper plus lower), s.
-    #[serde(default, with = "real::opt")]
+    #[serde(default, with = "exact::opt")]
     pub time_at_limits_s: Option<f64>,
     /// `||e_pos||` (m, as `f32`) at the grid times `j * t_end / 200`,
     /// `j = 0..=200`; shorter when the run diverged. Not in the journal:
@@ -74,14 +52,14 @@ pub struct SampleRun {
     /// (`journal/state.ron`), so a record read back has none. (Every field
     /// is always written: the journal's binary frames have no field names
     /// to skip by.)
-    #[serde(default, with = "real::vec32")]
+    #[serde(default, with = "exact::vec32")]
     pub envelope: Vec<f32>,
 }
 
 impl SampleRun {
     /// Whether the run completed and its position error converged.
     pub fn converged(&self) -> bool {
-        self.convergence_time_s.is_some()
+        self.metrics.convergence_time_s.is_some()
     }
 
     /// Whether the run completed.
@@ -91,7 +69,7 @@ impl SampleRun {
 
     /// The largest peak force, `max(peak_tau[0..3])`, N.
     pub fn peak_force_n(&self) -> f64 {
-        self.peak_tau[0].max(self.peak_tau[1]).max(self.peak_tau[2])
+        self.metrics.peak_force_n()
     }
 }
 
@@ -102,10 +80,10 @@ pub struct SampleRecord {
     /// The sample index `k`.
     pub sample: u64,
     /// The factor `1 + d` of each dispersion parameter, in the dispersion's order.
-    #[serde(with = "real::vec")]
+    #[serde(with = "exact::vec")]
     pub factors: Vec<f64>,
     /// The plant's true value of each dispersion parameter, same order.
-    #[serde(with = "real::vec")]
+    #[serde(with = "exact::vec")]
     pub values: Vec<f64>,
     /// One run per scenario controller, in scenario order.
     pub runs: Vec<SampleRun>,
@@ -146,10 +124,12 @@ impl EnvelopeObserver {
 
 impl Observer for EnvelopeObserver {
     #[inline(always)]
-    fn sample(&mut self, t_s: f64, x: &State, r: &RefSample, _: &ControlOutput, _: &Vec6, _: bool) {
-        if t_s >= self.next_t - 1e-9 * self.t_end_s {
+    fn observe(&mut self, step: &StepView<'_>) {
+        let t = step.time_s;
+        if t >= self.next_t - 1e-9 * self.t_end_s {
+            let (x, r) = (step.state, step.reference);
             let e: f64 = (0..3).map(|i| (x.eta[i] - r.eta_d[i]).powi(2)).sum();
-            self.push_until(t_s, e.sqrt());
+            self.push_until(t, e.sqrt());
         }
     }
 }
@@ -248,13 +228,14 @@ pub fn run_samples(
         })
         .collect();
     let t_end_s = prepared.sim.t_end_s();
+    let flight = prepared.flight();
     // runs[c][j]: controller c on sample ks[j].
     let runs: Vec<Vec<SampleRun>> = scenario
         .controllers
         .iter()
         .zip(&prepared.controllers)
         .map(|(entry, law)| {
-            fly_samples(prepared, law, &samples, isa, || {
+            fly_samples(&flight, law, &samples, isa, || {
                 EnvelopeObserver::new(t_end_s)
             })
             .into_iter()
@@ -283,36 +264,21 @@ pub fn run_samples(
         .collect())
 }
 
-/// The journal record of one run.
 /// A run's record; the envelope ends with the final state, which the
 /// runner observes at `t_end` (or earlier, where the run diverged).
 fn record(entry: &sim_runner::ControllerEntry, s: RunSummary, obs: EnvelopeObserver) -> SampleRun {
-    let m = &s.metrics;
-    let (diverged_at_s, why) = match &s.outcome {
-        Outcome::Diverged { t_s, why } => (Some(*t_s), Some(why.clone())),
-        _ => (None, None),
-    };
-    let completed = diverged_at_s.is_none();
-    let convergence_time_s = m.convergence_time_s.filter(|_| completed);
+    let convergence_time_s = s.metrics.convergence_time_s;
     SampleRun {
         label: entry.label.clone(),
         controller: entry.law.kind().to_string(),
         outcome: s.outcome.name().to_string(),
-        diverged_at_s,
-        why,
-        convergence_time_s,
-        attitude_convergence_s: m.attitude_convergence_s.filter(|_| completed),
+        diverged_at_s: s.outcome.diverged_at_s(),
+        why: s.outcome.why().map(str::to_string),
+        metrics: s.metrics,
         converged_by_t_s: entry
             .law
             .specified_time_s()
             .map(|t_s| convergence_time_s.is_some_and(|t| t <= t_s)),
-        iae: m.iae,
-        ise: m.ise,
-        peak_tau: m.peak_tau,
-        control_energy: m.control_energy,
-        chattering: m.chattering,
-        guard_activations: m.guard_activations,
-        final_position_error_m: m.final_position_error_m,
         steps: s.steps,
         mean_residual: s.actuators.as_ref().map(|a| a.mean_residual),
         time_at_limits_s: s.actuators.as_ref().map(|a| {

@@ -69,49 +69,119 @@ pub enum Cell<'a> {
     OptBool(Option<bool>),
 }
 
+/// A column of every table: its name, type and cell, read from the run's
+/// record (its seed is the batch's master seed).
+struct RunColumn {
+    name: &'static str,
+    kind: Kind,
+    cell: for<'a> fn(&'a SampleRecord, &'a SampleRun, u64) -> Cell<'a>,
+}
+
+macro_rules! column {
+    ($name:literal, $kind:ident, |$rec:ident, $run:ident, $seed:ident| $cell:expr) => {
+        RunColumn {
+            name: $name,
+            kind: Kind::$kind,
+            cell: |$rec, $run, $seed| {
+                let _ = (&$rec, &$run, &$seed);
+                $cell
+            },
+        }
+    };
+}
+
+/// The columns every table has, in order: the run's identity and outcome,
+/// then its [`Metrics`](closed_loop::Metrics) (all but the per-axis
+/// convergence times), with `converged_by_t_s` beside the convergence time.
+const RUN_COLUMNS: [RunColumn; 23] = [
+    column!("sample", U64, |rec, r, seed| Cell::U64(rec.sample)),
+    column!("seed", U64, |rec, r, seed| Cell::U64(seed)),
+    column!("label", Text, |rec, r, seed| Cell::Text(&r.label)),
+    column!("controller", Text, |rec, r, seed| Cell::Text(&r.controller)),
+    column!("outcome", Text, |rec, r, seed| Cell::Text(&r.outcome)),
+    column!("diverged_at_s", OptF64, |rec, r, seed| Cell::OptF64(
+        r.diverged_at_s
+    )),
+    column!("why", OptText, |rec, r, seed| Cell::OptText(
+        r.why.as_deref()
+    )),
+    column!("convergence_time_s", OptF64, |rec, r, seed| Cell::OptF64(
+        r.metrics.convergence_time_s
+    )),
+    column!("attitude_convergence_s", OptF64, |rec, r, seed| {
+        Cell::OptF64(r.metrics.attitude_convergence_s)
+    }),
+    column!("converged_by_t_s", OptBool, |rec, r, seed| Cell::OptBool(
+        r.converged_by_t_s
+    )),
+    column!("iae", F64, |rec, r, seed| Cell::F64(r.metrics.iae)),
+    column!("ise", F64, |rec, r, seed| Cell::F64(r.metrics.ise)),
+    column!("peak_tau1", F64, |rec, r, seed| Cell::F64(
+        r.metrics.peak_tau[0]
+    )),
+    column!("peak_tau2", F64, |rec, r, seed| Cell::F64(
+        r.metrics.peak_tau[1]
+    )),
+    column!("peak_tau3", F64, |rec, r, seed| Cell::F64(
+        r.metrics.peak_tau[2]
+    )),
+    column!("peak_tau4", F64, |rec, r, seed| Cell::F64(
+        r.metrics.peak_tau[3]
+    )),
+    column!("peak_tau5", F64, |rec, r, seed| Cell::F64(
+        r.metrics.peak_tau[4]
+    )),
+    column!("peak_tau6", F64, |rec, r, seed| Cell::F64(
+        r.metrics.peak_tau[5]
+    )),
+    column!("control_energy", F64, |rec, r, seed| Cell::F64(
+        r.metrics.control_energy
+    )),
+    column!("chattering", F64, |rec, r, seed| Cell::F64(
+        r.metrics.chattering
+    )),
+    column!("guard_activations", U64, |rec, r, seed| Cell::U64(
+        r.metrics.guard_activations
+    )),
+    column!("final_position_error_m", F64, |rec, r, seed| Cell::F64(
+        r.metrics.final_position_error_m
+    )),
+    column!("steps", U64, |rec, r, seed| Cell::U64(r.steps)),
+];
+
+/// The columns a batch with non-ideal actuators adds.
+const ACTUATOR_COLUMNS: [RunColumn; 2] = [
+    column!("mean_residual", OptF64, |rec, r, seed| Cell::OptF64(
+        r.mean_residual
+    )),
+    column!("time_at_limits_s", OptF64, |rec, r, seed| Cell::OptF64(
+        r.time_at_limits_s
+    )),
+];
+
 /// The columns of the table of `scenario`'s batch: the run's metrics,
 /// the actuator metrics when the actuators are not ideal, then each
 /// dispersion parameter's true value and its factor (`f_` prefix).
 pub fn columns(scenario: &Scenario) -> Vec<ColumnDef> {
-    use Kind::*;
-    let fixed: [(&str, Kind); 23] = [
-        ("sample", U64),
-        ("seed", U64),
-        ("label", Text),
-        ("controller", Text),
-        ("outcome", Text),
-        ("diverged_at_s", OptF64),
-        ("why", OptText),
-        ("convergence_time_s", OptF64),
-        ("attitude_convergence_s", OptF64),
-        ("converged_by_t_s", OptBool),
-        ("iae", F64),
-        ("ise", F64),
-        ("peak_tau1", F64),
-        ("peak_tau2", F64),
-        ("peak_tau3", F64),
-        ("peak_tau4", F64),
-        ("peak_tau5", F64),
-        ("peak_tau6", F64),
-        ("control_energy", F64),
-        ("chattering", F64),
-        ("guard_activations", U64),
-        ("final_position_error_m", F64),
-        ("steps", U64),
-    ];
     let col = |name: &str, kind| ColumnDef {
         name: name.to_string(),
         kind,
     };
-    let mut c: Vec<ColumnDef> = fixed.iter().map(|&(n, k)| col(n, k)).collect();
-    if !scenario.actuators.is_ideal() {
-        c.push(col("mean_residual", OptF64));
-        c.push(col("time_at_limits_s", OptF64));
-    }
+    let actuated = !scenario.actuators.is_ideal();
+    let mut c: Vec<ColumnDef> = run_columns(actuated).map(|r| col(r.name, r.kind)).collect();
     let params = &scenario.dispersion.params;
-    c.extend(params.iter().map(|p| col(p.name(), F64)));
-    c.extend(params.iter().map(|p| col(&format!("f_{}", p.name()), F64)));
+    c.extend(params.iter().map(|p| col(p.name(), Kind::F64)));
+    c.extend(
+        params
+            .iter()
+            .map(|p| col(&format!("f_{}", p.name()), Kind::F64)),
+    );
     c
+}
+
+fn run_columns(actuated: bool) -> impl Iterator<Item = &'static RunColumn> {
+    let extra: &'static [RunColumn] = if actuated { &ACTUATOR_COLUMNS } else { &[] };
+    RUN_COLUMNS.iter().chain(extra)
 }
 
 /// The names of [`columns`]: the header of `samples.csv`.
@@ -127,36 +197,10 @@ pub fn cells<'a>(
     run: &'a SampleRun,
     out: &mut Vec<Cell<'a>>,
 ) {
-    use Cell::*;
     out.clear();
-    out.extend([
-        U64(rec.sample),
-        U64(seed),
-        Text(&run.label),
-        Text(&run.controller),
-        Text(&run.outcome),
-        OptF64(run.diverged_at_s),
-        OptText(run.why.as_deref()),
-        OptF64(run.convergence_time_s),
-        OptF64(run.attitude_convergence_s),
-        OptBool(run.converged_by_t_s),
-        F64(run.iae),
-        F64(run.ise),
-    ]);
-    out.extend(run.peak_tau.iter().map(|&v| F64(v)));
-    out.extend([
-        F64(run.control_energy),
-        F64(run.chattering),
-        U64(run.guard_activations),
-        F64(run.final_position_error_m),
-        U64(run.steps),
-    ]);
-    if actuated {
-        out.push(OptF64(run.mean_residual));
-        out.push(OptF64(run.time_at_limits_s));
-    }
-    out.extend(rec.values.iter().map(|&v| F64(v)));
-    out.extend(rec.factors.iter().map(|&v| F64(v)));
+    out.extend(run_columns(actuated).map(|c| (c.cell)(rec, run, seed)));
+    out.extend(rec.values.iter().map(|&v| Cell::F64(v)));
+    out.extend(rec.factors.iter().map(|&v| Cell::F64(v)));
 }
 
 /// Which files hold the table.
@@ -531,9 +575,9 @@ mod tests {
         r.outcome = "diverged".into();
         r.diverged_at_s = Some(0.03);
         r.why = Some("non-finite state, \"quoted\", with a comma".into());
-        recs[2].runs[1].convergence_time_s = Some(0.04);
+        recs[2].runs[1].metrics.convergence_time_s = Some(0.04);
         recs[2].runs[1].converged_by_t_s = Some(true);
-        recs[3].runs[0].iae = f64::NAN;
+        recs[3].runs[0].metrics.iae = f64::NAN;
         (scenario, recs)
     }
 

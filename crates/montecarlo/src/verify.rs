@@ -167,7 +167,7 @@ pub fn verify(
         .map(|&t| {
             let s = scenario_for(scenario, opts.controller.as_deref(), t)?;
             // As the batch will check it: no trace, `cfg.max_steps`.
-            s.prepare_with(&crate::engine::batch_limits(cfg))
+            s.prepare_with(&crate::batch::batch_limits(cfg))
                 .map_err(|source| MonteCarloError::Scenario {
                     path: PathBuf::from(scenario_file),
                     source: Box::new(source),

@@ -293,7 +293,8 @@ mod batch {
         s.sim.t_end_s = 22.0;
         let p = s.prepare().unwrap();
         let ks = [3, 4, 5, 6, 7, 9];
-        let together = montecarlo::run_samples(&s, &p, 11, &ks, sim_runner::Isa::detect()).unwrap();
+        let together =
+            montecarlo::run_samples(&s, &p, 11, &ks, closed_loop::Isa::detect()).unwrap();
         assert_eq!(together.len(), ks.len());
         for (k, rec) in ks.iter().zip(&together) {
             let alone = montecarlo::run_sample(&s, &p, 11, *k).unwrap();
@@ -315,12 +316,15 @@ mod batch {
         s.sim.t_end_s = 5.0;
         let p = s.prepare().unwrap();
         let ks = [0, 1, 2, 3];
-        let together = montecarlo::run_samples(&s, &p, 2, &ks, sim_runner::Isa::detect()).unwrap();
+        let together = montecarlo::run_samples(&s, &p, 2, &ks, closed_loop::Isa::detect()).unwrap();
         for (k, rec) in ks.iter().zip(&together) {
             let alone = montecarlo::run_sample(&s, &p, 2, *k).unwrap();
             assert_eq!(format!("{alone:?}"), format!("{rec:?}"), "sample {k}");
         }
-        assert_ne!(together[0].runs[0].iae, together[1].runs[0].iae);
+        assert_ne!(
+            together[0].runs[0].metrics.iae,
+            together[1].runs[0].metrics.iae
+        );
     }
 
     /// `scenarios/sensed.ron` cut to `t_end_s`, its PID and linear SMC.
@@ -339,7 +343,7 @@ mod batch {
         let p = s.prepare().unwrap();
         // A group of four and a padded group of two.
         let ks = [0, 1, 2, 3, 4, 5];
-        let together = montecarlo::run_samples(&s, &p, 2, &ks, sim_runner::Isa::detect()).unwrap();
+        let together = montecarlo::run_samples(&s, &p, 2, &ks, closed_loop::Isa::detect()).unwrap();
         for (k, rec) in ks.iter().zip(&together) {
             let alone = montecarlo::run_sample(&s, &p, 2, *k).unwrap();
             assert_eq!(format!("{alone:?}"), format!("{rec:?}"), "sample {k}");
@@ -352,13 +356,13 @@ mod batch {
         let a = montecarlo::run_sample(&same_plant, &q, 2, 0).unwrap();
         let b = montecarlo::run_sample(&same_plant, &q, 2, 1).unwrap();
         assert_eq!(a.values, b.values);
-        assert_ne!(a.runs[0].iae, b.runs[0].iae);
+        assert_ne!(a.runs[0].metrics.iae, b.runs[0].metrics.iae);
         // And perfect sensors on that airship are a third.
         let mut perfect = same_plant.clone();
         perfect.sensors = sensors::SensorConfig::Perfect;
         let r = perfect.prepare().unwrap();
         let c = montecarlo::run_sample(&perfect, &r, 2, 0).unwrap();
-        assert_ne!(a.runs[0].iae, c.runs[0].iae);
+        assert_ne!(a.runs[0].metrics.iae, c.runs[0].metrics.iae);
     }
 
     #[test]
@@ -568,16 +572,19 @@ mod journal {
             outcome: "diverged".into(),
             diverged_at_s: Some(12.345678901234567),
             why: Some("state, \"quoted\"".into()),
-            convergence_time_s: None,
-            attitude_convergence_s: Some(1e-300),
+            metrics: closed_loop::Metrics {
+                convergence_time_s: None,
+                attitude_convergence_s: Some(1e-300),
+                axis_convergence_s: [None, Some(f64::NAN), Some(-0.0), None, None, Some(0.1)],
+                iae: 0.1 + 0.2,
+                ise: f64::INFINITY,
+                peak_tau: [f64::NAN, -0.0, 5e-324, f64::MAX, 1.0 / 3.0, -2.5],
+                control_energy: f64::NEG_INFINITY,
+                chattering: 123_456_789.123_456_79,
+                guard_activations: u64::MAX,
+                final_position_error_m: 2.0_f64.sqrt(),
+            },
             converged_by_t_s: Some(false),
-            iae: 0.1 + 0.2,
-            ise: f64::INFINITY,
-            peak_tau: [f64::NAN, -0.0, 5e-324, f64::MAX, 1.0 / 3.0, -2.5],
-            control_energy: f64::NEG_INFINITY,
-            chattering: 123_456_789.123_456_79,
-            guard_activations: u64::MAX,
-            final_position_error_m: 2.0_f64.sqrt(),
             steps: 7,
             mean_residual: Some(0.1 + 0.7),
             time_at_limits_s: Some(f64::NAN),
@@ -590,7 +597,7 @@ mod journal {
             runs: vec![run],
         };
         let bits = |r: &SampleRecord| {
-            let x = &r.runs[0];
+            let x = &r.runs[0].metrics;
             let mut v: Vec<u64> = r
                 .factors
                 .iter()
@@ -608,6 +615,13 @@ mod journal {
                 ]
                 .map(f64::to_bits),
             );
+            v.extend(
+                x.axis_convergence_s
+                    .iter()
+                    .map(|o| o.map_or(1, f64::to_bits)),
+            );
+            v.push(x.attitude_convergence_s.map_or(1, f64::to_bits));
+            let x = &r.runs[0];
             v.extend(x.envelope.iter().map(|f| u64::from(f.to_bits())));
             v.extend([x.mean_residual, x.time_at_limits_s].map(|o| o.map_or(1, f64::to_bits)));
             v

@@ -211,7 +211,7 @@ fn actuated_samples_record_their_residual_and_time_at_limits() {
         s.controllers.truncate(1);
         let p = s.prepare().unwrap();
         let recs =
-            montecarlo::run_samples(&s, &p, 3, &[0, 1, 2], sim_runner::Isa::detect()).unwrap();
+            montecarlo::run_samples(&s, &p, 3, &[0, 1, 2], closed_loop::Isa::detect()).unwrap();
         (s, recs)
     };
     let (_, tight) = at(10.0);
@@ -244,7 +244,7 @@ fn actuated_samples_record_their_residual_and_time_at_limits() {
     let mut short = paper.clone();
     short.sim.t_end_s = 1.0;
     let p = short.prepare().unwrap();
-    let recs = montecarlo::run_samples(&short, &p, 1, &[0], sim_runner::Isa::detect()).unwrap();
+    let recs = montecarlo::run_samples(&short, &p, 1, &[0], closed_loop::Isa::detect()).unwrap();
     assert!(
         recs[0]
             .runs

@@ -23,6 +23,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
+use closed_loop::Isa;
 use montecarlo::table::{Cell, Kind};
 use montecarlo::{BatchAcc, EXACT_UP_TO, Manifest, MonteCarloError, SampleRecord};
 use numpy::IntoPyArray;
@@ -31,7 +32,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use sim_runner::{
-    Feasibility, FeasibilityOptions, Isa, Limits, MAX_SCENARIO_BYTES, Scenario, ScenarioError,
+    Feasibility, FeasibilityOptions, Limits, MAX_SCENARIO_BYTES, Scenario, ScenarioError,
 };
 
 create_exception!(

@@ -5,15 +5,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use airship_model::{Airship, State, Vec6};
-use controllers::{AnyController, ControlOutput, Controller, RefSample};
-use disturbances::DisturbanceSet;
+use closed_loop::{Observer, RunSummary, StepView, fly_one};
+use controllers::AnyController;
 
-use crate::Sample;
-use crate::engine::simulate_any_sensed;
 use crate::outdir::{OutDir, RUN_FORMAT};
 use crate::output::{ComparisonRun, ComparisonSummary, run_dir, trace_csv, write_atomic};
-use crate::run::{Observer, RunSummary};
 use crate::scenario::{ControllerEntry, Prepared, Scenario};
 use crate::trace::{Trace, TraceRecorder};
 use crate::{CODE_VERSION, ScenarioError, figures};
@@ -29,8 +25,8 @@ pub struct RunResult {
     pub trace: Option<Trace>,
 }
 
-/// Passes every sample on and publishes the simulated time every 2^14
-/// samples, for a progress line.
+/// Passes every step on and publishes the simulated time every 2^14
+/// steps, for a progress line.
 struct Clocked<'a, O> {
     inner: O,
     t_bits: &'a AtomicU64,
@@ -39,61 +35,26 @@ struct Clocked<'a, O> {
 
 impl<O: Observer> Observer for Clocked<'_, O> {
     #[inline(always)]
-    fn sample(
-        &mut self,
-        t_s: f64,
-        x: &State,
-        r: &RefSample,
-        out: &ControlOutput,
-        tau: &Vec6,
-        log: bool,
-    ) {
-        self.inner.sample(t_s, x, r, out, tau, log);
+    fn observe(&mut self, step: &StepView<'_>) {
+        self.inner.observe(step);
         self.n = self.n.wrapping_add(1);
         if self.n & 0x3fff == 0 {
-            self.t_bits.store(t_s.to_bits(), Ordering::Relaxed);
+            self.t_bits.store(step.time_s.to_bits(), Ordering::Relaxed);
         }
     }
-
-    #[inline(always)]
-    fn actuated(&mut self, tau_a: &Vec6, outputs: &[f64]) {
-        self.inner.actuated(tau_a, outputs);
-    }
 }
 
-/// Runs one controller on `plant` (the prepared single-run plant, or a
-/// Monte Carlo sample's) and times it.
-pub fn run_one(
-    prepared: &Prepared,
-    entry: &ControllerEntry,
-    law: &AnyController,
-    plant: &Airship,
-    disturbances: &DisturbanceSet,
-    record_trace: bool,
-) -> RunResult {
-    run_one_clocked(
-        prepared,
-        entry,
-        law,
-        plant,
-        disturbances,
-        record_trace,
-        &AtomicU64::new(0),
-    )
-}
-
+/// Runs one controller of the scenario on its single-run plant and times
+/// it, publishing its simulated time in `t_bits`.
 fn run_one_clocked(
     prepared: &Prepared,
     entry: &ControllerEntry,
     law: &AnyController,
-    plant: &Airship,
-    disturbances: &DisturbanceSet,
     record_trace: bool,
     t_bits: &AtomicU64,
 ) -> RunResult {
-    let mut law = *law;
-    law.reset();
     let sim = &prepared.sim;
+    let (flight, sample) = (prepared.flight(), prepared.sample());
     let start = Instant::now();
     let (summary, trace) = if record_trace && sim.log_every > 0 {
         // Reserve for the rows a run will log (every `log_every`-th step
@@ -104,7 +65,7 @@ fn run_one_clocked(
             t_bits,
             n: 0,
         };
-        let s = simulate_prepared(prepared, &mut law, plant, disturbances, &mut obs);
+        let s = fly_one(&flight, law, &sample, &mut obs);
         (s, Some(obs.inner.trace))
     } else {
         let mut obs = Clocked {
@@ -112,76 +73,15 @@ fn run_one_clocked(
             t_bits,
             n: 0,
         };
-        (
-            simulate_prepared(prepared, &mut law, plant, disturbances, &mut obs),
-            None,
-        )
+        (fly_one(&flight, law, &sample, &mut obs), None)
     };
     t_bits.store(sim.t_end_s().to_bits(), Ordering::Relaxed);
     let wall_s = start.elapsed().as_secs_f64();
-    let mut record = ComparisonRun::new(
-        &entry.label,
-        entry.display_name(),
-        entry.law.kind(),
-        &summary.outcome,
-        &summary.metrics,
-        summary.steps,
-        wall_s,
-        entry.law.specified_time_s(),
-        entry.paper_convergence_s,
-    );
-    record.actuators = summary.actuators.clone();
     RunResult {
-        record,
+        record: ComparisonRun::new(entry, &summary, wall_s),
         summary,
         trace,
     }
-}
-
-/// One run of `law` on `plant` with `disturbances` and a prepared
-/// scenario's actuators, reference, initial state and settings: what
-/// `airship-sim` and a batch's lone samples fly ([`simulate_any_actuated`]).
-///
-/// Not generic: the loop is compiled here once for every caller, with the
-/// observer behind `&mut dyn Observer` (one indirect call a step). The
-/// law reads the scenario's sensors with their own seed (a single run's);
-/// [`simulate_sample`] gives a Monte Carlo sample its own.
-pub fn simulate_prepared(
-    prepared: &Prepared,
-    law: &mut AnyController,
-    plant: &Airship,
-    disturbances: &DisturbanceSet,
-    observer: &mut dyn Observer,
-) -> RunSummary {
-    let sample = Sample {
-        plant,
-        disturbances,
-        models: &[],
-        sensors: prepared.sensors.as_ref(),
-    };
-    simulate_sample(prepared, law, &sample, observer)
-}
-
-/// [`simulate_prepared`] for one sample of a batch: its airship, its
-/// disturbances and its sensors.
-pub fn simulate_sample(
-    prepared: &Prepared,
-    law: &mut AnyController,
-    sample: &Sample<'_>,
-    observer: &mut dyn Observer,
-) -> RunSummary {
-    simulate_any_sensed(
-        sample.plant,
-        law,
-        prepared.actuators.as_ref(),
-        sample.sensors,
-        &prepared.reference,
-        sample.disturbances,
-        prepared.initial,
-        &prepared.sim,
-        &prepared.metrics,
-        &mut { observer },
-    )
 }
 
 /// Every controller of the scenario on its single-run plant, one thread
@@ -213,17 +113,7 @@ fn run_all_reporting(
             .zip(&prepared.controllers)
             .zip(&clocks)
             .map(|((entry, law), clock)| {
-                scope.spawn(move || {
-                    run_one_clocked(
-                        prepared,
-                        entry,
-                        law,
-                        &prepared.plant,
-                        &prepared.disturbances,
-                        record_trace,
-                        clock,
-                    )
-                })
+                scope.spawn(move || run_one_clocked(prepared, entry, law, record_trace, clock))
             })
             .collect();
         if let Some(every) = progress {
@@ -372,7 +262,7 @@ pub fn run_and_write(
         scenario_file: scenario_file.display().to_string(),
         dt_s: prepared.sim.dt_s,
         t_end_s: prepared.sim.t_end_s(),
-        position_tol_m: prepared.metrics.position_tol_m,
+        position_tol_m: prepared.sim.metrics.position_tol_m,
         runs: results.into_iter().map(|r| r.record).collect(),
         wall_s,
     };

@@ -577,6 +577,18 @@ pub(crate) fn from_model(base: &FieldPath, e: airship_model::ModelError) -> Scen
     }
 }
 
+/// Converts the loop core's validation error into an `Invalid` at `base`.
+pub(crate) fn from_loop(base: &FieldPath, e: closed_loop::LoopError) -> ScenarioError {
+    match e {
+        closed_loop::LoopError::Invalid {
+            field,
+            value,
+            reason,
+        } => ScenarioError::invalid(base.key(&field), value.as_str(), reason),
+        other => ScenarioError::invalid(base.clone(), "?", other.to_string()),
+    }
+}
+
 pub(crate) fn from_control(base: &FieldPath, e: controllers::ControlError) -> ScenarioError {
     use controllers::ControlError;
     match e {

@@ -62,8 +62,8 @@ fn column(trace: &Trace, t_max: f64, f: impl Fn(&crate::TraceRow) -> f64) -> (Ve
     trace
         .rows
         .iter()
-        .take_while(|r| r.t_s <= t_max + 1e-9)
-        .map(|r| (r.t_s, f(r)))
+        .take_while(|r| r.time_s <= t_max + 1e-9)
+        .map(|r| (r.time_s, f(r)))
         .unzip()
 }
 
@@ -116,7 +116,7 @@ pub fn paper_figures(
     let mut files = Vec::new();
     let t_end = runs
         .iter()
-        .filter_map(|(_, t)| t.rows.last().map(|r| r.t_s))
+        .filter_map(|(_, t)| t.rows.last().map(|r| r.time_s))
         .fold(0.0, f64::max);
     // Fig. 3: the x-y plane.
     let mut xy = Vec::new();
@@ -193,7 +193,7 @@ pub fn actuator_figure(
     let Some(a) = trace.actuators.as_ref().filter(|_| !trace.rows.is_empty()) else {
         return Ok(None);
     };
-    let t: Vec<f64> = trace.rows.iter().map(|r| r.t_s).collect();
+    let t: Vec<f64> = trace.rows.iter().map(|r| r.time_s).collect();
     let t_end = t.last().copied().unwrap_or(0.0);
     const LIMIT: (Color, LineStyle) = (Color(220, 30, 30), LineStyle::Dotted);
     const DEMAND: (Color, LineStyle) = (Color(120, 120, 120), LineStyle::Dashed);

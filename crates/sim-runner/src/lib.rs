@@ -1,20 +1,20 @@
 //! # sim-runner
 //!
-//! Composes the workspace's crates into simulations (SPEC 3, 5-8):
-//! reference trajectories with analytic derivatives ([`mod@reference`]), the
-//! run loop with RK4 (control at every stage), a zero-order-hold sampled
-//! controller and adaptive Dormand-Prince 5(4) ([`run`]), the metrics of
-//! SPEC 7, RON scenario files validated down to the field and its line
-//! ([`scenario`]), and the outputs of `airship-sim run`: `summary.json`,
-//! `<label>/trace.csv` and the paper's figures ([`output`], [`figures`]).
+//! The scenario crate: RON scenario files validated down to the field and
+//! its line ([`scenario`], [`ScenarioError`]), prepared into what the loop
+//! core flies ([`Prepared::flight`], [`Prepared::sample`]); and the outputs
+//! of a comparison, as `airship-sim run` writes them: the controllers side
+//! by side ([`run_all`], [`run_and_write`]), `summary.json`,
+//! `<label>/trace.csv` ([`trace`], [`output`]), the paper's figures
+//! ([`figures`]), output folders claimed and swapped whole ([`outdir`]).
 //!
-//! Time is `k * dt_s` from an integer step. A diverged run is an
-//! [`Outcome`], never an error or a panic.
+//! The loop itself, its integrators, references, metrics and outcomes are
+//! `closed-loop`'s; this crate composes them from a file.
 //!
 //! ## Example
 //! ```
-//! use std::path::Path;
-//! use sim_runner::{Outcome, Scenario, run_all};
+//! use closed_loop::Outcome;
+//! use sim_runner::{Scenario, run_all};
 //!
 //! let mut scenario = Scenario::paper();
 //! scenario.sim.t_end_s = 2.0; // a short look
@@ -26,37 +26,17 @@
 //! ```
 
 mod compare;
-pub mod engine;
 mod error;
 pub mod feasibility;
 pub mod figures;
-pub mod lockstep;
 pub mod outdir;
 pub mod output;
-pub mod reference;
-pub mod run;
 pub mod scenario;
 pub mod trace;
 
-pub use compare::{
-    Comparison, RunResult, WriteOptions, run_all, run_and_write, run_one, simulate_prepared,
-    simulate_sample,
-};
-pub use engine::{
-    LaneDisturbance, PerLane, Same, fly, simulate, simulate_actuated, simulate_any,
-    simulate_any_actuated, simulate_any_sensed, simulate_sensed,
-};
+pub use compare::{Comparison, RunResult, WriteOptions, run_all, run_and_write};
 pub use error::{FieldPath, ScenarioError, ValueText, offset_of, shorten, shorten_words};
 pub use feasibility::{Feasibility, FeasibilityOptions, feasibility, write_feasibility};
-pub use lockstep::{
-    ISA_ENV, Isa, Sample, fly_samples, simulate_lockstep, simulate_lockstep_actuated,
-};
-pub use reference::{
-    AxisHeading, MIN_TANGENT_SPEED_M_S, PathReference, ReferenceConfig, TangentPath, Term,
-};
-pub use run::{
-    Bounds, IntegratorConfig, Metrics, MetricsConfig, Observer, Outcome, RunSummary, SimSettings,
-};
 pub use scenario::{
     ControllerEntry, Limits, MAX_SCENARIO_BYTES, MIN_DT_S, PlantConfig, Prepared, RON_EXTENSIONS,
     Scenario,

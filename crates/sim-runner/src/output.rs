@@ -5,8 +5,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use closed_loop::{Metrics, RunSummary};
+
 use crate::ScenarioError;
-use crate::run::{Metrics, Outcome};
+use crate::scenario::ControllerEntry;
 use crate::trace::{TRACE_HEADER, Trace};
 
 /// Writes `bytes` to `path` atomically: to a temporary file in the same
@@ -96,14 +98,16 @@ impl Drop for AtomicFile {
     }
 }
 
-/// One controller's results, as in `summary.json`'s `runs` array.
+/// One controller's results, as in `summary.json`'s `runs` array: the
+/// run's identity and outcome, its [`Metrics`] (flattened: one key each),
+/// and what the scenario says of the law.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ComparisonRun {
     /// The scenario's label.
     pub label: String,
     /// Legend name.
     pub display: String,
-    /// `Ntsmc`, `TsNtsmc` or `LinearSmc`.
+    /// The law (`Ntsmc`, `TsNtsmc`, ...).
     pub controller: &'static str,
     /// `completed` or `diverged`.
     pub outcome: &'static str,
@@ -111,31 +115,14 @@ pub struct ComparisonRun {
     pub diverged_at_s: Option<f64>,
     /// Why it diverged (null if completed).
     pub why: Option<String>,
-    /// Position convergence time, s (null if never).
-    pub convergence_time_s: Option<f64>,
-    /// Attitude convergence time, s (null if never).
-    pub attitude_convergence_s: Option<f64>,
-    /// Per-axis convergence times, s, `eta` order.
-    pub axis_convergence_s: [Option<f64>; 6],
-    /// `∫ ||e_pos|| dt`, m·s.
-    pub iae: f64,
-    /// `∫ ||e_pos||² dt`, m²·s.
-    pub ise: f64,
-    /// Peak `|tau_i|`, N or N·m.
-    pub peak_tau: [f64; 6],
-    /// `∫ ||tau||² dt`, N²·s.
-    pub control_energy: f64,
-    /// Total variation of `u` per second, N/s.
-    pub chattering: f64,
-    /// Steps with the NTSMC's eps guard active.
-    pub guard_activations: u64,
-    /// `||e_pos||` at the end, m.
-    pub final_position_error_m: f64,
+    /// SPEC 7.
+    #[serde(flatten)]
+    pub metrics: Metrics,
     /// Integration steps.
     pub steps: u64,
     /// Wall-clock time of this run, s.
     pub wall_s: f64,
-    /// The TS-NTSMC's specified time, s (null for other laws).
+    /// The law's specified time, s (null for laws without one).
     pub specified_time_s: Option<f64>,
     /// The paper's convergence time for this controller, s, if the scenario gives it.
     pub paper_convergence_s: Option<f64>,
@@ -146,45 +133,21 @@ pub struct ComparisonRun {
 }
 
 impl ComparisonRun {
-    /// Builds the record of one run.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        label: &str,
-        display: &str,
-        controller: &'static str,
-        outcome: &Outcome,
-        m: &Metrics,
-        steps: u64,
-        wall_s: f64,
-        specified_time_s: Option<f64>,
-        paper_convergence_s: Option<f64>,
-    ) -> Self {
-        let (diverged_at_s, why) = match outcome {
-            Outcome::Completed => (None, None),
-            Outcome::Diverged { t_s, why } => (Some(*t_s), Some(why.clone())),
-        };
+    /// The record of `entry`'s run `summary`, which took `wall_s`.
+    pub fn new(entry: &ControllerEntry, summary: &RunSummary, wall_s: f64) -> Self {
         ComparisonRun {
-            label: label.to_string(),
-            display: display.to_string(),
-            controller,
-            outcome: outcome.name(),
-            diverged_at_s,
-            why,
-            convergence_time_s: m.convergence_time_s,
-            attitude_convergence_s: m.attitude_convergence_s,
-            axis_convergence_s: m.axis_convergence_s,
-            iae: m.iae,
-            ise: m.ise,
-            peak_tau: m.peak_tau,
-            control_energy: m.control_energy,
-            chattering: m.chattering,
-            guard_activations: m.guard_activations,
-            final_position_error_m: m.final_position_error_m,
-            steps,
+            label: entry.label.clone(),
+            display: entry.display_name().to_string(),
+            controller: entry.law.kind(),
+            outcome: summary.outcome.name(),
+            diverged_at_s: summary.outcome.diverged_at_s(),
+            why: summary.outcome.why().map(str::to_string),
+            metrics: summary.metrics,
+            steps: summary.steps,
             wall_s,
-            specified_time_s,
-            paper_convergence_s,
-            actuators: None,
+            specified_time_s: entry.law.specified_time_s(),
+            paper_convergence_s: entry.paper_convergence_s,
+            actuators: summary.actuators.clone(),
         }
     }
 }
@@ -257,7 +220,7 @@ pub fn comparison_table(runs: &[ComparisonRun]) -> String {
         "controller", "law", "outcome", "t_conv (s)", "paper (s)", "diff", "specified", "guard"
     ));
     for r in runs {
-        let diff = match (r.convergence_time_s, r.paper_convergence_s) {
+        let diff = match (r.metrics.convergence_time_s, r.paper_convergence_s) {
             (Some(t), Some(p)) => format!("{:+.2} %", 100.0 * (t - p) / p),
             _ => "-".into(),
         };
@@ -266,12 +229,12 @@ pub fn comparison_table(runs: &[ComparisonRun]) -> String {
             r.display,
             r.controller,
             r.outcome,
-            fmt_t(r.convergence_time_s),
+            fmt_t(r.metrics.convergence_time_s),
             r.paper_convergence_s
                 .map_or("-".into(), |p| format!("{p:.2}")),
             diff,
             r.specified_time_s.map_or("-".into(), |p| format!("{p:.1}")),
-            r.guard_activations,
+            r.metrics.guard_activations,
         ));
     }
     for r in runs {

@@ -12,9 +12,14 @@ use disturbances::{Dispersion, DisturbanceModel, DisturbanceSet};
 use sensors::{SensorConfig, SensorError};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{FieldPath, ScenarioError, from_control, from_disturbance, from_model};
-use crate::reference::{PathReference, ReferenceConfig};
-use crate::run::{Bounds, IntegratorConfig, MetricsConfig, SimSettings};
+use closed_loop::{
+    Bounds, Flight, IntegratorConfig, MetricsConfig, PathReference, ReferenceConfig, Sample,
+    SimSettings,
+};
+
+use crate::error::{
+    FieldPath, ScenarioError, from_control, from_disturbance, from_loop, from_model,
+};
 
 /// Position and attitude, angles by name.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -285,7 +290,7 @@ pub struct Limits {
 impl Limits {
     /// 1e9 steps: about 7 minutes of one TS-NTSMC run here, 11.6 days of
     /// flight at the paper's `dt_s = 1e-3`.
-    pub const DEFAULT_MAX_STEPS: u64 = 1_000_000_000;
+    pub const DEFAULT_MAX_STEPS: u64 = closed_loop::DEFAULT_MAX_STEPS;
     /// 1e6 rows: about 250 MB in memory and 700 MB of `trace.csv` per
     /// controller (the paper's runs log 8,001).
     pub const DEFAULT_MAX_TRACE_ROWS: u64 = 1_000_000;
@@ -489,7 +494,9 @@ impl Scenario {
                 e.to_string(),
             ));
         }
-        self.reference.validate(&root.key("reference"))?;
+        self.reference
+            .validate()
+            .map_err(|e| from_loop(&root.key("reference"), e))?;
         let mut set = DisturbanceSet::none();
         for (i, d) in self.disturbances.iter().enumerate() {
             let built = d
@@ -556,8 +563,11 @@ impl Scenario {
         }
         let reference = self
             .reference
-            .build(sim.t_end_s(), &root.key("reference"))?;
-        self.metrics.validate(&root.key("metrics"))?;
+            .build(sim.t_end_s())
+            .map_err(|e| from_loop(&root.key("reference"), e))?;
+        self.metrics
+            .validate()
+            .map_err(|e| from_loop(&root.key("metrics"), e))?;
         if self.controllers.is_empty() {
             return Err(ScenarioError::invalid(
                 root.key("controllers"),
@@ -613,7 +623,6 @@ impl Scenario {
             reference,
             disturbances: set,
             sim,
-            metrics: self.metrics,
             controllers,
             actuators,
             sensors,
@@ -724,7 +733,9 @@ impl Scenario {
                 ));
             }
         }
-        s.integrator.validate(&path.key("integrator"), s.dt_s)?;
+        s.integrator
+            .validate(s.dt_s)
+            .map_err(|e| from_loop(&path.key("integrator"), e))?;
         if let IntegratorConfig::DormandPrince { max_dt_s, .. } = s.integrator {
             // Adaptive steps are at most max_dt_s: at least this many.
             let fewest = (s.t_end_s / max_dt_s).ceil();
@@ -739,7 +750,9 @@ impl Scenario {
                 ));
             }
         }
-        s.bounds.validate(&path.key("bounds"))?;
+        s.bounds
+            .validate()
+            .map_err(|e| from_loop(&path.key("bounds"), e))?;
         Ok(SimSettings {
             dt_s: s.dt_s,
             n_steps,
@@ -747,6 +760,8 @@ impl Scenario {
             integrator: s.integrator,
             bounds: s.bounds,
             max_steps: limits.max_steps,
+            // Checked by `prepare`, after the rest of the scenario.
+            metrics: self.metrics,
         })
     }
 }
@@ -784,10 +799,8 @@ pub struct Prepared {
     pub reference: PathReference,
     /// The disturbances.
     pub disturbances: DisturbanceSet,
-    /// Integration settings.
+    /// Integration settings and metric tolerances.
     pub sim: SimSettings,
-    /// Metric tolerances.
-    pub metrics: MetricsConfig,
     /// One built law per scenario controller, in order.
     pub controllers: Vec<AnyController>,
     /// The actuators between the laws and the plant (`None`: ideal).
@@ -795,6 +808,29 @@ pub struct Prepared {
     /// What the laws see (`None`: the true state), with the single run's
     /// seed; a Monte Carlo sample flies `for_sample(k)` of it.
     pub sensors: Option<sensors::SensorModel>,
+}
+
+impl Prepared {
+    /// What every run of the scenario shares: the initial state, the
+    /// reference, the settings and the actuators.
+    pub fn flight(&self) -> Flight<'_> {
+        Flight {
+            initial: self.initial,
+            reference: &self.reference,
+            sim: self.sim,
+            actuators: self.actuators.as_ref(),
+        }
+    }
+
+    /// The single run's sample: its plant, disturbances and sensors.
+    pub fn sample(&self) -> Sample<'_> {
+        Sample {
+            plant: &self.plant,
+            disturbances: &self.disturbances,
+            models: &[],
+            sensors: self.sensors.as_ref(),
+        }
+    }
 }
 
 /// The NTSMC reaching gain that reproduces the paper's 338.12 s (SPEC 4.1):

@@ -1,9 +1,7 @@
 //! The decimated time series of one run, as written to `trace.csv`.
 
-use airship_model::{State, Vec6};
-use controllers::{ControlOutput, RefSample};
-
-use crate::run::Observer;
+use airship_model::Vec6;
+use closed_loop::{Observer, StepView};
 
 /// One logged row: the state and reference at a step start, the sliding
 /// variable, and the control averaged over the log interval that ends at
@@ -11,8 +9,8 @@ use crate::run::Observer;
 /// into the log; SPEC 4.2).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TraceRow {
-    /// Time, s.
-    pub t_s: f64,
+    /// Time, s (the `t_s` column of `trace.csv`).
+    pub time_s: f64,
     /// `eta`: x, y, z (m), roll, pitch, yaw (rad).
     pub eta: Vec6,
     /// `eta_d`, same units.
@@ -35,7 +33,7 @@ impl TraceRow {
     pub fn fields(&self) -> [f64; 37] {
         let e = self.e();
         let mut out = [0.0; 37];
-        out[0] = self.t_s;
+        out[0] = self.time_s;
         for (k, block) in [self.eta, self.eta_d, e, self.s, self.u, self.tau]
             .iter()
             .enumerate()
@@ -141,27 +139,27 @@ impl TraceRecorder {
 
 impl Observer for TraceRecorder {
     #[inline]
-    fn sample(
-        &mut self,
-        t_s: f64,
-        x: &State,
-        r: &RefSample,
-        out: &ControlOutput,
-        tau: &Vec6,
-        log: bool,
-    ) {
+    fn observe(&mut self, step: &StepView<'_>) {
+        if let (Some(a), Some(_)) = (step.actuators, self.trace.actuators.as_ref()) {
+            for i in 0..6 {
+                self.sum_tau_a[i] += a.tau_a[i];
+            }
+            for (s, y) in self.sum_y.iter_mut().zip(a.outputs) {
+                *s += y;
+            }
+        }
         for i in 0..6 {
-            self.sum_u[i] += out.u[i];
-            self.sum_tau[i] += tau[i];
+            self.sum_u[i] += step.control.u[i];
+            self.sum_tau[i] += step.tau[i];
         }
         self.n += 1;
-        if log {
+        if step.log {
             let k = 1.0 / f64::from(self.n);
             self.trace.rows.push(TraceRow {
-                t_s,
-                eta: x.eta,
-                eta_d: r.eta_d,
-                s: out.s,
+                time_s: step.time_s,
+                eta: step.state.eta,
+                eta_d: step.reference.eta_d,
+                s: step.control.s,
                 u: self.sum_u.map(|v| v * k),
                 tau: self.sum_tau.map(|v| v * k),
             });
@@ -174,18 +172,6 @@ impl Observer for TraceRecorder {
             self.sum_u = [0.0; 6];
             self.sum_tau = [0.0; 6];
             self.n = 0;
-        }
-    }
-
-    #[inline]
-    fn actuated(&mut self, tau_a: &Vec6, outputs: &[f64]) {
-        if self.trace.actuators.is_some() {
-            for i in 0..6 {
-                self.sum_tau_a[i] += tau_a[i];
-            }
-            for (s, y) in self.sum_y.iter_mut().zip(outputs) {
-                *s += y;
-            }
         }
     }
 }

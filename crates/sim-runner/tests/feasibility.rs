@@ -2,9 +2,16 @@
 //! simulated nominal run, the first instant, a wrench box that binds on
 //! yaw, an initial state out of reach, bad input, and the CLI.
 
-use sim_runner::{FeasibilityOptions, Scenario, feasibility, simulate_prepared};
+use sim_runner::{FeasibilityOptions, Prepared, Scenario, feasibility};
 
-use crate::actuators::paper;
+/// The paper's scenario over `t_end_s` with the actuators `actuators` (RON).
+fn paper(t_end_s: f64, actuators: &str) -> (Scenario, Prepared) {
+    let mut s = Scenario::paper();
+    s.sim.t_end_s = t_end_s;
+    s.actuators = ron::from_str(actuators).unwrap();
+    let p = s.prepare().unwrap();
+    (s, p)
+}
 
 fn opts(t_s: Vec<f64>) -> FeasibilityOptions {
     FeasibilityOptions {
@@ -24,8 +31,8 @@ fn plan_wrench_matches_a_simulated_nominal_run() {
     let (s, p) = paper(25.0, "Ideal");
     let f = feasibility(&s, &p, &opts(vec![20.0])).unwrap();
     let c = &f.cases[0];
-    let mut law = p.controllers[1];
-    let run = simulate_prepared(&p, &mut law, &p.plant, &p.disturbances, &mut ());
+    let law = p.controllers[1];
+    let run = closed_loop::fly_one(&p.flight(), &law, &p.sample(), &mut ());
     let sim = run.metrics.peak_tau;
     // The figure: 403 N·m of yaw at t_s = 20 s.
     assert!(
@@ -235,8 +242,8 @@ fn the_shipped_actuated_scenario_says_which_t_s_it_can_fly_and_the_runs_agree() 
     assert_eq!(at10.binding.as_ref().unwrap().axis, "y_n");
     assert!(f.verdict.starts_with("t_s >= 13 s"), "{}", f.verdict);
     for (i, c) in p.controllers.iter().enumerate() {
-        let mut law = *c;
-        let run = simulate_prepared(&p, &mut law, &p.plant, &p.disturbances, &mut ());
+        let law = *c;
+        let run = closed_loop::fly_one(&p.flight(), &law, &p.sample(), &mut ());
         let t_s = [10.0, 15.0][i];
         let converged = run.metrics.convergence_time_s.is_some_and(|t| t <= t_s);
         assert_eq!(

@@ -5,9 +5,10 @@
 //! the commands in `scripts/reference/README.md`.
 
 use airship_model::State;
-use controllers::{ControlOutput, RefSample};
+use closed_loop::{Observer, StepView};
+use controllers::ControlOutput;
 use serde_json::Value;
-use sim_runner::{Observer, Scenario};
+use sim_runner::Scenario;
 
 struct AtSteps {
     steps: Vec<u64>,
@@ -16,17 +17,9 @@ struct AtSteps {
 }
 
 impl Observer for AtSteps {
-    fn sample(
-        &mut self,
-        _t: f64,
-        x: &State,
-        _r: &RefSample,
-        out: &ControlOutput,
-        _tau: &[f64; 6],
-        _log: bool,
-    ) {
+    fn observe(&mut self, s: &StepView<'_>) {
         if self.steps.contains(&self.k) {
-            self.got.push((*x, *out));
+            self.got.push((*s.state, *s.control));
         }
         self.k += 1;
     }
@@ -116,7 +109,7 @@ fn check_against(file: &str, controller: usize) {
         cfg.eps = golden["eps"].as_f64().unwrap_or(cfg.eps);
         law = controllers::AnyController::Ntsmc(cfg.build(p.nominal).unwrap());
     }
-    let run = sim_runner::simulate_prepared(&p, &mut law, &p.plant, &p.disturbances, &mut obs);
+    let run = closed_loop::fly_one(&p.flight(), &law, &p.sample(), &mut obs);
     assert_eq!(obs.got.len(), samples.len());
     let vec6 = |v: &Value| -> [f64; 6] { std::array::from_fn(|i| v[i].as_f64().unwrap()) };
     for (s, (x, out)) in samples.iter().zip(&obs.got) {

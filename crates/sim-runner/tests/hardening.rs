@@ -389,7 +389,7 @@ fn adaptive_steps_are_bounded_too() {
     let mut scenario = sim_runner::Scenario::paper();
     scenario.sim.t_end_s = 0.01;
     scenario.sim.dt_s = 1e-3;
-    scenario.sim.integrator = sim_runner::IntegratorConfig::DormandPrince {
+    scenario.sim.integrator = closed_loop::IntegratorConfig::DormandPrince {
         rtol: 1e-12,
         atol: 1e-15,
         max_dt_s: 1e-3,
@@ -405,7 +405,7 @@ fn adaptive_steps_are_bounded_too() {
     assert!(start.elapsed() < Duration::from_secs(5));
     for run in &r {
         match &run.summary.outcome {
-            sim_runner::Outcome::Diverged { why, .. } => {
+            closed_loop::Outcome::Diverged { why, .. } => {
                 assert!(
                     why.contains("steps tried") || why.contains("no longer advances"),
                     "{why}"

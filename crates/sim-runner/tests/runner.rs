@@ -1,12 +1,10 @@
-//! The run loop: determinism, integrators, divergence as an outcome,
-//! references, metrics.
+//! Scenarios through the loop: determinism, integrators, divergence as an
+//! outcome, references, metrics.
 
+use closed_loop::{AxisHeading, IntegratorConfig, Outcome, ReferenceConfig, Term};
 use controllers::{ControllerConfig, LinearSmcParams, Reference, TsNtsmcParams};
 use proptest::prelude::*;
-use sim_runner::FieldPath;
-use sim_runner::{
-    AxisHeading, IntegratorConfig, Outcome, ReferenceConfig, Scenario, Term, run_all,
-};
+use sim_runner::{Scenario, run_all};
 
 fn short_paper(t_end_s: f64) -> Scenario {
     let mut s = Scenario::paper();
@@ -35,9 +33,9 @@ fn time_is_k_times_dt() {
     // Every 50th step start, then the final state at t_end.
     assert_eq!(rows.len(), 201);
     for (i, row) in rows.iter().enumerate() {
-        assert_eq!(row.t_s, (i as u64 * 50) as f64 * 1e-3);
+        assert_eq!(row.time_s, (i as u64 * 50) as f64 * 1e-3);
     }
-    assert_eq!(rows[200].t_s, 10.0);
+    assert_eq!(rows[200].time_s, 10.0);
     assert_eq!(rows[200].eta, r.summary.final_state.eta);
 }
 
@@ -79,12 +77,12 @@ fn zero_order_hold_and_dormand_prince_also_converge_by_t_s() {
         // Log rows land on the log grid whatever the integrator, and the
         // last is the final state at t_end.
         assert_eq!(rows.len(), 45, "{integrator:?}");
-        assert_eq!(rows[44].t_s, 22.0, "{integrator:?}");
+        assert_eq!(rows[44].time_s, 22.0, "{integrator:?}");
         assert_eq!(rows[44].eta, r.summary.final_state.eta, "{integrator:?}");
         assert!(
-            (rows[10].t_s - 5.0).abs() < 1e-9,
+            (rows[10].time_s - 5.0).abs() < 1e-9,
             "{integrator:?}: {}",
-            rows[10].t_s
+            rows[10].time_s
         );
     }
 }
@@ -160,7 +158,7 @@ fn a_divergence_is_an_outcome_with_a_reason() {
     let p = s.prepare().unwrap();
     let r = &run_all(&s, &p, true)[0];
     match &r.summary.outcome {
-        Outcome::Diverged { t_s, why } => {
+        Outcome::Diverged { time_s: t_s, why } => {
             assert!(*t_s > 0.0 && *t_s < 50.0);
             assert!(!why.is_empty());
             assert_eq!(r.record.outcome, "diverged");
@@ -184,7 +182,7 @@ proptest! {
         amp in -200.0..200.0f64, w in 0.001..0.5f64, ph in -3.0..3.0f64, c in -10.0..10.0f64,
         rate in -2.0..2.0f64, t in 0.0..400.0f64, radius in 1.0..100.0f64, hw in -0.2..0.2f64,
     ) {
-        prop_assume!(hw.abs() > 1e-3 && 0.5 * radius * hw.abs() > 2.0 * sim_runner::MIN_TANGENT_SPEED_M_S);
+        prop_assume!(hw.abs() > 1e-3 && 0.5 * radius * hw.abs() > 2.0 * closed_loop::MIN_TANGENT_SPEED_M_S);
         let refs = [
             ReferenceConfig::PerAxis {
                 x: vec![Term::Sine { amplitude: amp, omega_rad_s: w, phase_rad: ph }, Term::Constant(c)],
@@ -195,9 +193,9 @@ proptest! {
                 yaw: vec![Term::Ramp { rate: 0.01 }],
                 heading: AxisHeading::Terms,
             }
-            .build(400.0, &FieldPath::root())
+            .build(400.0)
             .unwrap(),
-            ReferenceConfig::Helix(sim_runner::reference::Helix {
+            ReferenceConfig::Helix(closed_loop::reference::Helix {
                 centre_m: [c, -c],
                 radius_m: radius,
                 omega_rad_s: hw,
@@ -205,7 +203,7 @@ proptest! {
                 z_rate_m_s: rate,
                 heading: Default::default(),
             })
-            .build(400.0, &FieldPath::root())
+            .build(400.0)
             .unwrap(),
             // An ellipse with its nose along the path: the yaw's second
             // derivative comes from the third derivatives of x and y.
@@ -218,7 +216,7 @@ proptest! {
                 yaw: vec![],
                 heading: AxisHeading::Tangent,
             }
-            .build(400.0, &FieldPath::root())
+            .build(400.0)
             .unwrap(),
         ];
         let h = 1e-4;
@@ -261,7 +259,7 @@ fn convergence_time_is_checked_at_every_step_not_only_logged_ones() {
     let last_bad = rows
         .iter()
         .filter(|r| (0..3).any(|i| (r.eta[i] - r.eta_d[i]).abs() > 0.01))
-        .map(|r| r.t_s)
+        .map(|r| r.time_s)
         .fold(f64::NAN, f64::max);
     assert!(
         (t_c - (last_bad + 0.001)).abs() < 1e-9,
@@ -275,7 +273,7 @@ fn convergence_time_is_checked_at_every_step_not_only_logged_ones() {
 #[test]
 fn tangent_heading_unwraps_like_the_helix() {
     for w in [0.05, -0.05] {
-        let helix = ReferenceConfig::Helix(sim_runner::reference::Helix {
+        let helix = ReferenceConfig::Helix(closed_loop::reference::Helix {
             centre_m: [3.0, -4.0],
             radius_m: 20.0,
             omega_rad_s: w,
@@ -283,7 +281,7 @@ fn tangent_heading_unwraps_like_the_helix() {
             z_rate_m_s: 0.0,
             heading: Default::default(),
         })
-        .build(400.0, &FieldPath::root())
+        .build(400.0)
         .unwrap();
         let circle = ReferenceConfig::PerAxis {
             x: vec![
@@ -308,7 +306,7 @@ fn tangent_heading_unwraps_like_the_helix() {
             yaw: vec![],
             heading: AxisHeading::Tangent,
         }
-        .build(400.0, &FieldPath::root())
+        .build(400.0)
         .unwrap();
         let mut prev = circle.sample(0.0).eta_d[5];
         // 400 s at 0.05 rad/s is 3.2 turns; step across every table entry.

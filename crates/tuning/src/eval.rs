@@ -1,11 +1,12 @@
 //! One candidate's gains flown over a set of airships: the objective's
 //! statistic and the constraints' Clopper-Pearson bounds.
 
+use closed_loop::Isa;
 use controllers::ControllerConfig;
 use montecarlo::{SampleRun, clopper_pearson, run_samples};
 use rayon::prelude::*;
 use serde::Serialize;
-use sim_runner::{Isa, Limits, Scenario};
+use sim_runner::{Limits, Scenario};
 
 use crate::TuneError;
 use crate::spec::{Objective, TuneSpec};

@@ -4,7 +4,7 @@
 //! saw (SPEC 9.4): `cargo xtask tune`.
 //!
 //! - **What**: named gains of one controller (`kappa`, `c_pos`, `gamma`,
-//!   `lambda1_att`, ...; [`spec::param_names`]), each between bounds,
+//!   `lambda1_att`, ...; each law's [`controllers::Gain`]s), each between bounds,
 //!   linear or logarithmic, searched in the unit cube.
 //! - **Against what**: a statistic (`mean`, `p95`, ...) of a per-sample
 //!   metric (convergence time, IAE, control energy, peak force or moment,

@@ -5,7 +5,6 @@
 
 use std::str::FromStr;
 
-use controllers::ControllerConfig;
 use serde::Serialize;
 use sim_runner::Scenario;
 
@@ -14,7 +13,8 @@ use crate::TuneError;
 /// One tuned gain and its bounds.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ParamSpec {
-    /// Its name ([`param_names`]).
+    /// Its name: one of the law's gains
+    /// ([`ControllerConfig::gain_names`], which each law declares).
     pub name: String,
     /// Lower bound.
     pub lo: f64,
@@ -153,11 +153,11 @@ impl Metric {
             return f64::INFINITY;
         }
         match self {
-            Metric::ConvergenceTimeS => r.convergence_time_s.unwrap_or(f64::INFINITY),
-            Metric::Iae => r.iae,
-            Metric::ControlEnergy => r.control_energy,
-            Metric::PeakForceN => r.peak_force_n(),
-            Metric::PeakTorqueNm => r.peak_tau[3].max(r.peak_tau[4]).max(r.peak_tau[5]),
+            Metric::ConvergenceTimeS => r.metrics.convergence_time_s.unwrap_or(f64::INFINITY),
+            Metric::Iae => r.metrics.iae,
+            Metric::ControlEnergy => r.metrics.control_energy,
+            Metric::PeakForceN => r.metrics.peak_force_n(),
+            Metric::PeakTorqueNm => r.metrics.peak_torque_nm(),
             Metric::MeanResidual => r.mean_residual.unwrap_or(f64::INFINITY),
             Metric::TimeAtLimitsS => r.time_at_limits_s.unwrap_or(f64::INFINITY),
         }
@@ -374,97 +374,6 @@ impl Optimiser {
     }
 }
 
-/// The gains of a law that can be tuned, by name: each sets a scalar gain,
-/// or the three position (`_pos`) or attitude (`_att`) entries of a
-/// diagonal gain.
-pub fn param_names(law: &ControllerConfig) -> &'static [&'static str] {
-    match law {
-        ControllerConfig::Ntsmc(_) => &["kappa", "c_pos", "c_att"],
-        ControllerConfig::TsNtsmc(_) => &[
-            "gamma",
-            "lambda1_pos",
-            "lambda1_att",
-            "lambda2_pos",
-            "lambda2_att",
-            "delta",
-        ],
-        ControllerConfig::LinearSmc(_) => &[
-            "lambda_pos",
-            "lambda_att",
-            "k_pos",
-            "k_att",
-            "phi_pos",
-            "phi_att",
-        ],
-        ControllerConfig::Pid(_) => &[
-            "pos_p_pos",
-            "pos_p_att",
-            "vel_p_pos",
-            "vel_p_att",
-            "vel_i_pos",
-            "vel_i_att",
-            "vel_d_pos",
-            "vel_d_att",
-        ],
-        _ => &[],
-    }
-}
-
-fn set3(v: &mut [f64; 6], att: bool, x: f64) {
-    let r = if att { 3..6 } else { 0..3 };
-    v[r].iter_mut().for_each(|e| *e = x);
-}
-
-/// The gain `name`'s value in `law` (for a `_pos`/`_att` group, the first
-/// entry of the group).
-pub fn get(law: &ControllerConfig, name: &str) -> Option<f64> {
-    let att = name.ends_with("_att");
-    let i = if att { 3 } else { 0 };
-    Some(match (law, name) {
-        (ControllerConfig::Ntsmc(p), "kappa") => p.kappa,
-        (ControllerConfig::Ntsmc(p), "c_pos" | "c_att") => p.c[i],
-        (ControllerConfig::TsNtsmc(p), "gamma") => p.gamma,
-        (ControllerConfig::TsNtsmc(p), "delta") => p.delta,
-        (ControllerConfig::TsNtsmc(p), "lambda1_pos" | "lambda1_att") => p.lambda1[i],
-        (ControllerConfig::TsNtsmc(p), "lambda2_pos" | "lambda2_att") => p.lambda2[i],
-        (ControllerConfig::LinearSmc(p), "lambda_pos" | "lambda_att") => p.lambda[i],
-        (ControllerConfig::LinearSmc(p), "k_pos" | "k_att") => p.k[i],
-        (ControllerConfig::LinearSmc(p), "phi_pos" | "phi_att") => p.phi[i],
-        (ControllerConfig::Pid(p), "pos_p_pos" | "pos_p_att") => p.pos_p[i],
-        (ControllerConfig::Pid(p), "vel_p_pos" | "vel_p_att") => p.vel_p[i],
-        (ControllerConfig::Pid(p), "vel_i_pos" | "vel_i_att") => p.vel_i[i],
-        (ControllerConfig::Pid(p), "vel_d_pos" | "vel_d_att") => p.vel_d[i],
-        _ => return None,
-    })
-}
-
-/// `law` with the gain `name` set to `x`.
-pub fn set(law: &mut ControllerConfig, name: &str, x: f64) {
-    let att = name.ends_with("_att");
-    match (law, name) {
-        (ControllerConfig::Ntsmc(p), "kappa") => p.kappa = x,
-        (ControllerConfig::Ntsmc(p), "c_pos" | "c_att") => set3(&mut p.c, att, x),
-        (ControllerConfig::TsNtsmc(p), "gamma") => p.gamma = x,
-        (ControllerConfig::TsNtsmc(p), "delta") => p.delta = x,
-        (ControllerConfig::TsNtsmc(p), "lambda1_pos" | "lambda1_att") => {
-            set3(&mut p.lambda1, att, x)
-        }
-        (ControllerConfig::TsNtsmc(p), "lambda2_pos" | "lambda2_att") => {
-            set3(&mut p.lambda2, att, x)
-        }
-        (ControllerConfig::LinearSmc(p), "lambda_pos" | "lambda_att") => {
-            set3(&mut p.lambda, att, x)
-        }
-        (ControllerConfig::LinearSmc(p), "k_pos" | "k_att") => set3(&mut p.k, att, x),
-        (ControllerConfig::LinearSmc(p), "phi_pos" | "phi_att") => set3(&mut p.phi, att, x),
-        (ControllerConfig::Pid(p), "pos_p_pos" | "pos_p_att") => set3(&mut p.pos_p, att, x),
-        (ControllerConfig::Pid(p), "vel_p_pos" | "vel_p_att") => set3(&mut p.vel_p, att, x),
-        (ControllerConfig::Pid(p), "vel_i_pos" | "vel_i_att") => set3(&mut p.vel_i, att, x),
-        (ControllerConfig::Pid(p), "vel_d_pos" | "vel_d_att") => set3(&mut p.vel_d, att, x),
-        _ => {}
-    }
-}
-
 /// A tuning: which controller, which gains, what to minimise, under what.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TuneSpec {
@@ -520,7 +429,7 @@ impl TuneSpec {
                 "tune at least one gain",
             ));
         }
-        let names = param_names(&entry.law);
+        let names = entry.law.gain_names();
         for (i, p) in self.params.iter().enumerate() {
             if !names.contains(&p.name.as_str()) {
                 return Err(TuneError::invalid(

@@ -12,7 +12,7 @@ use sim_runner::Scenario;
 use crate::TuneError;
 use crate::eval::{Evaluation, candidate_scenario, evaluate, fly_many};
 use crate::search::{key, minimise};
-use crate::spec::{TuneSpec, get, set};
+use crate::spec::TuneSpec;
 
 /// How to run a tuning.
 #[derive(Clone, Debug)]
@@ -180,7 +180,7 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TuneError> {
 fn law_at(base: &ControllerConfig, spec: &TuneSpec, u: &[f64]) -> ControllerConfig {
     let mut law = *base;
     for (p, x) in spec.params.iter().zip(u) {
-        set(&mut law, &p.name, p.at(*x));
+        law.set_gain(&p.name, p.at(*x));
     }
     law
 }
@@ -299,7 +299,7 @@ pub fn tune(original: &Scenario, cfg: &TuneConfig) -> Result<TuneRun, TuneError>
     let start: Vec<f64> = spec
         .params
         .iter()
-        .map(|p| p.unit(get(&base, &p.name).unwrap_or(p.at(0.5))))
+        .map(|p| p.unit(base.gain(&p.name).unwrap_or(p.at(0.5))))
         .collect();
     // The candidates `laws`, flown together on airships `0..n` of `seed`:
     // each one's evaluation and objective values.

@@ -6,11 +6,9 @@
 use std::path::Path;
 
 use airship_model::{Kinematics, State};
+use closed_loop::{ClosedLoop, IntegratorConfig, Outcome};
 use controllers::{ControlOutput, Controller, ControllerConfig, PidParams, RefSample};
-use sim_runner::{
-    ControllerEntry, IntegratorConfig, Outcome, Scenario, ScenarioError, simulate,
-    simulate_prepared,
-};
+use sim_runner::{ControllerEntry, Scenario, ScenarioError};
 
 fn root() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
@@ -47,17 +45,12 @@ impl<C: Controller> Controller for Times<C> {
     }
 }
 
-fn fly<C: Controller>(p: &sim_runner::Prepared, law: &mut C) -> sim_runner::RunSummary {
-    simulate(
-        &p.plant,
-        law,
-        &p.reference,
-        &p.disturbances,
-        p.initial,
-        &p.sim,
-        &p.metrics,
-        &mut (),
-    )
+/// Flies `law` in the scenario's loop and returns the times it was called.
+fn fly<C: Controller>(p: &sim_runner::Prepared, law: C) -> Vec<f64> {
+    let mut cl = ClosedLoop::new(p.plant, Times(law, Vec::new()), &p.reference)
+        .with_disturbance(&p.disturbances);
+    cl.run(p.initial, &p.sim, &mut ()).unwrap();
+    cl.law().1.clone()
 }
 
 /// With a hold, the law is called once per control period (a hold of one
@@ -67,21 +60,18 @@ fn fly<C: Controller>(p: &sim_runner::Prepared, law: &mut C) -> sim_runner::RunS
 fn the_pid_is_called_once_per_period_and_tracks_the_paper_reference() {
     for (dt_ctl, every) in [(0.001, 1), (0.01, 10)] {
         let p = paper_with_pid(0.05, dt_ctl).prepare().unwrap();
-        let mut law = Times(p.controllers[0], Vec::new());
-        fly(&p, &mut law);
+        let times = fly(&p, p.controllers[0]);
         let want: Vec<f64> = (0..=50)
             .step_by(every)
             .map(|k| k as f64 * p.sim.dt_s)
             .collect();
-        assert_eq!(law.1, want, "control period {dt_ctl} s");
+        assert_eq!(times, want, "control period {dt_ctl} s");
     }
     // Flown directly with Rk4 (which scenarios refuse), it is still
     // called once per step, never at RK4's trial states.
     let mut direct = paper_with_pid(0.05, 0.001).prepare().unwrap();
     direct.sim.integrator = IntegratorConfig::Rk4;
-    let mut law = Times(direct.controllers[0], Vec::new());
-    fly(&direct, &mut law);
-    assert_eq!(law.1.len(), 51);
+    assert_eq!(fly(&direct, direct.controllers[0]).len(), 51);
     // With Dormand-Prince it does not fly: an outcome, not a panic.
     direct.sim.integrator = IntegratorConfig::DormandPrince {
         rtol: 1e-8,
@@ -89,22 +79,15 @@ fn the_pid_is_called_once_per_period_and_tracks_the_paper_reference() {
         max_dt_s: 0.01,
         min_dt_s: 1e-9,
     };
-    let mut pid = direct.controllers[0];
-    let run = simulate_prepared(
-        &direct,
-        &mut pid,
-        &direct.plant,
-        &direct.disturbances,
-        &mut (),
-    );
+    let pid = direct.controllers[0];
+    let run = closed_loop::fly_one(&direct.flight(), &pid, &direct.sample(), &mut ());
     assert!(
         matches!(&run.outcome, Outcome::Diverged { why, .. } if why.contains("sampled law")),
         "{:?}",
         run.outcome
     );
     let p = paper_with_pid(150.0, 0.01).prepare().unwrap();
-    let mut pid = p.controllers[0];
-    let run = simulate_prepared(&p, &mut pid, &p.plant, &p.disturbances, &mut ());
+    let run = closed_loop::fly_one(&p.flight(), &p.controllers[0], &p.sample(), &mut ());
     assert!(
         matches!(run.outcome, Outcome::Completed),
         "{:?}",

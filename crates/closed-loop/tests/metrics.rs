@@ -23,16 +23,12 @@
 use airship_model::{
     Airship, AirshipParams, Dynamics, F64x, Kinematics, ParamId, Perturbation, State, Vec6,
 };
+use closed_loop::{ClosedLoop, Isa, Metrics, MetricsConfig, Outcome, RunSummary, SimSettings};
 use controllers::{
     AnyController, ControlOutput, Controller, ControllerConfig, Ntsmc, NtsmcParams, RefSample,
     Reference, TsNtsmc, TsNtsmcParams,
 };
-use disturbances::DisturbanceSet;
-use sim_runner::run::Bounds;
-use sim_runner::{
-    IntegratorConfig, Metrics, MetricsConfig, Outcome, Prepared, RunSummary, Scenario, SimSettings,
-    simulate, simulate_lockstep,
-};
+use sim_runner::{Prepared, Scenario};
 
 // ---------------------------------------------------------------------------
 // The record and the independent computation
@@ -83,7 +79,7 @@ impl<C: Controller> Controller for Recording<C> {
     }
 
     fn reset(&mut self) {
-        // `simulate` resets the law first: the record starts with the run.
+        // The loop resets the law first: the record starts with the run.
         self.law.reset();
         self.calls.clear();
     }
@@ -353,18 +349,14 @@ fn fly<C: Controller>(
     law: C,
     metrics: &MetricsConfig,
 ) -> (RunSummary, Vec<Call>) {
-    let mut rec = Recording::new(law);
-    let summary = simulate(
-        &prepared.plant,
-        &mut rec,
-        &prepared.reference,
-        &prepared.disturbances,
-        prepared.initial,
-        &prepared.sim,
-        metrics,
-        &mut (),
-    );
-    (summary, rec.calls)
+    let sim = SimSettings {
+        metrics: *metrics,
+        ..prepared.sim
+    };
+    let mut cl = ClosedLoop::new(prepared.plant, Recording::new(law), &prepared.reference)
+        .with_disturbance(&prepared.disturbances);
+    let summary = cl.run(prepared.initial, &sim, &mut ()).unwrap();
+    (summary, cl.law().calls.clone())
 }
 
 /// The paper's scenario cut to `t_end_s`, tweaked and prepared.
@@ -417,12 +409,12 @@ fn ts_ntsmc_metrics_are_those_of_the_record_of_its_calls() {
     // choice of the metrics shows in the numbers.
     let p = paper(3.0, |_| {});
     let (dt, t_end) = (p.sim.dt_s, p.sim.t_end_s());
-    let (s, calls) = fly(&p, ts_ntsmc(&p), &p.metrics);
+    let (s, calls) = fly(&p, ts_ntsmc(&p), &p.sim.metrics);
     assert_eq!(s.outcome, Outcome::Completed);
     assert_eq!(s.steps, p.sim.n_steps);
     let n = s.steps as usize;
     let end = End::Completed(t_end, &s.final_state);
-    let want = expected(&calls, &p.reference, &p.initial, n, dt, &p.metrics, end);
+    let want = expected(&calls, &p.reference, &p.initial, n, dt, &p.sim.metrics, end);
     check("TS-NTSMC, 3 s", &s.metrics, &want.m);
     let m = &s.metrics;
 
@@ -479,11 +471,11 @@ fn ts_ntsmc_convergence_times_are_those_of_the_record() {
         }
     });
     let (dt, t_end) = (p.sim.dt_s, p.sim.t_end_s());
-    let (s, calls) = fly(&p, ts_ntsmc(&p), &p.metrics);
+    let (s, calls) = fly(&p, ts_ntsmc(&p), &p.sim.metrics);
     assert_eq!(s.outcome, Outcome::Completed);
     let n = s.steps as usize;
     let end = End::Completed(t_end, &s.final_state);
-    let want = expected(&calls, &p.reference, &p.initial, n, dt, &p.metrics, end);
+    let want = expected(&calls, &p.reference, &p.initial, n, dt, &p.sim.metrics, end);
     check("TS-NTSMC t_s = 2.5 s, 3 s", &s.metrics, &want.m);
     let m = &s.metrics;
     for (name, t) in [
@@ -503,11 +495,11 @@ fn ntsmc_guard_count_and_metrics_are_those_of_the_record() {
     // count one step fewer.
     let p = paper(10.0, with_ntsmc_eps(3e4));
     let (dt, t_end) = (p.sim.dt_s, p.sim.t_end_s());
-    let (s, calls) = fly(&p, ntsmc(&p), &p.metrics);
+    let (s, calls) = fly(&p, ntsmc(&p), &p.sim.metrics);
     assert_eq!(s.outcome, Outcome::Completed);
     let n = s.steps as usize;
     let end = End::Completed(t_end, &s.final_state);
-    let want = expected(&calls, &p.reference, &p.initial, n, dt, &p.metrics, end);
+    let want = expected(&calls, &p.reference, &p.initial, n, dt, &p.sim.metrics, end);
     check("NTSMC, eps 3e4, 10 s", &s.metrics, &want.m);
     let g = s.metrics.guard_activations;
     assert!(
@@ -536,11 +528,11 @@ fn ntsmc_guard_count_and_metrics_are_those_of_the_record() {
     p.initial.nu = Kinematics::new(&p.initial.eta)
         .unwrap()
         .body_velocity(&r0.eta_d_dot);
-    let (s, calls) = fly(&p, ntsmc(&p), &p.metrics);
+    let (s, calls) = fly(&p, ntsmc(&p), &p.sim.metrics);
     assert_eq!(s.outcome, Outcome::Completed);
     let n = s.steps as usize;
     let end = End::Completed(p.sim.t_end_s(), &s.final_state);
-    let want = expected(&calls, &p.reference, &p.initial, n, dt, &p.metrics, end);
+    let want = expected(&calls, &p.reference, &p.initial, n, dt, &p.sim.metrics, end);
     check("NTSMC, e_dot(0) = 0, eps 1e-2, 2 s", &s.metrics, &want.m);
     let g = s.metrics.guard_activations;
     assert!(
@@ -595,12 +587,8 @@ impl<F: Fn(u64) -> Vec6> Controller for Scripted<F> {
 /// default bounds.
 fn rk4(dt: f64, n: u64) -> SimSettings {
     SimSettings {
-        dt_s: dt,
-        n_steps: n,
-        log_every: 0,
-        integrator: IntegratorConfig::Rk4,
-        bounds: Bounds::default(),
         max_steps: u64::MAX,
+        ..SimSettings::rk4(dt, n)
     }
 }
 
@@ -622,18 +610,14 @@ fn fly_scripted(
     sim: &SimSettings,
     cfg: &MetricsConfig,
 ) -> (RunSummary, Vec<Call>) {
-    let mut rec = Recording::new(Scripted::new(script));
-    let s = simulate(
-        plant,
-        &mut rec,
-        &hold(eta_d),
-        &DisturbanceSet::none(),
-        x0,
-        sim,
-        cfg,
-        &mut (),
-    );
-    (s, rec.calls)
+    let sim = SimSettings {
+        metrics: *cfg,
+        ..*sim
+    };
+    let reference = hold(eta_d);
+    let mut cl = ClosedLoop::new(*plant, Recording::new(Scripted::new(script)), &reference);
+    let s = cl.run(x0, &sim, &mut ()).unwrap();
+    (s, cl.law().calls.clone())
 }
 
 /// The surge mass `m + m_u` of the paper's airship.
@@ -896,7 +880,7 @@ fn a_force_that_flips_at_every_call_gives_the_closed_form_chattering() {
 /// The reason of a diverged run (panics on a completed one).
 fn why(s: &RunSummary) -> (f64, &str) {
     match &s.outcome {
-        Outcome::Diverged { t_s, why } => (*t_s, why.as_str()),
+        Outcome::Diverged { time_s: t_s, why } => (*t_s, why.as_str()),
         other => panic!("expected a divergence, got {other:?}"),
     }
 }
@@ -1030,7 +1014,7 @@ fn gimbal_lanes(factors: [f64; 4]) -> (Prepared, [Airship; 4]) {
 /// Each lane of `plants` flown alone (recorded) and in lock-step: the
 /// summaries must agree bit for bit, and each single run's metrics must be
 /// those of its record.
-fn gimbal_lock_step<C, L>(label: &str, factors: [f64; 4], law: C, mut lanes_law: L)
+fn gimbal_lock_step<C, L>(label: &str, factors: [f64; 4], law: C, lanes_law: L)
 where
     C: Controller + Copy,
     L: Controller<F64x<4>>,
@@ -1040,32 +1024,19 @@ where
     let alone: Vec<(RunSummary, Vec<Call>)> = plants
         .iter()
         .map(|plant| {
-            let mut rec = Recording::new(law);
-            let s = simulate(
-                plant,
-                &mut rec,
-                &p.reference,
-                &p.disturbances,
-                p.initial,
-                &p.sim,
-                &p.metrics,
-                &mut (),
-            );
-            (s, rec.calls)
+            let mut cl = ClosedLoop::new(*plant, Recording::new(law), &p.reference)
+                .with_disturbance(&p.disturbances);
+            let s = cl.run(p.initial, &p.sim, &mut ()).unwrap();
+            (s, cl.law().calls.clone())
         })
         .collect();
-    let dist = &p.disturbances;
-    let together = simulate_lockstep(
-        sim_runner::Isa::detect(),
-        &Dynamics::<F64x<4>>::from_lanes(|l| plants[l]),
-        &mut lanes_law,
+    let together = ClosedLoop::new(
+        Dynamics::<F64x<4>>::from_lanes(|l| plants[l]),
+        lanes_law,
         &p.reference,
-        &sim_runner::Same(dist),
-        p.initial,
-        &p.sim,
-        &p.metrics,
-        &mut [(); 4],
     )
+    .with_disturbance(&p.disturbances)
+    .run_lanes(Isa::detect(), p.initial, &p.sim, &mut [(); 4])
     .expect("RK4 runs in lock-step");
     for (l, ((single, calls), lane)) in alone.iter().zip(&together).enumerate() {
         assert!(
@@ -1090,7 +1061,7 @@ where
             }
             other => panic!("{other:?}"),
         };
-        let want = expected(calls, &p.reference, &p.initial, n, dt, &p.metrics, end);
+        let want = expected(calls, &p.reference, &p.initial, n, dt, &p.sim.metrics, end);
         check(&format!("{label} lane {l}"), &single.metrics, &want.m);
     }
     // The stiff lanes meet 90° at stage 4 of step 199 (2 mrad short at
@@ -1099,15 +1070,19 @@ where
     let mut singular = 0;
     for (l, (lane, (_, calls))) in together.iter().zip(&alone).enumerate() {
         match &lane.outcome {
-            Outcome::Diverged { t_s, why: reason } if is_pitch_singular(reason) => {
+            Outcome::Diverged {
+                time_s: t_s,
+                why: reason,
+            } if is_pitch_singular(reason) => {
                 singular += 1;
                 assert_eq!(*t_s, lane.steps as f64 * dt, "{label} lane {l}");
             }
             // The end state of the step after the accepted ones: met at
             // the end of that step.
-            Outcome::Diverged { t_s, why: reason }
-                if is_pitch_crossed(reason) || reason.contains("exceeds bounds") =>
-            {
+            Outcome::Diverged {
+                time_s: t_s,
+                why: reason,
+            } if is_pitch_crossed(reason) || reason.contains("exceeds bounds") => {
                 assert!(factors[l] < 1e5, "{label} lane {l}: {reason}");
                 assert_eq!(*t_s, (lane.steps + 1) as f64 * dt, "{label} lane {l}");
             }

@@ -1,12 +1,14 @@
-//! Criterion benches of the run loop: whole runs of each paper controller
-//! (time per RK4 step = time / steps; criterion reports steps/s as throughput).
+//! Criterion benches of the loop: whole runs of each paper controller
+//! (time per RK4 step = time / steps; criterion reports steps/s as
+//! throughput), one by one and in a lock-step group.
 
 use std::hint::black_box;
 
 use airship_model::{Dynamics, F64x};
+use closed_loop::{ClosedLoop, Isa, fly_one};
 use controllers::{AnyController, TsNtsmc};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use sim_runner::{Isa, Same, Scenario, simulate, simulate_lockstep};
+use sim_runner::Scenario;
 
 /// Lanes of the lock-step bench (what the batch engine uses with AVX2).
 const LANES: usize = 4;
@@ -15,24 +17,13 @@ fn bench_runs(c: &mut Criterion) {
     let mut scenario = Scenario::paper();
     scenario.sim.t_end_s = 10.0;
     let p = scenario.prepare().unwrap();
+    let (flight, sample) = (p.flight(), p.sample());
     let mut g = c.benchmark_group("paper_run_10s");
     g.throughput(Throughput::Elements(p.sim.n_steps));
     g.sample_size(20);
     for (entry, law) in scenario.controllers.iter().zip(&p.controllers) {
         g.bench_function(entry.label.as_str(), |b| {
-            b.iter(|| {
-                let mut law = *law;
-                simulate(
-                    black_box(&p.plant),
-                    &mut law,
-                    &p.reference,
-                    &p.disturbances,
-                    black_box(p.initial),
-                    &p.sim,
-                    &p.metrics,
-                    &mut (),
-                )
-            })
+            b.iter(|| fly_one(black_box(&flight), law, &sample, &mut ()))
         });
     }
     g.finish();
@@ -53,18 +44,17 @@ fn bench_lockstep(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("ts-ntsmc-20", |b| {
         b.iter(|| {
-            let mut lanes = TsNtsmc::<F64x<LANES>>::lanes(&law);
-            let mut obs = [(); LANES];
-            simulate_lockstep(
-                Isa::detect(),
-                black_box(&plant),
-                &mut lanes,
+            ClosedLoop::new(
+                black_box(plant),
+                TsNtsmc::<F64x<LANES>>::lanes(&law),
                 &p.reference,
-                &Same(&p.disturbances),
+            )
+            .with_disturbance(&p.disturbances)
+            .run_lanes(
+                Isa::detect(),
                 black_box(p.initial),
                 &p.sim,
-                &p.metrics,
-                &mut obs,
+                &mut [(); LANES],
             )
         })
     });

@@ -7,10 +7,13 @@
 
 use std::path::Path;
 
-use airship_model::{Airship, State, Vec6};
-use controllers::{ControlOutput, ControllerConfig, RefSample};
+use airship_model::{Airship, Vec6};
+use closed_loop::{
+    ClosedLoop, IntegratorConfig, Isa, Observer, Outcome, Refusal, Sample, StepView,
+};
+use controllers::ControllerConfig;
 use disturbances::{DisturbanceModel, DisturbanceSet};
-use sim_runner::{IntegratorConfig, Isa, Observer, Outcome, Sample, Scenario};
+use sim_runner::Scenario;
 
 use crate::lockstep::{Recorder, same_bits};
 use crate::root;
@@ -65,8 +68,8 @@ fn held(winds: &str) -> Scenario {
 struct LastTau(Vec6);
 
 impl Observer for LastTau {
-    fn sample(&mut self, _: f64, _: &State, _: &RefSample, _: &ControlOutput, tau: &Vec6, _: bool) {
-        self.0 = *tau;
+    fn observe(&mut self, s: &StepView<'_>) {
+        self.0 = *s.tau;
     }
 }
 
@@ -81,9 +84,9 @@ fn a_pid_holds_a_damped_airship_against_a_steady_wind_with_its_drag() {
     let p = held(&format!("SteadyWind(velocity_m_s: ({h:?}, {h:?}, 0.0))"))
         .prepare()
         .unwrap();
-    let mut law = p.controllers[0];
+    let law = p.controllers[0];
     let mut last = LastTau::default();
-    let run = sim_runner::simulate_prepared(&p, &mut law, &p.plant, &p.disturbances, &mut last);
+    let run = closed_loop::fly_one(&p.flight(), &law, &p.sample(), &mut last);
     assert_eq!(run.outcome, Outcome::Completed, "{run:?}");
     let drag = |lin: f64, quad: f64| -(lin + quad * h) * h;
     let buoyancy_n = 7.315 * airship_model::G0_M_S2;
@@ -105,9 +108,9 @@ fn a_pid_holds_a_damped_airship_against_a_steady_wind_with_its_drag() {
     assert!(run.metrics.final_position_error_m < 1e-6, "{run:?}");
     // In still air the same hold needs the buoyancy's moment alone.
     let p = held("").prepare().unwrap();
-    let mut law = p.controllers[0];
+    let law = p.controllers[0];
     let mut calm = LastTau::default();
-    sim_runner::simulate_prepared(&p, &mut law, &p.plant, &p.disturbances, &mut calm);
+    closed_loop::fly_one(&p.flight(), &law, &p.sample(), &mut calm);
     let still = [0.0, 0.0, 0.0, 0.0, expected[4], 0.0];
     for i in 0..6 {
         assert!((calm.0[i] - still[i]).abs() < 1e-6, "{:?}", calm.0);
@@ -150,10 +153,10 @@ fn still_air_flies_the_bits_of_no_wind() {
         let (a, b) = (base.prepare().unwrap(), calm.prepare().unwrap());
         assert!(!b.disturbances.has_wind());
         for (la, lb) in a.controllers.iter().zip(&b.controllers) {
-            let (mut la, mut lb) = (*la, *lb);
+            let (la, lb) = (*la, *lb);
             let (mut ra, mut rb) = (Recorder::default(), Recorder::default());
-            let sa = sim_runner::simulate_prepared(&a, &mut la, &a.plant, &a.disturbances, &mut ra);
-            let sb = sim_runner::simulate_prepared(&b, &mut lb, &b.plant, &b.disturbances, &mut rb);
+            let sa = closed_loop::fly_one(&a.flight(), &la, &a.sample(), &mut ra);
+            let sb = closed_loop::fly_one(&b.flight(), &lb, &b.sample(), &mut rb);
             assert!(same_bits(&sa, &sb), "{} {sa:?}\n{sb:?}", base.name);
             assert_eq!(ra, rb);
         }
@@ -164,10 +167,10 @@ fn still_air_flies_the_bits_of_no_wind() {
         velocity_m_s: [1.0, 0.0, 0.0],
     });
     let (a, b) = (sampled(3.0).prepare().unwrap(), windy.prepare().unwrap());
-    let mut law = a.controllers[0];
-    let sa = sim_runner::simulate_prepared(&a, &mut law, &a.plant, &a.disturbances, &mut ());
-    let mut law = b.controllers[0];
-    let sb = sim_runner::simulate_prepared(&b, &mut law, &b.plant, &b.disturbances, &mut ());
+    let law = a.controllers[0];
+    let sa = closed_loop::fly_one(&a.flight(), &law, &a.sample(), &mut ());
+    let law = b.controllers[0];
+    let sb = closed_loop::fly_one(&b.flight(), &law, &b.sample(), &mut ());
     assert!(!same_bits(&sa, &sb));
 }
 
@@ -235,16 +238,17 @@ fn windy_samples_give_the_same_bits_alone_and_in_lock_step() {
         .collect();
     for isa in [Isa::detect(), Isa::baseline()] {
         for law in &p.controllers {
-            let flown = sim_runner::fly_samples(&p, law, &samples, isa, Recorder::default);
+            let flown =
+                closed_loop::fly_samples(&p.flight(), law, &samples, isa, Recorder::default);
             for (k, (summary, rec)) in flown.iter().enumerate() {
                 assert_eq!(summary.outcome, Outcome::Completed, "{summary:?}");
-                let mut alone_law = *law;
+                let alone_law = *law;
                 let mut alone_rec = Recorder::default();
                 let s = &Sample {
                     disturbances: &plain[k],
                     ..samples[k]
                 };
-                let alone = sim_runner::simulate_sample(&p, &mut alone_law, s, &mut alone_rec);
+                let alone = closed_loop::fly_one(&p.flight(), &alone_law, s, &mut alone_rec);
                 assert!(same_bits(&alone, summary), "{isa} sample {k}");
                 assert_eq!(&alone_rec, rec, "{isa} sample {k}");
             }
@@ -264,10 +268,11 @@ fn windy_samples_give_the_same_bits_alone_and_in_lock_step() {
         },
     ];
     let law = &p.controllers[0];
-    let flown = sim_runner::fly_samples(&p, law, &mixed, Isa::detect(), Recorder::default);
+    let flown =
+        closed_loop::fly_samples(&p.flight(), law, &mixed, Isa::detect(), Recorder::default);
     for (k, (summary, _)) in flown.iter().enumerate() {
-        let mut alone_law = *law;
-        let alone = sim_runner::simulate_sample(&p, &mut alone_law, &mixed[k], &mut ());
+        let alone_law = *law;
+        let alone = closed_loop::fly_one(&p.flight(), &alone_law, &mixed[k], &mut ());
         assert!(same_bits(&alone, summary), "mixed sample {k}");
     }
 }
@@ -295,8 +300,7 @@ fn dormand_prince_flies_the_same_air() {
     };
     let dp = s.prepare().unwrap();
     let fly = |p: &sim_runner::Prepared| {
-        let mut law = p.controllers[0];
-        sim_runner::simulate_prepared(p, &mut law, &p.plant, &p.disturbances, &mut ())
+        closed_loop::fly_one(&p.flight(), &p.controllers[0], &p.sample(), &mut ())
     };
     let (a, b) = (fly(&rk4), fly(&dp));
     assert_eq!(b.outcome, Outcome::Completed, "{b:?}");
@@ -322,11 +326,12 @@ fn a_plant_that_does_not_model_air_is_refused_wind() {
         velocity_m_s: [1.0, 0.0, 0.0],
     });
     let p = scenario.prepare().unwrap();
-    let mut law = p.controllers[1];
     let plant = DraggyAirship {
         hull: Airship::paper(),
         drag_n_s2_m2: [0.02, 0.05, 0.05],
     };
+    let mut cl =
+        ClosedLoop::new(plant, p.controllers[1], &p.reference).with_disturbance(&p.disturbances);
     let mut sim = p.sim;
     for integrator in [
         sim.integrator,
@@ -338,20 +343,16 @@ fn a_plant_that_does_not_model_air_is_refused_wind() {
         },
     ] {
         sim.integrator = integrator;
-        let run = sim_runner::simulate(
-            &plant,
-            &mut law,
-            &p.reference,
-            &p.disturbances,
-            p.initial,
-            &sim,
-            &p.metrics,
-            &mut (),
+        assert_eq!(
+            cl.refusal(&p.initial, &sim),
+            Some(Refusal::WindWithoutAir),
+            "{integrator:?}"
         );
+        let run = cl.run(p.initial, &sim, &mut ()).unwrap();
         match &run.outcome {
-            Outcome::Diverged { why, t_s } => {
+            Outcome::Diverged { why, time_s } => {
                 assert!(why.contains("does not model moving air"), "{why}");
-                assert_eq!(*t_s, 0.0);
+                assert_eq!(*time_s, 0.0);
             }
             other => panic!("{integrator:?}: {other:?}"),
         }

@@ -15,10 +15,10 @@ use serde::ser::Serializer;
 use serde::{Deserialize, Serialize};
 
 /// An `f64` written as its shortest round-trip string.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Real(pub f64);
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Exact(pub f64);
 
-impl Serialize for Real {
+impl Serialize for Exact {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         if s.is_human_readable() {
             s.collect_str(&self.0)
@@ -28,23 +28,23 @@ impl Serialize for Real {
     }
 }
 
-impl<'de> Deserialize<'de> for Real {
+impl<'de> Deserialize<'de> for Exact {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         if !d.is_human_readable() {
-            return f64::deserialize(d).map(Real);
+            return f64::deserialize(d).map(Exact);
         }
         let s = String::deserialize(d)?;
         s.parse()
-            .map(Real)
+            .map(Exact)
             .map_err(|_| D::Error::custom(format!("{s:?} is not a number")))
     }
 }
 
 /// An `f32` written as its shortest round-trip string.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Real32(pub f32);
+pub(crate) struct Exact32(pub f32);
 
-impl Serialize for Real32 {
+impl Serialize for Exact32 {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         if s.is_human_readable() {
             s.collect_str(&self.0)
@@ -54,85 +54,75 @@ impl Serialize for Real32 {
     }
 }
 
-impl<'de> Deserialize<'de> for Real32 {
+impl<'de> Deserialize<'de> for Exact32 {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         if !d.is_human_readable() {
-            return f32::deserialize(d).map(Real32);
+            return f32::deserialize(d).map(Exact32);
         }
         let s = String::deserialize(d)?;
         s.parse()
-            .map(Real32)
+            .map(Exact32)
             .map_err(|_| D::Error::custom(format!("{s:?} is not a number")))
     }
 }
 
-/// `#[serde(with = "real")]` for an `f64`.
-pub(crate) fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-    Real(*v).serialize(s)
-}
-
-/// `#[serde(with = "real")]` for an `f64`.
-pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    Real::deserialize(d).map(|r| r.0)
-}
-
-/// `#[serde(with = "real::opt")]` for an `Option<f64>` (`null` for `None`).
+/// `#[serde(with = "exact::opt")]` for an `Option<f64>` (`null` for `None`).
 pub(crate) mod opt {
     use super::*;
 
     pub(crate) fn serialize<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
-        v.map(Real).serialize(s)
+        v.map(Exact).serialize(s)
     }
 
     pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-        Ok(Option::<Real>::deserialize(d)?.map(|r| r.0))
+        Ok(Option::<Exact>::deserialize(d)?.map(|r| r.0))
     }
 }
 
-/// `#[serde(with = "real::vec")]` for a `Vec<f64>`.
+/// `#[serde(with = "exact::vec")]` for a `Vec<f64>`.
 pub(crate) mod vec {
     use super::*;
 
     pub(crate) fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
-        s.collect_seq(v.iter().map(|x| Real(*x)))
+        s.collect_seq(v.iter().map(|x| Exact(*x)))
     }
 
     pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-        Ok(Vec::<Real>::deserialize(d)?
+        Ok(Vec::<Exact>::deserialize(d)?
             .into_iter()
             .map(|r| r.0)
             .collect())
     }
 }
 
-/// `#[serde(with = "real::vec32")]` for a `Vec<f32>`.
+/// `#[serde(with = "exact::vec32")]` for a `Vec<f32>`.
 pub(crate) mod vec32 {
     use super::*;
 
     pub(crate) fn serialize<S: Serializer>(v: &[f32], s: S) -> Result<S::Ok, S::Error> {
-        s.collect_seq(v.iter().map(|x| Real32(*x)))
+        s.collect_seq(v.iter().map(|x| Exact32(*x)))
     }
 
     pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f32>, D::Error> {
-        Ok(Vec::<Real32>::deserialize(d)?
+        Ok(Vec::<Exact32>::deserialize(d)?
             .into_iter()
             .map(|r| r.0)
             .collect())
     }
 }
 
-/// `#[serde(with = "real::arr6")]` for a `[f64; 6]`.
-pub(crate) mod arr6 {
+/// `#[serde(with = "exact::metrics")]` for [`Metrics`](closed_loop::Metrics):
+/// every float of the metrics as [`Exact`].
+pub(crate) mod metrics {
+    use closed_loop::Metrics;
+
     use super::*;
 
-    /// A tuple, as `[T; 6]` is read back (a sequence would carry its
-    /// length, which binary formats then expect to read).
-    pub(crate) fn serialize<S: Serializer>(v: &[f64; 6], s: S) -> Result<S::Ok, S::Error> {
-        v.map(Real).serialize(s)
+    pub(crate) fn serialize<S: Serializer>(m: &Metrics, s: S) -> Result<S::Ok, S::Error> {
+        m.map(Exact).serialize(s)
     }
 
-    pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 6], D::Error> {
-        let v = <[Real; 6]>::deserialize(d)?;
-        Ok(v.map(|r| r.0))
+    pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Metrics, D::Error> {
+        Ok(Metrics::<Exact>::deserialize(d)?.map(|e| e.0))
     }
 }

@@ -4,23 +4,13 @@
 
 use actuators::ActuatorConfig;
 use airship_model::Airship;
-use sim_runner::{Isa, Prepared, RunSummary, Scenario, simulate_any_actuated};
+use closed_loop::{ClosedLoop, Isa, RunSummary, Sample, fly_samples};
+use sim_runner::{Prepared, Scenario};
 
-use crate::lockstep::Recorder;
+use crate::lockstep::{Recorder, alone};
 
 fn run(p: &Prepared, i: usize, plant: &Airship) -> RunSummary {
-    let mut law = p.controllers[i];
-    simulate_any_actuated(
-        plant,
-        &mut law,
-        p.actuators.as_ref(),
-        &p.reference,
-        &p.disturbances,
-        p.initial,
-        &p.sim,
-        &p.metrics,
-        &mut (),
-    )
+    alone(p, &p.controllers[i], plant, &p.disturbances, &mut ())
 }
 
 /// The paper's scenario over `t_end_s` with the actuators `actuators` (RON).
@@ -151,9 +141,9 @@ fn lockstep_with_actuators_equals_single_runs() {
             .unwrap()
         })
         .collect();
-    let samples: Vec<sim_runner::Sample<'_>> = plants
+    let samples: Vec<Sample<'_>> = plants
         .iter()
-        .map(|plant| sim_runner::Sample {
+        .map(|plant| Sample {
             plant,
             disturbances: &p.disturbances,
             models: &scenario.disturbances,
@@ -162,7 +152,7 @@ fn lockstep_with_actuators_equals_single_runs() {
         .collect();
     for isa in [Isa::detect(), Isa::baseline()] {
         for (i, law) in p.controllers.iter().enumerate() {
-            let flown = sim_runner::fly_samples(&p, law, &samples, isa, Recorder::default);
+            let flown = fly_samples(&p.flight(), law, &samples, isa, Recorder::default);
             for (k, (summary, _)) in flown.iter().enumerate() {
                 let alone = run(&p, i, &plants[k]);
                 assert!(alone.actuators.is_some());
@@ -176,8 +166,8 @@ fn lockstep_with_actuators_equals_single_runs() {
     }
 }
 
-/// One `Channels` flown twice by hand gives the same bits both times: the
-/// loop resets its allocation's warm start with the law.
+/// One loop with a `Channels` flown twice gives the same bits both times:
+/// the loop resets its allocation's warm start with the law.
 #[test]
 fn a_reused_layout_starts_each_run_afresh() {
     let cfg = r#"Thrusters(thrusters: [
@@ -189,23 +179,11 @@ fn a_reused_layout_starts_each_run_afresh() {
         (position_m: (-1.5, 0, 0), direction: (0, 0, 1), min_n: -2, max_n: 2),
     ], axis_weights: (x_n: 1, y_n: 1, z_n: 1, roll_n_m: 0, pitch_n_m: 1, yaw_n_m: 1))"#;
     let (_, p) = paper(3.0, cfg);
-    let mut ch = p.actuators.clone().unwrap();
-    let fly = |ch: &mut actuators::Channels| {
-        let mut law = p.controllers[1];
-        sim_runner::simulate_actuated(
-            &p.plant,
-            &mut law,
-            ch,
-            &p.reference,
-            &p.disturbances,
-            p.initial,
-            &p.sim,
-            &p.metrics,
-            &mut (),
-        )
-    };
-    let first = fly(&mut ch);
-    let second = fly(&mut ch);
+    let mut cl = ClosedLoop::new(p.plant, p.controllers[1], &p.reference)
+        .with_disturbance(&p.disturbances)
+        .with_actuators(p.actuators.clone().unwrap());
+    let first = cl.run(p.initial, &p.sim, &mut ()).unwrap();
+    let second = cl.run(p.initial, &p.sim, &mut ()).unwrap();
     assert_eq!(format!("{first:?}"), format!("{second:?}"));
     assert_eq!(format!("{first:?}"), format!("{:?}", run(&p, 1, &p.plant)));
 }

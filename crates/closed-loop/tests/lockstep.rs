@@ -1,29 +1,40 @@
 //! Lock-step runs give each sample the bits a single run gives it.
 
 use airship_model::{Airship, State, Vec6};
-use controllers::{AnyController, ControlOutput, RefSample};
-use sim_runner::{Isa, Observer, RunSummary, Scenario};
+use closed_loop::{Isa, Observer, RunSummary, Sample, StepView, fly_one, fly_samples};
+use controllers::AnyController;
+use sim_runner::{Prepared, Scenario};
 
 use crate::root;
 
-/// Keeps every logged sample: time, state, u and the body wrench.
+/// Keeps every logged step: time, state, u and the body wrench.
 #[derive(Default, PartialEq, Debug)]
 pub(crate) struct Recorder(Vec<(f64, State, Vec6, Vec6)>);
 
 impl Observer for Recorder {
-    fn sample(
-        &mut self,
-        t: f64,
-        x: &State,
-        _: &RefSample,
-        out: &ControlOutput,
-        tau: &Vec6,
-        log: bool,
-    ) {
-        if log {
-            self.0.push((t, *x, out.u, *tau));
+    fn observe(&mut self, s: &StepView<'_>) {
+        if s.log {
+            self.0.push((s.time_s, *s.state, s.control.u, *s.tau));
         }
     }
+}
+
+/// `law` alone on `plant` with `disturbances` and the scenario's flight
+/// and sensors: what a batch flies for a lone sample.
+pub(crate) fn alone(
+    p: &Prepared,
+    law: &AnyController,
+    plant: &Airship,
+    disturbances: &disturbances::DisturbanceSet,
+    observer: &mut dyn Observer,
+) -> RunSummary {
+    let sample = Sample {
+        plant,
+        disturbances,
+        models: &[],
+        sensors: p.sensors.as_ref(),
+    };
+    fly_one(&p.flight(), law, &sample, observer)
 }
 
 /// Bit-level equality of two summaries (`PartialEq` would equate 0 and -0).
@@ -51,11 +62,11 @@ fn compare(first: u64, t_end_s: f64, tweak: impl Fn(&mut Scenario)) -> Vec<RunSu
     })
 }
 
-/// [`compare`] with the first law of the scenario that `pick` accepts. Both sides go through the runner's own non-generic entry
-/// points ([`fly_samples`](sim_runner::fly_samples) and
-/// [`simulate_prepared`](sim_runner::simulate_prepared)), which are the
-/// loops a batch flies, compiled once in the library: a generic call
-/// here would compile the loop again for this binary (minutes of CI).
+/// [`compare`] with the first law of the scenario that `pick` accepts.
+/// Both sides go through the loop core's non-generic entry points
+/// ([`fly_samples`] and [`fly_one`]), which are the loops a batch flies,
+/// compiled once in the library: a generic call here would compile the
+/// loop again for this binary (minutes of CI).
 fn compare_law(
     first: u64,
     t_end_s: f64,
@@ -85,16 +96,14 @@ fn compare_law(
     let alone: Vec<(RunSummary, Recorder)> = plants
         .iter()
         .map(|p| {
-            let mut law = law;
             let mut rec = Recorder::default();
-            let dist = &prepared.disturbances;
-            let s = sim_runner::simulate_prepared(&prepared, &mut law, p, dist, &mut rec);
+            let s = alone(&prepared, &law, p, &prepared.disturbances, &mut rec);
             (s, rec)
         })
         .collect();
-    let samples: Vec<sim_runner::Sample<'_>> = plants
+    let samples: Vec<Sample<'_>> = plants
         .iter()
-        .map(|plant| sim_runner::Sample {
+        .map(|plant| Sample {
             plant,
             disturbances: &prepared.disturbances,
             models: &[],
@@ -105,7 +114,7 @@ fn compare_law(
     if isa.lanes() != 4 {
         eprintln!("no AVX2 here: fly_samples flies these one by one, not in lock-step");
     }
-    let together = sim_runner::fly_samples(&prepared, &law, &samples, isa, Recorder::default);
+    let together = fly_samples(&prepared.flight(), &law, &samples, isa, Recorder::default);
     let mut summaries = Vec::new();
     for (l, (summary, rec)) in together.into_iter().enumerate() {
         assert!(
@@ -141,7 +150,7 @@ fn lanes_that_diverge_retire_with_their_own_outcome() {
     let times: Vec<_> = runs
         .iter()
         .filter_map(|r| match &r.outcome {
-            sim_runner::Outcome::Diverged { t_s, .. } => Some(*t_s),
+            closed_loop::Outcome::Diverged { time_s: t_s, .. } => Some(*t_s),
             _ => None,
         })
         .collect();
@@ -194,7 +203,7 @@ fn the_linear_smc_in_lock_step_gives_the_bits_of_single_runs() {
 }
 
 /// A Monte Carlo group through the runner's batch API gives each sample
-/// what `simulate_any` gives it alone, for every law of the helix scenario
+/// what `fly_one` gives it alone, for every law of the helix scenario
 /// (linear SMC included) and per-sample gusts (lanes with their own
 /// disturbances), on both instruction sets.
 #[test]
@@ -226,8 +235,8 @@ fn fly_samples_gives_each_sample_its_single_run() {
         .iter()
         .map(|m| disturbances::DisturbanceSet::from_models(m).unwrap())
         .collect();
-    let samples: Vec<sim_runner::Sample<'_>> = (0..5)
-        .map(|k| sim_runner::Sample {
+    let samples: Vec<Sample<'_>> = (0..5)
+        .map(|k| Sample {
             plant: &plants[k],
             disturbances: &dists[k],
             models: &models[k],
@@ -236,18 +245,11 @@ fn fly_samples_gives_each_sample_its_single_run() {
         .collect();
     for isa in [Isa::detect(), Isa::baseline()] {
         for law in &p.controllers {
-            let flown = sim_runner::fly_samples(&p, law, &samples, isa, Recorder::default);
+            let flown = fly_samples(&p.flight(), law, &samples, isa, Recorder::default);
             assert_eq!(flown.len(), 5);
             for (k, (summary, rec)) in flown.iter().enumerate() {
-                let mut alone_law = *law;
                 let mut alone_rec = Recorder::default();
-                let alone = sim_runner::simulate_prepared(
-                    &p,
-                    &mut alone_law,
-                    &plants[k],
-                    &dists[k],
-                    &mut alone_rec,
-                );
+                let alone = alone(&p, law, &plants[k], &dists[k], &mut alone_rec);
                 assert!(same_bits(&alone, summary), "{isa} sample {k}");
                 assert_eq!(&alone_rec, rec, "{isa} sample {k}");
             }
@@ -263,7 +265,7 @@ fn the_pid_in_lock_step_gives_the_bits_of_single_runs() {
         0,
         20.0,
         |s| {
-            s.sim.integrator = sim_runner::IntegratorConfig::ZohRk4 { control_dt_s: 0.01 };
+            s.sim.integrator = closed_loop::IntegratorConfig::ZohRk4 { control_dt_s: 0.01 };
             s.controllers = vec![sim_runner::ControllerEntry {
                 label: "pid".into(),
                 display: None,

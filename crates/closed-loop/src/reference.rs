@@ -3,7 +3,17 @@
 use controllers::{RefSample, Reference};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{FieldPath, ScenarioError};
+use crate::LoopError;
+
+/// `base.name`, or `name` at the root: the relative field paths of a
+/// reference's errors (a scenario prefixes `reference`).
+fn key(base: &str, name: &str) -> String {
+    if base.is_empty() {
+        name.to_string()
+    } else {
+        format!("{base}.{name}")
+    }
+}
 
 /// One additive term of a per-axis reference signal (m or rad by axis).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -55,12 +65,12 @@ impl Term {
         }
     }
 
-    fn validate(&self, path: &FieldPath) -> Result<(), ScenarioError> {
+    fn validate(&self, path: &str) -> Result<(), LoopError> {
         let finite = |name: &str, v: f64| {
             if v.is_finite() {
                 Ok(())
             } else {
-                Err(ScenarioError::invalid(path.key(name), v, "must be finite"))
+                Err(LoopError::invalid(key(path, name), v, "must be finite"))
             }
         };
         match *self {
@@ -112,12 +122,12 @@ pub struct Helix {
 }
 
 impl Helix {
-    fn validate(&self, path: &FieldPath) -> Result<(), ScenarioError> {
+    fn validate(&self, path: &str) -> Result<(), LoopError> {
         let finite = |n: &str, v: f64| {
             if v.is_finite() {
                 Ok(())
             } else {
-                Err(ScenarioError::invalid(path.key(n), v, "must be finite"))
+                Err(LoopError::invalid(key(path, n), v, "must be finite"))
             }
         };
         finite("centre_m[0]", self.centre_m[0])?;
@@ -125,15 +135,15 @@ impl Helix {
         finite("z0_m", self.z0_m)?;
         finite("z_rate_m_s", self.z_rate_m_s)?;
         if !(self.radius_m.is_finite() && self.radius_m > 0.0) {
-            return Err(ScenarioError::invalid(
-                path.key("radius_m"),
+            return Err(LoopError::invalid(
+                key(path, "radius_m"),
                 self.radius_m,
                 "must be finite and > 0",
             ));
         }
         if !(self.omega_rad_s.is_finite() && self.omega_rad_s != 0.0) {
-            return Err(ScenarioError::invalid(
-                path.key("omega_rad_s"),
+            return Err(LoopError::invalid(
+                key(path, "omega_rad_s"),
                 self.omega_rad_s,
                 "must be finite and non-zero",
             ));
@@ -274,8 +284,9 @@ impl ReferenceConfig {
         }
     }
 
-    /// Checks every number, naming the field.
-    pub fn validate(&self, path: &FieldPath) -> Result<(), ScenarioError> {
+    /// Checks every number, naming the field (relative: `PerAxis.heading`,
+    /// `x[0].amplitude`, `Helix.radius_m`).
+    pub fn validate(&self) -> Result<(), LoopError> {
         match self {
             ReferenceConfig::PerAxis {
                 x,
@@ -287,8 +298,8 @@ impl ReferenceConfig {
                 heading,
             } => {
                 if *heading == AxisHeading::Tangent && !yaw.is_empty() {
-                    return Err(ScenarioError::invalid(
-                        path.key("PerAxis").key("heading"),
+                    return Err(LoopError::invalid(
+                        "PerAxis.heading",
                         "Tangent",
                         "sets the yaw from the path: leave out the yaw terms",
                     ));
@@ -302,18 +313,20 @@ impl ReferenceConfig {
                     ("yaw", yaw),
                 ] {
                     for (i, t) in terms.iter().enumerate() {
-                        t.validate(&path.key(name).index(i))?;
+                        t.validate(&format!("{name}[{i}]"))?;
                     }
                 }
                 Ok(())
             }
-            ReferenceConfig::Helix(h) => h.validate(&path.key("Helix")),
+            ReferenceConfig::Helix(h) => h.validate("Helix"),
         }
     }
 
-    /// Builds the evaluable trajectory for a run of `horizon_s` seconds (a
-    /// tangent heading is unwrapped over it; see [`AxisHeading::Tangent`]).
-    pub fn build(&self, horizon_s: f64, path: &FieldPath) -> Result<PathReference, ScenarioError> {
+    /// Validates and builds the evaluable trajectory for a run of
+    /// `horizon_s` seconds (a tangent heading is unwrapped over it; see
+    /// [`AxisHeading::Tangent`]).
+    pub fn build(&self, horizon_s: f64) -> Result<PathReference, LoopError> {
+        self.validate()?;
         match self {
             ReferenceConfig::PerAxis {
                 x,
@@ -339,11 +352,7 @@ impl ReferenceConfig {
                                     MAX_TURN_RAD_S
                                 ),
                             };
-                            ScenarioError::invalid(
-                                path.key("PerAxis").key("heading"),
-                                "Tangent",
-                                reason,
-                            )
+                            LoopError::invalid("PerAxis.heading", "Tangent", reason)
                         }),
                 }
             }

@@ -5,10 +5,11 @@
 //! sensors at RK4's trial states is refused (see `validation.rs`), and the
 //! direct API flies no sensors with Dormand-Prince.
 
-use airship_model::{Airship, Kinematics, State, Vec6};
+use airship_model::{Airship, Kinematics, State};
+use closed_loop::{ClosedLoop, Isa, Observer, Outcome, RunSummary, Sample, StepView};
 use controllers::{AnyController, ControlOutput, Controller, RefSample};
 use sensors::{Channel3, NoisySensors, SensorConfig};
-use sim_runner::{Isa, Observer, Outcome, Prepared, RunSummary, Sample, Scenario};
+use sim_runner::{Prepared, Scenario};
 
 use crate::lockstep::{Recorder, same_bits};
 use crate::root;
@@ -62,10 +63,9 @@ fn noisy(dispersion: f64) -> SensorConfig {
 fn alone(p: &Prepared) -> Vec<(RunSummary, Recorder)> {
     p.controllers
         .iter()
-        .map(|c| {
-            let mut law = *c;
+        .map(|law| {
             let mut rec = Recorder::default();
-            let s = sim_runner::simulate_prepared(p, &mut law, &p.plant, &p.disturbances, &mut rec);
+            let s = closed_loop::fly_one(&p.flight(), law, &p.sample(), &mut rec);
             (s, rec)
         })
         .collect()
@@ -114,28 +114,18 @@ impl Controller for Seen {
 struct Truth(Vec<(f64, State)>);
 
 impl Observer for Truth {
-    fn sample(&mut self, t: f64, x: &State, _: &RefSample, _: &ControlOutput, _: &Vec6, _: bool) {
-        self.0.push((t, *x));
+    fn observe(&mut self, s: &StepView<'_>) {
+        self.0.push((s.time_s, *s.state));
     }
 }
 
 fn fly_seen(p: &Prepared, law: AnyController) -> (RunSummary, Vec<(f64, State)>, Truth) {
-    let mut seen = Seen(law, Vec::new());
     let mut truth = Truth::default();
-    let mut sensing = p.sensors.as_ref().map(|m| m.start());
-    let s = sim_runner::simulate_sensed(
-        &p.plant,
-        &mut seen,
-        &mut actuators::Ideal,
-        sensing.as_mut(),
-        &p.reference,
-        &p.disturbances,
-        p.initial,
-        &p.sim,
-        &p.metrics,
-        &mut truth,
-    );
-    (s, seen.1, truth)
+    let mut cl = ClosedLoop::new(p.plant, Seen(law, Vec::new()), &p.reference)
+        .with_disturbance(&p.disturbances)
+        .with_sensors(p.sensors.as_ref());
+    let s = cl.run(p.initial, &p.sim, &mut truth).unwrap();
+    (s, cl.law().1.clone(), truth)
 }
 
 #[test]
@@ -161,7 +151,7 @@ fn the_law_sees_each_measurement_latency_samples_late() {
 #[test]
 fn no_sensors_fly_with_dormand_prince() {
     let mut p = sampled(1.0, exact(100.0, 0)).prepare().unwrap();
-    p.sim.integrator = sim_runner::IntegratorConfig::DormandPrince {
+    p.sim.integrator = closed_loop::IntegratorConfig::DormandPrince {
         rtol: 1e-8,
         atol: 1e-9,
         max_dt_s: 0.01,
@@ -217,12 +207,13 @@ fn noisy_lanes(cfg: SensorConfig) {
     }
     for isa in [Isa::detect(), Isa::baseline()] {
         for law in &p.controllers {
-            let flown = sim_runner::fly_samples(&p, law, &samples, isa, Recorder::default);
+            let flown =
+                closed_loop::fly_samples(&p.flight(), law, &samples, isa, Recorder::default);
             for (k, (summary, rec)) in flown.iter().enumerate() {
-                let mut alone_law = *law;
+                let alone_law = *law;
                 let mut alone_rec = Recorder::default();
                 let s = &samples[k];
-                let alone = sim_runner::simulate_sample(&p, &mut alone_law, s, &mut alone_rec);
+                let alone = closed_loop::fly_one(&p.flight(), &alone_law, s, &mut alone_rec);
                 assert!(same_bits(&alone, summary), "{isa} sample {k}");
                 assert_eq!(&alone_rec, rec, "{isa} sample {k}");
             }
@@ -312,16 +303,16 @@ fn sensors_built_for_another_step_and_mixed_groups_are_handled() {
     let p = sampled(1.0, exact(100.0, 0)).prepare().unwrap();
     let mut q = sampled(1.0, SensorConfig::Perfect);
     q.sim.dt_s = 5e-4;
-    q.sim.integrator = sim_runner::IntegratorConfig::ZohRk4 { control_dt_s: 0.01 };
+    q.sim.integrator = closed_loop::IntegratorConfig::ZohRk4 { control_dt_s: 0.01 };
     let q = q.prepare().unwrap();
-    let mut law = q.controllers[1];
+    let law = q.controllers[1];
     let sample = Sample {
         plant: &q.plant,
         disturbances: &q.disturbances,
         models: &[],
         sensors: p.sensors.as_ref(),
     };
-    let run = sim_runner::simulate_sample(&q, &mut law, &sample, &mut ());
+    let run = closed_loop::fly_one(&q.flight(), &law, &sample, &mut ());
     assert!(
         matches!(&run.outcome, Outcome::Diverged { why, .. } if why.contains("built for 10 steps")),
         "{:?}",
@@ -338,10 +329,11 @@ fn sensors_built_for_another_step_and_mixed_groups_are_handled() {
             sensors: (k % 2 == 0).then_some(model),
         })
         .collect();
-    let flown = sim_runner::fly_samples(&p, &p.controllers[1], &mixed, Isa::detect(), || ());
+    let flown =
+        closed_loop::fly_samples(&p.flight(), &p.controllers[1], &mixed, Isa::detect(), || ());
     for (s, (summary, _)) in mixed.iter().zip(&flown) {
-        let mut law = p.controllers[1];
-        let alone = sim_runner::simulate_sample(&p, &mut law, s, &mut ());
+        let law = p.controllers[1];
+        let alone = closed_loop::fly_one(&p.flight(), &law, s, &mut ());
         assert!(same_bits(&alone, summary));
     }
 }
