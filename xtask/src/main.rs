@@ -34,33 +34,16 @@ fn is_bad_input(e: &anyhow::Error) -> bool {
         return true;
     }
     if let Some(s) = e.downcast_ref::<ScenarioError>() {
-        return matches!(
-            s,
-            ScenarioError::Invalid { .. }
-                | ScenarioError::Parse { .. }
-                | ScenarioError::Unreadable { .. }
-                | ScenarioError::OutDir { .. }
-        );
+        return s.is_bad_input();
     }
-    if matches!(
-        e.downcast_ref::<tuning::TuneError>(),
-        Some(
-            tuning::TuneError::InvalidArgument { .. }
-                | tuning::TuneError::Section { .. }
-                | tuning::TuneError::Scenario { .. }
-                | tuning::TuneError::OtherTuning { .. }
-        )
-    ) {
-        return true;
+    if let Some(t) = e.downcast_ref::<tuning::TuneError>() {
+        return t.is_bad_input();
     }
-    matches!(
-        e.downcast_ref::<MonteCarloError>(),
-        Some(
-            MonteCarloError::InvalidArgument { .. }
-                | MonteCarloError::Scenario { .. }
-                | MonteCarloError::BatchMismatch { .. }
-        )
-    )
+    if let Some(f) = e.downcast_ref::<feasibility::FeasibilityError>() {
+        return f.is_bad_input();
+    }
+    e.downcast_ref::<MonteCarloError>()
+        .is_some_and(MonteCarloError::is_bad_input)
 }
 
 /// The message of `e`: the workspace's errors already name their cause;
@@ -69,6 +52,7 @@ fn message(e: &anyhow::Error) -> String {
     if e.downcast_ref::<ScenarioError>().is_some()
         || e.downcast_ref::<MonteCarloError>().is_some()
         || e.downcast_ref::<tuning::TuneError>().is_some()
+        || e.downcast_ref::<feasibility::FeasibilityError>().is_some()
         || e.downcast_ref::<Usage>().is_some()
     {
         e.to_string()
@@ -383,33 +367,6 @@ fn peak_rss() -> Option<String> {
     Some(format!("{:.1} MB", kb / 1024.0))
 }
 
-/// The t_s to verify when none are given: 0.6 to 2 times the a-priori
-/// answer (worst case, else nominal, else the grid's middle), each moved
-/// to the nearest value of the a-priori grid.
-fn default_verify_grid(f: &sim_runner::feasibility::Feasibility) -> Vec<f64> {
-    let grid: Vec<f64> = f.cases.iter().map(|c| c.t_s).collect();
-    let Some(&middle) = grid.get(grid.len() / 2) else {
-        return Vec::new();
-    };
-    let centre = f
-        .smallest_feasible_worst_s
-        .or(f.smallest_feasible_nominal_s)
-        .unwrap_or(middle);
-    let mut out: Vec<f64> = [0.6, 0.8, 0.9, 1.0, 1.25, 1.5, 2.0]
-        .iter()
-        .map(|m| {
-            let want = centre * m;
-            *grid
-                .iter()
-                .min_by(|a, b| (*a - want).abs().total_cmp(&(*b - want).abs()))
-                .expect("a non-empty grid")
-        })
-        .collect();
-    out.sort_by(f64::total_cmp);
-    out.dedup();
-    out
-}
-
 fn verify(
     scenario_file: &Path,
     controller: Option<String>,
@@ -419,7 +376,7 @@ fn verify(
     count: usize,
     cfg: &BatchConfig,
 ) -> Result<()> {
-    use sim_runner::feasibility::{FeasibilityOptions, feasibility, write_feasibility};
+    use feasibility::{FeasibilityOptions, VerifyOptions, write_feasibility, write_verification};
     // The batches keep no trace: check the scenario as they will.
     let limits = Limits {
         max_steps: cfg.max_steps,
@@ -432,17 +389,12 @@ fn verify(
         step_s: 0.01,
         controller: controller.clone(),
     };
-    let f = feasibility(&scenario, &prepared, &opts)?;
+    let f = feasibility::feasibility(&scenario, &prepared, &opts)?;
     println!("a priori: {}", f.verdict);
-    let t_s = if t_s.is_empty() {
-        default_verify_grid(&f)
-    } else {
-        t_s
-    };
-    let v = montecarlo::verify(
+    let t_s = if t_s.is_empty() { f.verify_grid() } else { t_s };
+    let v = feasibility::verify(
         &scenario,
-        &scenario_file.display().to_string(),
-        &montecarlo::VerifyOptions {
+        &VerifyOptions {
             controller: Some(f.controller.clone()),
             t_s,
             eps,
@@ -452,6 +404,7 @@ fn verify(
     )?;
     // Written once the verification's arguments passed (it checks them
     // before anything runs or is written).
+    write_verification(&cfg.out, &v, Some(&f))?;
     write_feasibility(&f, &cfg.out, true)?;
     println!(
         "{:>8}  {:>10}  {:>7}  {:>17}  {:>8}  {:>8}",

@@ -101,6 +101,23 @@ fn dependencies_point_one_way() {
                 "sim-runner",
             ][..],
         ),
+        // Feasibility of t_s, both halves: the a-priori check (scenario,
+        // regressor, reach) and its verification by batches.
+        (
+            "feasibility",
+            &[
+                "actuators",
+                "airship-model",
+                "closed-loop",
+                "controllers",
+                "sliding-manifolds",
+                "sim-runner",
+                "montecarlo",
+                "plots",
+            ][..],
+        ),
+        // The command line: a door over scenarios and feasibility.
+        ("airship-sim", &["sim-runner", "feasibility"][..]),
         (
             "tuning",
             &[
@@ -115,12 +132,19 @@ fn dependencies_point_one_way() {
         // on by nothing.
         (
             "py",
-            &["closed-loop", "sim-runner", "montecarlo", "tuning"][..],
+            &[
+                "closed-loop",
+                "sim-runner",
+                "montecarlo",
+                "feasibility",
+                "tuning",
+            ][..],
         ),
         (
             "xtask",
             &[
                 "montecarlo",
+                "feasibility",
                 "tuning",
                 "closed-loop",
                 "sim-runner",

@@ -71,21 +71,13 @@ pub fn run_batch_file(
     cfg: &BatchConfig,
 ) -> Result<BatchReport, MonteCarloError> {
     cfg.validate()?;
-    let scenario = Scenario::load_with(scenario_file, &batch_limits(cfg)).map_err(|source| {
+    let scenario = Scenario::load_with(scenario_file, &cfg.limits()).map_err(|source| {
         MonteCarloError::Scenario {
             path: scenario_file.to_path_buf(),
             source: Box::new(source),
         }
     })?;
     run_batch(&scenario, &scenario_file.display().to_string(), cfg)
-}
-
-/// The limits a batch's scenario is checked against: no trace is kept.
-pub(crate) fn batch_limits(cfg: &BatchConfig) -> Limits {
-    Limits {
-        max_steps: cfg.max_steps,
-        max_trace_rows: None,
-    }
 }
 
 fn scenario_error(file: &str) -> impl FnOnce(sim_runner::ScenarioError) -> MonteCarloError + '_ {
@@ -141,7 +133,7 @@ pub fn run_batch(
     let start = Instant::now();
     cfg.validate()?;
     let prepared = scenario
-        .prepare_with(&batch_limits(cfg))
+        .prepare_with(&cfg.limits())
         .map_err(scenario_error(scenario_file))?;
     let shard = cfg.shard.unwrap_or(Shard::WHOLE);
     let manifest = Manifest {

@@ -171,6 +171,15 @@ pub struct BatchConfig {
 }
 
 impl BatchConfig {
+    /// The limits a batch's scenario is checked with: no trace, at most
+    /// [`BatchConfig::max_steps`] steps a run.
+    pub fn limits(&self) -> sim_runner::Limits {
+        sim_runner::Limits {
+            max_steps: self.max_steps,
+            max_trace_rows: None,
+        }
+    }
+
     /// The defaults of `cargo xtask montecarlo`: 256 samples, seed 1, every
     /// core, the whole batch, progress on stderr.
     pub fn new(out: impl Into<PathBuf>) -> Self {

@@ -159,6 +159,18 @@ impl MonteCarloError {
         }
     }
 
+    /// Whether the input was bad (an argument, the scenario, a folder
+    /// holding another batch) rather than a failure while running: the
+    /// command lines exit with 2 for it.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            MonteCarloError::InvalidArgument { .. }
+                | MonteCarloError::Scenario { .. }
+                | MonteCarloError::BatchMismatch { .. }
+        )
+    }
+
     pub(crate) fn invalid(
         arg: &'static str,
         value: impl ToString,

@@ -142,7 +142,6 @@ pub mod report;
 mod sample;
 pub mod stats;
 pub mod table;
-pub mod verify;
 
 pub use accum::{EXACT_UP_TO, SKETCH_ALPHA};
 pub use batch::{BatchReport, MergeReport, merge, run_batch, run_batch_file};
@@ -153,4 +152,3 @@ pub use report::{BatchAcc, BatchSummary, DIVERGED_LISTED, QuantileMethod, batch_
 pub use sample::{ENVELOPE_INTERVALS, SampleRecord, SampleRun, run_sample, run_samples};
 pub use stats::{Regression, Stats, clopper_pearson, quantile_sorted, standardized_regression};
 pub use table::{TableFormat, samples_csv};
-pub use verify::{Verification, VerifiedCase, VerifyOptions, verify};

@@ -76,7 +76,6 @@ fn assert_same_files(a: &Path, b: &Path) {
 mod hardening;
 mod scale;
 mod table;
-mod verify;
 
 mod batch {
     use super::*;
@@ -801,4 +800,72 @@ fn a_folder_in_use_is_refused() {
     let r = montecarlo::run_batch(&scenario, "paper", &cfg).unwrap();
     assert!(r.complete);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The shipped actuated scenario over 25 s.
+fn actuated_short() -> Scenario {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut s = Scenario::load(&root.join("scenarios/actuated.ron")).unwrap();
+    s.sim.t_end_s = 25.0;
+    s.sim.log_interval_s = 0.0;
+    s
+}
+
+/// With actuators, each sample's record says what the law asked for and
+/// did not get, and how long a channel sat at its limits: at t_s = 10 s
+/// the tail rotor saturates for seconds, at 15 s the demand fits (SPEC
+/// 9.1); `samples.csv` carries both columns. The paper's ideal runs record
+/// neither.
+#[test]
+fn actuated_samples_record_their_residual_and_time_at_limits() {
+    let at = |t_s: f64| {
+        let mut s = actuated_short();
+        if let controllers::ControllerConfig::TsNtsmc(p) = &mut s.controllers[0].law {
+            p.t_s = t_s;
+        }
+        s.controllers.truncate(1);
+        let p = s.prepare().unwrap();
+        let recs =
+            montecarlo::run_samples(&s, &p, 3, &[0, 1, 2], closed_loop::Isa::detect()).unwrap();
+        (s, recs)
+    };
+    let (_, tight) = at(10.0);
+    let (s, easy) = at(15.0);
+    for (t, e) in tight.iter().zip(&easy) {
+        let (t, e) = (&t.runs[0], &e.runs[0]);
+        let (tr, er) = (t.mean_residual.unwrap(), e.mean_residual.unwrap());
+        let (tl, el) = (t.time_at_limits_s.unwrap(), e.time_at_limits_s.unwrap());
+        assert!(
+            tl > 1.0 && tr > 0.0,
+            "t_s = 10 s: {tl} s at a limit, residual {tr}"
+        );
+        assert!(tl > el && tr > er, "t_s = 15 s asks less: {el} s, {er}");
+        assert!(tl <= 25.0 && el >= 0.0);
+    }
+    let csv = String::from_utf8(montecarlo::samples_csv(&s, 3, &easy).unwrap()).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "time_at_limits_s")
+        .unwrap();
+    assert_eq!(header[col - 1], "mean_residual");
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(
+        row[col].parse::<f64>().unwrap(),
+        easy[0].runs[0].time_at_limits_s.unwrap()
+    );
+    // The paper's runs: ideal actuators, no such fields, no such columns.
+    let paper = Scenario::paper();
+    let mut short = paper.clone();
+    short.sim.t_end_s = 1.0;
+    let p = short.prepare().unwrap();
+    let recs = montecarlo::run_samples(&short, &p, 1, &[0], closed_loop::Isa::detect()).unwrap();
+    assert!(
+        recs[0]
+            .runs
+            .iter()
+            .all(|r| r.mean_residual.is_none() && r.time_at_limits_s.is_none())
+    );
+    let csv = String::from_utf8(montecarlo::samples_csv(&short, 1, &recs).unwrap()).unwrap();
+    assert!(!csv.lines().next().unwrap().contains("residual"));
 }

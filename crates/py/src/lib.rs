@@ -24,6 +24,7 @@ use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
 use closed_loop::Isa;
+use feasibility::{Feasibility, FeasibilityError, FeasibilityOptions};
 use montecarlo::table::{Cell, Kind};
 use montecarlo::{BatchAcc, EXACT_UP_TO, Manifest, MonteCarloError, SampleRecord};
 use numpy::IntoPyArray;
@@ -31,9 +32,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
-use sim_runner::{
-    Feasibility, FeasibilityOptions, Limits, MAX_SCENARIO_BYTES, Scenario, ScenarioError,
-};
+use sim_runner::{Limits, MAX_SCENARIO_BYTES, Scenario, ScenarioError};
 
 create_exception!(
     _native,
@@ -577,9 +576,12 @@ fn feasibility_py<'py>(
     let f: Feasibility = py
         .detach(|| {
             let prepared = inner.scenario.prepare_with(&Limits::NONE)?;
-            sim_runner::feasibility(&inner.scenario, &prepared, &options)
+            feasibility::feasibility(&inner.scenario, &prepared, &options)
         })
-        .map_err(|e| scenario_err(&e))?;
+        .map_err(|e| match e {
+            FeasibilityError::Scenario(s) => scenario_err(&s),
+            other => PyValueError::new_err(other.to_string()),
+        })?;
     to_py(py, &f)
 }
 

@@ -523,6 +523,19 @@ impl ScenarioError {
         }
     }
 
+    /// Whether the input was bad (a file, a value, an output folder that
+    /// cannot take the run) rather than a failure while running: the
+    /// command lines exit with 2 for it, having written nothing.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            ScenarioError::Invalid { .. }
+                | ScenarioError::Parse { .. }
+                | ScenarioError::Unreadable { .. }
+                | ScenarioError::OutDir { .. }
+        )
+    }
+
     /// The field path of an [`ScenarioError::Invalid`], if it is one.
     pub fn field(&self) -> Option<&str> {
         match self {

@@ -27,7 +27,6 @@
 
 mod compare;
 mod error;
-pub mod feasibility;
 pub mod figures;
 pub mod outdir;
 pub mod output;
@@ -36,7 +35,6 @@ pub mod trace;
 
 pub use compare::{Comparison, RunResult, WriteOptions, run_all, run_and_write};
 pub use error::{FieldPath, ScenarioError, ValueText, offset_of, shorten, shorten_words};
-pub use feasibility::{Feasibility, FeasibilityOptions, feasibility, write_feasibility};
 pub use scenario::{
     ControllerEntry, Limits, MAX_SCENARIO_BYTES, MIN_DT_S, PlantConfig, Prepared, RON_EXTENSIONS,
     Scenario,

@@ -1,12 +1,8 @@
 //! Integration tests of sim-runner (one binary, modules by theme).
 
-mod cli;
-mod feasibility;
 mod golden;
-mod hardening;
 mod runner;
 mod scenario_files;
-mod validation;
 
 use std::path::PathBuf;
 

@@ -87,6 +87,19 @@ pub enum TuneError {
 }
 
 impl TuneError {
+    /// Whether the input was bad (an argument, the `tuning:` section, the
+    /// scenario, a folder holding another tuning) rather than a failure
+    /// while running: the command lines exit with 2 for it.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            TuneError::InvalidArgument { .. }
+                | TuneError::Section { .. }
+                | TuneError::Scenario { .. }
+                | TuneError::OtherTuning { .. }
+        )
+    }
+
     pub(crate) fn invalid(
         arg: &'static str,
         value: impl ToString,

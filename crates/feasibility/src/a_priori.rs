@@ -17,16 +17,13 @@
 //! After `t_s` the plan is the reference whatever `t_s`, so the reference's
 //! own needs are computed once and every `t_s` only samples `[0, t_s]`.
 
-use std::path::{Path, PathBuf};
-
 use actuators::{AXES, Reach};
 use airship_model::{Interval, Kinematics, Regressor, State, THETA_LEN, Vec6, theta, theta_box};
 use controllers::{Controller, ControllerConfig, RefSample, Reference, TsNtsmcParams};
 use serde::Serialize;
 use sliding_manifolds::ZetaSample;
 
-use crate::error::{FieldPath, ScenarioError};
-use crate::scenario::{Prepared, Scenario};
+use sim_runner::{FieldPath, Prepared, Scenario, ScenarioError, ValueText};
 
 /// What to sweep.
 #[derive(Clone, Debug, PartialEq)]
@@ -292,8 +289,8 @@ impl Peaks {
     }
 }
 
-fn bad(field: &str, value: impl crate::error::ValueText, reason: &str) -> ScenarioError {
-    ScenarioError::invalid(FieldPath::root().key(field), value, reason)
+fn bad(field: &str, value: impl ValueText, reason: &str) -> crate::FeasibilityError {
+    ScenarioError::invalid(FieldPath::root().key(field), value, reason).into()
 }
 
 /// Checks `opts.t_s` for the scenario's TS-NTSMC (SPEC 9.2).
@@ -301,7 +298,7 @@ pub fn feasibility(
     scenario: &Scenario,
     prepared: &Prepared,
     opts: &FeasibilityOptions,
-) -> Result<Feasibility, ScenarioError> {
+) -> Result<Feasibility, crate::FeasibilityError> {
     if opts.t_s.is_empty() {
         return Err(bad("t_s", "[]", "give at least one t_s"));
     }
@@ -358,7 +355,7 @@ pub fn feasibility(
     let x0: State = prepared.initial;
     let reference = &prepared.reference;
     // The plan for one t_s: the law's own quintic, frozen as a run would.
-    let zeta_of = |t_s: f64| -> Result<_, ScenarioError> {
+    let zeta_of = |t_s: f64| -> Result<_, crate::FeasibilityError> {
         let mut law = TsNtsmcParams { t_s, ..*base }
             .build(nominal)
             .map_err(|e| bad("t_s", t_s, &e.to_string()))?;
@@ -633,129 +630,37 @@ fn verdict(
     }
 }
 
-/// `feasibility.json` and (with `figures`) the figure `feasibility` (SVG and PNG) in `out`:
-/// per axis, the required peak against `t_s`, nominal and worst case with
-/// the margin, and a box's limits; the utilisation against `t_s` for
-/// limited actuators.
-pub fn write_feasibility(
-    f: &Feasibility,
-    out: &Path,
-    figures: bool,
-) -> Result<Vec<PathBuf>, ScenarioError> {
-    use plots::{Color, Figure, Panel, Series, render_figure};
-    let io = |path: &Path, source| ScenarioError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
-    let json = out.join("feasibility.json");
-    let text = serde_json::to_string_pretty(f).expect("plain data serialises");
-    crate::output::write_atomic(&json, text.as_bytes())?;
-    if !figures {
-        return Ok(vec![json]);
-    }
-    let ts: Vec<f64> = f.cases.iter().map(|c| c.t_s).collect();
-    let mut fig = Figure::new(
-        format!("Feasibility of t_s: {} ({})", f.controller, f.actuators),
-        3,
-        1500,
-        if f.utilisation_any() { 1200 } else { 800 },
-    );
-    let units = ["N", "N", "N", "N·m", "N·m", "N·m"];
-    for a in 0..6 {
-        let mut p = Panel::new(
-            format!("axis {}", AXES[a]),
-            "t_s (s)",
-            format!("peak |tau_{}| ({})", AXES[a], units[a]),
-        )
-        .with_series(
-            Series::new(
-                "nominal + margin",
-                ts.clone(),
-                f.cases
-                    .iter()
-                    .map(|c| c.peak_nominal[a] + c.margin[a])
-                    .collect(),
-            )
-            .solid()
-            .color(Color(31, 84, 200)),
-        )
-        .with_series(
-            Series::new(
-                "worst case + margin",
-                ts.clone(),
-                f.cases
-                    .iter()
-                    .map(|c| c.peak_worst[a] + c.margin[a])
-                    .collect(),
-            )
-            .dashed()
-            .color(Color(200, 30, 30)),
-        );
-        // Peaks fall like t_s^-2 from the grid's smallest t_s: show the
-        // range around the limits and the grid's upper nine tenths.
-        let worst: Vec<f64> = f
-            .cases
-            .iter()
-            .map(|c| c.peak_worst[a] + c.margin[a])
-            .collect();
-        let mut sorted = worst.clone();
-        sorted.sort_by(f64::total_cmp);
-        let typical = sorted.get(sorted.len() * 9 / 10).copied().unwrap_or(1.0);
-        let top = f.limits.map_or(0.0, |l| 1.5 * l[a]).max(1.2 * typical);
-        if top.is_finite() && top > 0.0 {
-            p = p.y_range(0.0, top);
-        }
-        if let Some(l) = f.limits {
-            p = p.with_series(
-                Series::new("limit", ts.clone(), vec![l[a]; ts.len()])
-                    .dotted()
-                    .color(Color(40, 40, 40)),
-            );
-        }
-        fig = fig.with_panel(p);
-    }
-    if f.utilisation_any() {
-        let u = |g: fn(&TsCheck) -> Option<f64>| -> Vec<f64> {
-            f.cases
-                .iter()
-                .map(|c| g(c).unwrap_or(f64::NAN).min(1e3))
-                .collect()
-        };
-        let mut worst = u(|c| c.utilisation_worst);
-        worst.sort_by(f64::total_cmp);
-        let typical = worst.get(worst.len() * 9 / 10).copied().unwrap_or(1.0);
-        let top = (1.2 * typical).clamp(2.0, 1e3);
-        fig = fig.with_panel(
-            Panel::new(
-                "utilisation of the actuators' reach",
-                "t_s (s)",
-                "needed / available (1 = the limit)",
-            )
-            .with_series(
-                Series::new("nominal", ts.clone(), u(|c| c.utilisation_nominal))
-                    .color(Color(31, 84, 200)),
-            )
-            .with_series(
-                Series::new("worst case", ts.clone(), u(|c| c.utilisation_worst))
-                    .dashed()
-                    .color(Color(200, 30, 30)),
-            )
-            .with_series(
-                Series::new("limit", ts.clone(), vec![1.0; ts.len()])
-                    .dotted()
-                    .color(Color(40, 40, 40)),
-            )
-            .y_range(0.0, top),
-        );
-    }
-    let mut files = vec![json];
-    files.extend(render_figure(&fig, &out.join("feasibility"))?);
-    Ok(files)
-}
-
 impl Feasibility {
-    fn utilisation_any(&self) -> bool {
+    /// The `t_s` a verification flies when none are given: 0.6 to 2 times the a-priori
+    /// answer (worst case, else nominal, else the grid's middle), each moved
+    /// to the nearest value of the a-priori grid.
+    pub fn verify_grid(&self) -> Vec<f64> {
+        let f = self;
+        let grid: Vec<f64> = f.cases.iter().map(|c| c.t_s).collect();
+        let Some(&middle) = grid.get(grid.len() / 2) else {
+            return Vec::new();
+        };
+        let centre = f
+            .smallest_feasible_worst_s
+            .or(f.smallest_feasible_nominal_s)
+            .unwrap_or(middle);
+        let mut out: Vec<f64> = [0.6, 0.8, 0.9, 1.0, 1.25, 1.5, 2.0]
+            .iter()
+            .map(|m| {
+                let want = centre * m;
+                *grid
+                    .iter()
+                    .min_by(|a, b| (*a - want).abs().total_cmp(&(*b - want).abs()))
+                    .expect("a non-empty grid")
+            })
+            .collect();
+        out.sort_by(f64::total_cmp);
+        out.dedup();
+        out
+    }
+
+    /// Whether the actuators have a reach (not ideal) in any case.
+    pub(crate) fn utilisation_any(&self) -> bool {
         self.cases.iter().any(|c| c.utilisation_worst.is_some())
     }
 }

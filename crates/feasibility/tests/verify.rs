@@ -5,12 +5,28 @@
 
 use std::path::Path;
 
-use montecarlo::{MonteCarloError, VerifyOptions, clopper_pearson, verify};
+use feasibility::{
+    FeasibilityError, FeasibilityOptions, Verification, VerifyOptions, feasibility,
+    write_verification,
+};
+use montecarlo::{BatchConfig, clopper_pearson};
 use proptest::prelude::*;
 use sim_runner::Scenario;
-use sim_runner::feasibility::{FeasibilityOptions, feasibility};
 
 use crate::{cfg, temp_dir};
+
+/// [`feasibility::verify`], and its files written as `cargo xtask verify`
+/// writes them.
+fn verify(
+    s: &Scenario,
+    opts: &VerifyOptions,
+    cfg: &BatchConfig,
+    a_priori: Option<&feasibility::Feasibility>,
+) -> Result<Verification, FeasibilityError> {
+    let v = feasibility::verify(s, opts, cfg, a_priori)?;
+    write_verification(&cfg.out, &v, a_priori)?;
+    Ok(v)
+}
 
 #[test]
 fn clopper_pearson_matches_closed_forms() {
@@ -94,14 +110,7 @@ fn verify_confirms_the_a_priori_answer_deterministically() {
     .unwrap();
     let dir = temp_dir("verify");
     let one = dir.join("one");
-    let v = verify(
-        &s,
-        "actuated.ron",
-        &opts(vec![13.0, 10.0]),
-        &cfg(&one, 12, 1),
-        Some(&f),
-    )
-    .unwrap();
+    let v = verify(&s, &opts(vec![13.0, 10.0]), &cfg(&one, 12, 1), Some(&f)).unwrap();
     assert_eq!(
         v.cases.iter().map(|c| c.t_s).collect::<Vec<_>>(),
         vec![10.0, 13.0]
@@ -117,7 +126,7 @@ fn verify_confirms_the_a_priori_answer_deterministically() {
     let two = dir.join("two");
     let mut c2 = cfg(&two, 12, 2);
     c2.stop_after = None;
-    verify(&s, "actuated.ron", &opts(vec![10.0, 13.0]), &c2, Some(&f)).unwrap();
+    verify(&s, &opts(vec![10.0, 13.0]), &c2, Some(&f)).unwrap();
     for name in [
         "verify.json",
         "verify.svg",
@@ -132,21 +141,14 @@ fn verify_confirms_the_a_priori_answer_deterministically() {
     }
     // A rerun computes nothing and writes the same bytes.
     let before = std::fs::read(one.join("verify.json")).unwrap();
-    verify(
-        &s,
-        "actuated.ron",
-        &opts(vec![10.0, 13.0]),
-        &cfg(&one, 12, 1),
-        Some(&f),
-    )
-    .unwrap();
+    verify(&s, &opts(vec![10.0, 13.0]), &cfg(&one, 12, 1), Some(&f)).unwrap();
     assert_eq!(std::fs::read(one.join("verify.json")).unwrap(), before);
     // With eps = 0.3 the 12 airships verify t_s = 13 s.
     let loose = VerifyOptions {
         eps: 0.3,
         ..opts(vec![10.0, 13.0])
     };
-    let v = verify(&s, "actuated.ron", &loose, &cfg(&one, 12, 1), None).unwrap();
+    let v = verify(&s, &loose, &cfg(&one, 12, 1), None).unwrap();
     assert_eq!(v.verified_minimal_t_s, Some(13.0));
     assert!(
         v.verdict.starts_with("verified: t_s >= 13 s"),
@@ -162,8 +164,8 @@ fn verify_refuses_bad_input_before_running() {
     let s = actuated_short();
     let dir = temp_dir("verify-bad");
     let out = dir.join("out");
-    let arg = |r: Result<_, MonteCarloError>| match r {
-        Err(MonteCarloError::InvalidArgument { arg, .. }) => arg,
+    let arg = |r: Result<_, FeasibilityError>| match r {
+        Err(FeasibilityError::InvalidArgument { arg, .. }) => arg,
         other => panic!("{other:?}"),
     };
     for eps in [0.0, 1.0, f64::NAN] {
@@ -171,86 +173,21 @@ fn verify_refuses_bad_input_before_running() {
             eps,
             ..opts(vec![13.0])
         };
-        assert_eq!(arg(verify(&s, "x", &o, &cfg(&out, 4, 1), None)), "--eps");
+        assert_eq!(arg(verify(&s, &o, &cfg(&out, 4, 1), None)), "--eps");
     }
     for t in [vec![], vec![0.0], vec![-3.0], vec![f64::NAN]] {
-        assert_eq!(
-            arg(verify(&s, "x", &opts(t), &cfg(&out, 4, 1), None)),
-            "--t-s"
-        );
+        assert_eq!(arg(verify(&s, &opts(t), &cfg(&out, 4, 1), None)), "--t-s");
     }
     let o = VerifyOptions {
         controller: Some("nope".into()),
         ..opts(vec![13.0])
     };
-    assert_eq!(
-        arg(verify(&s, "x", &o, &cfg(&out, 4, 1), None)),
-        "--controller"
-    );
+    assert_eq!(arg(verify(&s, &o, &cfg(&out, 4, 1), None)), "--controller");
     let sharded = cfg(&out, 4, 1).shard(montecarlo::Shard::new(0, 2).unwrap());
     assert_eq!(
-        arg(verify(&s, "x", &opts(vec![13.0]), &sharded, None)),
+        arg(verify(&s, &opts(vec![13.0]), &sharded, None)),
         "--shard"
     );
     assert!(!out.exists(), "nothing written");
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-/// With actuators, each sample's record says what the law asked for and
-/// did not get, and how long a channel sat at its limits: at t_s = 10 s
-/// the tail rotor saturates for seconds, at 15 s the demand fits (SPEC
-/// 9.1); `samples.csv` carries both columns. The paper's ideal runs record
-/// neither.
-#[test]
-fn actuated_samples_record_their_residual_and_time_at_limits() {
-    let at = |t_s: f64| {
-        let mut s = actuated_short();
-        if let controllers::ControllerConfig::TsNtsmc(p) = &mut s.controllers[0].law {
-            p.t_s = t_s;
-        }
-        s.controllers.truncate(1);
-        let p = s.prepare().unwrap();
-        let recs =
-            montecarlo::run_samples(&s, &p, 3, &[0, 1, 2], closed_loop::Isa::detect()).unwrap();
-        (s, recs)
-    };
-    let (_, tight) = at(10.0);
-    let (s, easy) = at(15.0);
-    for (t, e) in tight.iter().zip(&easy) {
-        let (t, e) = (&t.runs[0], &e.runs[0]);
-        let (tr, er) = (t.mean_residual.unwrap(), e.mean_residual.unwrap());
-        let (tl, el) = (t.time_at_limits_s.unwrap(), e.time_at_limits_s.unwrap());
-        assert!(
-            tl > 1.0 && tr > 0.0,
-            "t_s = 10 s: {tl} s at a limit, residual {tr}"
-        );
-        assert!(tl > el && tr > er, "t_s = 15 s asks less: {el} s, {er}");
-        assert!(tl <= 25.0 && el >= 0.0);
-    }
-    let csv = String::from_utf8(montecarlo::samples_csv(&s, 3, &easy).unwrap()).unwrap();
-    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let col = header
-        .iter()
-        .position(|h| *h == "time_at_limits_s")
-        .unwrap();
-    assert_eq!(header[col - 1], "mean_residual");
-    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
-    assert_eq!(
-        row[col].parse::<f64>().unwrap(),
-        easy[0].runs[0].time_at_limits_s.unwrap()
-    );
-    // The paper's runs: ideal actuators, no such fields, no such columns.
-    let paper = Scenario::paper();
-    let mut short = paper.clone();
-    short.sim.t_end_s = 1.0;
-    let p = short.prepare().unwrap();
-    let recs = montecarlo::run_samples(&short, &p, 1, &[0], closed_loop::Isa::detect()).unwrap();
-    assert!(
-        recs[0]
-            .runs
-            .iter()
-            .all(|r| r.mean_residual.is_none() && r.time_at_limits_s.is_none())
-    );
-    let csv = String::from_utf8(montecarlo::samples_csv(&short, 1, &recs).unwrap()).unwrap();
-    assert!(!csv.lines().next().unwrap().contains("residual"));
 }

@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
-use sim_runner::{
-    FeasibilityOptions, Limits, Scenario, ScenarioError, WriteOptions, feasibility, output,
-    run_and_write, write_feasibility,
+use feasibility::{
+    FeasibilityError, FeasibilityOptions, feasibility, feasibility_table, write_feasibility,
 };
+use sim_runner::{Limits, Scenario, WriteOptions, output, run_and_write};
 
 #[derive(Parser)]
 #[command(
@@ -106,15 +106,19 @@ enum Command {
     },
 }
 
-fn fail(e: &ScenarioError) -> ExitCode {
-    eprintln!("error: {e}");
-    match e {
-        ScenarioError::Invalid { .. }
-        | ScenarioError::Parse { .. }
-        | ScenarioError::Unreadable { .. }
-        | ScenarioError::OutDir { .. } => ExitCode::from(2),
-        _ => ExitCode::FAILURE,
+/// Prints `message` and exits with 2 for bad input (nothing written), 1
+/// for a failure while running.
+fn fail(message: &dyn std::fmt::Display, bad_input: bool) -> ExitCode {
+    eprintln!("error: {message}");
+    if bad_input {
+        ExitCode::from(2)
+    } else {
+        ExitCode::FAILURE
     }
+}
+
+fn failed(e: &FeasibilityError) -> ExitCode {
+    fail(e, e.is_bad_input())
 }
 
 fn load(path: &Path, limits: &Limits) -> Result<(Scenario, sim_runner::Prepared), ExitCode> {
@@ -173,13 +177,13 @@ fn main() -> ExitCode {
             let started = std::time::Instant::now();
             let f = match feasibility(&s, &p, &opts) {
                 Ok(f) => f,
-                Err(e) => return fail(&e),
+                Err(e) => return failed(&e),
             };
             let wall = started.elapsed().as_secs_f64();
             let written = write_feasibility(&f, &out, !no_plots);
             match written {
                 Ok(files) => {
-                    print!("{}", output::feasibility_table(&f));
+                    print!("{}", feasibility_table(&f));
                     println!(
                         "{} t_s checked in {wall:.3} s; wrote {} files under {}",
                         f.cases.len(),
@@ -188,7 +192,7 @@ fn main() -> ExitCode {
                     );
                     ExitCode::SUCCESS
                 }
-                Err(e) => fail(&e),
+                Err(e) => failed(&e),
             }
         }
         Command::Run {
@@ -232,7 +236,7 @@ fn main() -> ExitCode {
                     }
                     ExitCode::SUCCESS
                 }
-                Err(e) => fail(&e),
+                Err(e) => fail(&e, e.is_bad_input()),
             }
         }
     }

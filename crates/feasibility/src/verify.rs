@@ -4,21 +4,20 @@
 //! Clopper-Pearson 95 % interval; the verified minimal `t_s` is the
 //! smallest whose lower bound reaches `1 - eps`.
 //!
-//! Each `t_s` is an ordinary batch ([`run_batch`]) of a scenario that keeps
+//! Each `t_s` is an ordinary batch ([`montecarlo::run_batch`]) of a scenario that keeps
 //! only that controller with its `t_s` replaced, in `DIR/t_s-<value>/`, all
 //! under the same seed: every `t_s` flies the same airships (common random
 //! numbers), a rerun resumes every batch from its journal, and the derived
 //! scenario is written beside it (`DIR/t_s-<value>.ron`) so that a cluster
 //! can shard it with `cargo xtask montecarlo` like any other.
 
-use std::path::{Path, PathBuf};
-
 use controllers::ControllerConfig;
+use montecarlo::{BatchConfig, clopper_pearson, run_batch};
 use serde::Serialize;
 use sim_runner::Scenario;
-use sim_runner::feasibility::Feasibility;
 
-use crate::{BatchConfig, MonteCarloError, clopper_pearson, run_batch};
+use crate::FeasibilityError;
+use crate::a_priori::Feasibility;
 
 /// The confidence of the intervals.
 pub const CONFIDENCE: f64 = 0.95;
@@ -85,12 +84,8 @@ pub struct Verification {
     pub verdict: String,
 }
 
-fn bad(arg: &'static str, value: impl std::fmt::Display, reason: &str) -> MonteCarloError {
-    MonteCarloError::InvalidArgument {
-        arg,
-        value: value.to_string(),
-        reason: reason.to_string(),
-    }
+fn bad(arg: &'static str, value: impl std::fmt::Display, reason: &str) -> FeasibilityError {
+    FeasibilityError::invalid(arg, value, reason)
 }
 
 /// The folder name of a `t_s` (`t_s-13`, `t_s-12.5`).
@@ -103,7 +98,7 @@ pub fn scenario_for(
     scenario: &Scenario,
     label: Option<&str>,
     t_s: f64,
-) -> Result<Scenario, MonteCarloError> {
+) -> Result<Scenario, FeasibilityError> {
     let entry = scenario
         .controllers
         .iter()
@@ -129,16 +124,16 @@ pub fn scenario_for(
 }
 
 /// Flies (or resumes) one batch per `t_s` of `opts` into
-/// `cfg.out/t_s-<value>/` and writes `verify.json` and `verify.svg`/`.png`
-/// (with `a_priori`'s utilisation beside the measured probability) into
-/// `cfg.out`. Everything is checked before anything runs.
+/// `cfg.out/t_s-<value>/` (each beside the scenario it flies,
+/// `t_s-<value>.ron`), and returns the verification, with `a_priori`'s
+/// answers beside the measured ones; [`write_verification`](crate::write_verification)
+/// writes it. Everything is checked before anything runs.
 pub fn verify(
     scenario: &Scenario,
-    scenario_file: &str,
     opts: &VerifyOptions,
     cfg: &BatchConfig,
     a_priori: Option<&Feasibility>,
-) -> Result<Verification, MonteCarloError> {
+) -> Result<Verification, FeasibilityError> {
     cfg.validate()?;
     if cfg.shard.is_some() {
         return Err(bad(
@@ -167,22 +162,19 @@ pub fn verify(
         .map(|&t| {
             let s = scenario_for(scenario, opts.controller.as_deref(), t)?;
             // As the batch will check it: no trace, `cfg.max_steps`.
-            s.prepare_with(&crate::batch::batch_limits(cfg))
-                .map_err(|source| MonteCarloError::Scenario {
-                    path: PathBuf::from(scenario_file),
-                    source: Box::new(source),
-                })?;
+            s.prepare_with(&cfg.limits())
+                .map_err(FeasibilityError::from)?;
             Ok(s)
         })
-        .collect::<Result<_, MonteCarloError>>()?;
+        .collect::<Result<_, FeasibilityError>>()?;
     let label = derived[0].controllers[0].label.clone();
     let out = &cfg.out;
-    std::fs::create_dir_all(out).map_err(|e| MonteCarloError::io(out, e))?;
+    std::fs::create_dir_all(out).map_err(|e| FeasibilityError::output(out, e))?;
     let mut cases = Vec::with_capacity(grid.len());
     for (t_s, s) in grid.iter().zip(&derived) {
         let name = case_dir_name(*t_s);
         let ron_path = out.join(format!("{name}.ron"));
-        write_atomic(&ron_path, s.to_ron().as_bytes())?;
+        crate::files::write_atomic(&ron_path, s.to_ron().as_bytes())?;
         let mut c = cfg.clone();
         c.out = out.join(&name);
         let report = run_batch(s, &ron_path.display().to_string(), &c)?;
@@ -237,10 +229,6 @@ pub fn verify(
         a_priori_minimal_t_s,
         verdict,
     };
-    let json = serde_json::to_vec_pretty(&v).expect("plain data serialises");
-    write_atomic(&out.join("verify.json"), &json)?;
-    crate::figures::verify_figure(out, &v, a_priori)
-        .map_err(|e| MonteCarloError::output(out, e))?;
     Ok(v)
 }
 
@@ -298,9 +286,4 @@ fn verdict(cases: &[VerifiedCase], eps: f64, samples: u64, a_priori: Option<f64>
             verified.join(", ")
         )
     }
-}
-
-/// Writes `bytes` to `path` through a temporary and a rename.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MonteCarloError> {
-    sim_runner::output::write_atomic(path, bytes).map_err(|e| MonteCarloError::output(path, e))
 }
