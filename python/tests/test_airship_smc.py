@@ -50,7 +50,7 @@ def _binary(env: str, name: str) -> Path:
     target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
     path = target / "release" / name
     if not path.exists():
-        pytest.skip(f"{path} not built (cargo build --release -p sim-runner -p xtask)")
+        pytest.skip(f"{path} not built (cargo build --release -p airship-sim -p xtask)")
     return path
 
 

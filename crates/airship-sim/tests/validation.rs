@@ -746,6 +746,23 @@ fn table() -> Vec<Row> {
         "disturbances[1].DrydenWind.sigma_m_s[1]",
         "DrydenWind(sigma_m_s:",
     ));
+    // A wind moves the air: force gains are refused where they are read,
+    // and a gust without them too.
+    add(parse(
+        "dryden_wind_with_force",
+        Paper,
+        rep(sinusoid, wind("force_per_m_s: (1.0, 1.0, 1.0)")),
+        "DrydenWind(sigma_m_s:",
+    ));
+    add(parse(
+        "dryden_gust_without_force",
+        Paper,
+        rep(
+            sinusoid,
+            wind("azimuth_rad: 0.0").replace("DrydenWind(", "DrydenGust("),
+        ),
+        "DrydenGust(sigma_m_s:",
+    ));
 
     // ---- disturbances dispersion.rs `Distribution` / `Dispersion` --------
     for (k, bad) in ["1.0", "-0.01", "NaN", "inf"].iter().enumerate() {

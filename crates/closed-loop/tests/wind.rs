@@ -129,14 +129,15 @@ fn calm_winds() -> [DisturbanceModel; 2] {
         DisturbanceModel::SteadyWind {
             velocity_m_s: [0.0; 3],
         },
-        DisturbanceModel::DrydenWind {
+        DisturbanceModel::DrydenWind(disturbances::Dryden {
             sigma_m_s: [0.0; 3],
             length_scale_m: [200.0, 200.0, 50.0],
             airspeed_m_s: 3.0,
             n_components: 16,
             seed: 4,
+            force_per_m_s: None,
             azimuth_rad: 0.0,
-        },
+        }),
     ]
 }
 
@@ -182,14 +183,15 @@ fn gusty(t_end_s: f64) -> Scenario {
         DisturbanceModel::SteadyWind {
             velocity_m_s: [1.5, -1.0, 0.0],
         },
-        DisturbanceModel::DrydenWind {
+        DisturbanceModel::DrydenWind(disturbances::Dryden {
             sigma_m_s: [0.5, 0.5, 0.3],
             length_scale_m: [200.0, 200.0, 50.0],
             airspeed_m_s: 2.0,
             n_components: 32,
             seed: 9,
+            force_per_m_s: None,
             azimuth_rad: 0.6,
-        },
+        }),
     ]);
     s
 }

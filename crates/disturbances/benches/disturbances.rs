@@ -18,15 +18,15 @@ fn bench_wrench(c: &mut Criterion) {
     let s = state();
     let kin = Kinematics::new(&s.eta).unwrap();
     let paper = DisturbanceSet::paper();
-    let gust = DisturbanceSet::from_models(&[DisturbanceModel::DrydenGust {
+    let gust = DisturbanceSet::from_models(&[DisturbanceModel::DrydenGust(disturbances::Dryden {
         sigma_m_s: [1.0, 1.0, 0.5],
         length_scale_m: [100.0, 100.0, 10.0],
         airspeed_m_s: 15.0,
         n_components: 64,
         seed: 7,
-        force_per_m_s: [0.2; 3],
+        force_per_m_s: Some([0.2; 3]),
         azimuth_rad: 0.0,
-    }])
+    })])
     .unwrap();
     let mut g = c.benchmark_group("disturbance_wrench");
     g.bench_function("paper_set", |b| {

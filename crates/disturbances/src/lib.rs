@@ -117,7 +117,7 @@ pub use error::DisturbanceError;
 pub use gust::{DrydenAxis, GustField, WindField, dryden_psd};
 pub use model::{
     BodyAxis, BuiltDisturbance, CustomDisturbance, Disturbance, DisturbanceModel, DisturbanceSet,
-    MAX_GUST_COMPONENTS, TimeParts,
+    Dryden, MAX_GUST_COMPONENTS, TimeParts,
 };
 pub use seed::{sample_rng, stream_rng, stream_seed, unit_f64};
 

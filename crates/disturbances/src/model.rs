@@ -193,34 +193,11 @@ pub enum DisturbanceModel {
         /// `[north, east, down]`, N.
         force_n: [f64; 3],
     },
-    /// Dryden turbulence (MIL-F-8785C spectra) as a force at the CG.
-    ///
-    /// The gust velocity in gust axes `[longitudinal, lateral, vertical]`
-    /// (see [`crate::DrydenAxis`]) is a seeded spectral sum; the earth-frame
-    /// force is `Rz(azimuth) diag(force_per_m_s) v_gust`, mapped to the body
-    /// with `R^T`. The airspeed maps the spatial spectrum to time (Taylor's
-    /// frozen turbulence) and is a constant of the model, so the gust is a
-    /// function of `t` only.
-    DrydenGust {
-        /// Turbulence intensities `[sigma_u, sigma_v, sigma_w]`, m/s (>= 0;
-        /// 0 switches an axis off).
-        sigma_m_s: [f64; 3],
-        /// Length scales `[L_u, L_v, L_w]`, m (> 0).
-        length_scale_m: [f64; 3],
-        /// Airspeed through the turbulence, m/s (> 0).
-        airspeed_m_s: f64,
-        /// Sinusoids per axis, 1 to [`MAX_GUST_COMPONENTS`].
-        n_components: usize,
-        /// Seed of the phase table.
-        seed: u64,
-        /// Force per unit gust velocity along each gust axis, N/(m/s) (>= 0),
-        /// e.g. `rho S C V` for a linearised drag.
-        force_per_m_s: [f64; 3],
-        /// Azimuth of the longitudinal gust axis from north towards east,
-        /// rad (default 0: gust axes are north, east, down).
-        #[serde(default)]
-        azimuth_rad: f64,
-    },
+    /// Dryden turbulence (MIL-F-8785C spectra) as a force at the CG: the
+    /// earth-frame force is `Rz(azimuth) diag(force_per_m_s) v_gust`,
+    /// mapped to the body with `R^T` ([`Dryden`]; `force_per_m_s` is
+    /// required).
+    DrydenGust(#[serde(deserialize_with = "gust")] Dryden),
     /// A steady wind: air moving at a constant velocity in the earth frame.
     /// Not a force: the plant feels it through the relative velocity in
     /// its damping and added mass (`airship_model::Air`), so an undamped
@@ -231,28 +208,148 @@ pub enum DisturbanceModel {
         /// from the west is `[0, 3, 0]`).
         velocity_m_s: [f64; 3],
     },
-    /// Dryden turbulence (MIL-F-8785C spectra) as air velocity, the gust
-    /// of [`DisturbanceModel::DrydenGust`] without its force gains: the
+    /// Dryden turbulence (MIL-F-8785C spectra) as air velocity: the
     /// earth-frame wind `Rz(azimuth) v_gust(t)` and its derivative enter
-    /// the plant as [`DisturbanceModel::SteadyWind`] does. Add a
-    /// `SteadyWind` for the mean wind the turbulence rides on.
-    DrydenWind {
-        /// Turbulence intensities `[sigma_u, sigma_v, sigma_w]`, m/s (>= 0).
-        sigma_m_s: [f64; 3],
-        /// Length scales `[L_u, L_v, L_w]`, m (> 0).
-        length_scale_m: [f64; 3],
-        /// Airspeed through the turbulence (Taylor's frozen turbulence),
-        /// m/s (> 0).
-        airspeed_m_s: f64,
-        /// Sinusoids per axis, 1 to [`MAX_GUST_COMPONENTS`].
-        n_components: usize,
-        /// Seed of the phase table.
-        seed: u64,
-        /// Azimuth of the longitudinal gust axis from north towards east,
-        /// rad (default 0).
-        #[serde(default)]
-        azimuth_rad: f64,
-    },
+    /// the plant as [`DisturbanceModel::SteadyWind`] does ([`Dryden`]
+    /// without force gains). Add a `SteadyWind` for the mean wind the
+    /// turbulence rides on.
+    DrydenWind(#[serde(deserialize_with = "wind")] Dryden),
+}
+
+/// Dryden turbulence (MIL-F-8785C spectra), as both its variants write it:
+/// the gust velocity in gust axes `[longitudinal, lateral, vertical]` (see
+/// [`crate::DrydenAxis`]) is a seeded spectral sum. The airspeed maps the
+/// spatial spectrum to time (Taylor's frozen turbulence) and is a constant
+/// of the model, so the gust is a function of `t` only.
+///
+/// In RON: `DrydenWind(sigma_m_s: (0.5, 0.5, 0.3), length_scale_m: (200.0,
+/// 200.0, 50.0), airspeed_m_s: 3.0, n_components: 32, seed: 1)`; a
+/// `DrydenGust` adds `force_per_m_s`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dryden {
+    /// Turbulence intensities `[sigma_u, sigma_v, sigma_w]`, m/s (>= 0;
+    /// 0 switches an axis off).
+    pub sigma_m_s: [f64; 3],
+    /// Length scales `[L_u, L_v, L_w]`, m (> 0).
+    pub length_scale_m: [f64; 3],
+    /// Airspeed through the turbulence, m/s (> 0).
+    pub airspeed_m_s: f64,
+    /// Sinusoids per axis, 1 to [`MAX_GUST_COMPONENTS`].
+    pub n_components: usize,
+    /// Seed of the phase table.
+    pub seed: u64,
+    /// A gust's force per unit gust velocity along each gust axis, N/(m/s)
+    /// (>= 0), e.g. `rho S C V` for a linearised drag. A wind, which moves
+    /// air, has none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_per_m_s: Option<[f64; 3]>,
+    /// Azimuth of the longitudinal gust axis from north towards east, rad
+    /// (default 0: gust axes are north, east, down).
+    #[serde(default)]
+    pub azimuth_rad: f64,
+}
+
+/// A `DrydenGust`'s fields: a gust has force gains.
+fn gust<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Dryden, D::Error> {
+    let g = Dryden::deserialize(d)?;
+    if g.force_per_m_s.is_none() {
+        return Err(serde::de::Error::custom(
+            "a DrydenGust acts as a force: give its force_per_m_s, N per m/s of gust along each gust axis (a DrydenWind moves the air instead)",
+        ));
+    }
+    Ok(g)
+}
+
+/// A `DrydenWind`'s fields: a wind has no force gains.
+fn wind<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Dryden, D::Error> {
+    let w = Dryden::deserialize(d)?;
+    if w.force_per_m_s.is_some() {
+        return Err(serde::de::Error::custom(
+            "a DrydenWind moves the air: it takes no force_per_m_s (a DrydenGust pushes with one)",
+        ));
+    }
+    Ok(w)
+}
+
+impl Dryden {
+    /// Checks every field, named as `variant`'s (`DrydenWind.length_scale_m[1]`).
+    fn validate(&self, v: &'static str) -> Result<(), DisturbanceError> {
+        for i in 0..3 {
+            let s = self.sigma_m_s[i];
+            check(
+                s.is_finite() && s >= 0.0,
+                idx(v, "sigma_m_s", i),
+                s,
+                "must be finite and >= 0",
+            )?;
+        }
+        for i in 0..3 {
+            let l = self.length_scale_m[i];
+            check(
+                l.is_finite() && l > 0.0,
+                idx(v, "length_scale_m", i),
+                l,
+                "must be finite and > 0",
+            )?;
+        }
+        check(
+            self.airspeed_m_s.is_finite() && self.airspeed_m_s > 0.0,
+            name(v, "airspeed_m_s"),
+            self.airspeed_m_s,
+            "must be finite and > 0",
+        )?;
+        check(
+            (1..=MAX_GUST_COMPONENTS).contains(&self.n_components),
+            name(v, "n_components"),
+            self.n_components as f64,
+            "must be within 1 to 4096",
+        )?;
+        let gust = v == "DrydenGust";
+        match self.force_per_m_s {
+            Some(k) if gust => {
+                for (i, k) in k.iter().enumerate() {
+                    check(
+                        k.is_finite() && *k >= 0.0,
+                        idx(v, "force_per_m_s", i),
+                        *k,
+                        "must be finite and >= 0",
+                    )?;
+                }
+            }
+            Some(_) => check(
+                false,
+                name(v, "force_per_m_s"),
+                f64::NAN,
+                "a wind moves the air: it takes no force gains",
+            )?,
+            None => check(
+                !gust,
+                name(v, "force_per_m_s"),
+                f64::NAN,
+                "a gust acts as a force: give its force gains",
+            )?,
+        }
+        check(
+            self.azimuth_rad.is_finite(),
+            name(v, "azimuth_rad"),
+            self.azimuth_rad,
+            "must be finite",
+        )
+    }
+
+    /// The spectral sum and its force (zero for a wind), built.
+    fn field(&self) -> GustField {
+        GustField::new(
+            self.sigma_m_s,
+            self.length_scale_m,
+            self.airspeed_m_s,
+            self.n_components,
+            self.seed,
+            self.force_per_m_s.unwrap_or([0.0; 3]),
+            self.azimuth_rad,
+        )
+    }
 }
 
 fn idx(variant: &'static str, field: &'static str, i: usize) -> impl FnOnce() -> String {
@@ -307,15 +404,15 @@ impl DisturbanceModel {
         let l_uv_m = h_ft / k.powf(1.2) * FT_M;
         let sigma_w = 0.1 * wind_speed_20ft_m_s;
         let sigma_uv = sigma_w / k.powf(0.4);
-        let model = DisturbanceModel::DrydenGust {
+        let model = DisturbanceModel::DrydenGust(Dryden {
             sigma_m_s: [sigma_uv, sigma_uv, sigma_w],
             length_scale_m: [l_uv_m, l_uv_m, altitude_m],
             airspeed_m_s,
             n_components,
             seed,
-            force_per_m_s,
+            force_per_m_s: Some(force_per_m_s),
             azimuth_rad: 0.0,
-        };
+        });
         model.validate()?;
         Ok(model)
     }
@@ -324,7 +421,7 @@ impl DisturbanceModel {
     pub fn is_wind(&self) -> bool {
         matches!(
             self,
-            DisturbanceModel::SteadyWind { .. } | DisturbanceModel::DrydenWind { .. }
+            DisturbanceModel::SteadyWind { .. } | DisturbanceModel::DrydenWind(_)
         )
     }
 
@@ -334,9 +431,9 @@ impl DisturbanceModel {
             DisturbanceModel::BodySinusoid { .. } => "BodySinusoid",
             DisturbanceModel::ConstantBody { .. } => "ConstantBody",
             DisturbanceModel::ConstantEarthForce { .. } => "ConstantEarthForce",
-            DisturbanceModel::DrydenGust { .. } => "DrydenGust",
+            DisturbanceModel::DrydenGust(_) => "DrydenGust",
             DisturbanceModel::SteadyWind { .. } => "SteadyWind",
-            DisturbanceModel::DrydenWind { .. } => "DrydenWind",
+            DisturbanceModel::DrydenWind(_) => "DrydenWind",
         }
     }
 
@@ -387,76 +484,7 @@ impl DisturbanceModel {
                     check(w.is_finite(), idx(v, "velocity_m_s", i), *w, FINITE)?;
                 }
             }
-            // The gust's fields and checks, named as this variant's.
-            DisturbanceModel::DrydenWind { .. } => {
-                self.as_gust().validate().map_err(|e| match e {
-                    DisturbanceError::InvalidParam {
-                        field,
-                        value,
-                        reason,
-                    } => DisturbanceError::InvalidParam {
-                        field: field.replacen("DrydenGust.", "DrydenWind.", 1),
-                        value,
-                        reason,
-                    },
-                    other => other,
-                })?;
-            }
-            DisturbanceModel::DrydenGust {
-                sigma_m_s,
-                length_scale_m,
-                airspeed_m_s,
-                n_components,
-                force_per_m_s,
-                azimuth_rad,
-                ..
-            } => {
-                for i in 0..3 {
-                    let s = sigma_m_s[i];
-                    check(
-                        s.is_finite() && s >= 0.0,
-                        idx(v, "sigma_m_s", i),
-                        s,
-                        "must be finite and >= 0",
-                    )?;
-                }
-                for i in 0..3 {
-                    let l = length_scale_m[i];
-                    check(
-                        l.is_finite() && l > 0.0,
-                        idx(v, "length_scale_m", i),
-                        l,
-                        "must be finite and > 0",
-                    )?;
-                }
-                check(
-                    airspeed_m_s.is_finite() && *airspeed_m_s > 0.0,
-                    name(v, "airspeed_m_s"),
-                    *airspeed_m_s,
-                    "must be finite and > 0",
-                )?;
-                check(
-                    (1..=MAX_GUST_COMPONENTS).contains(n_components),
-                    name(v, "n_components"),
-                    *n_components as f64,
-                    "must be within 1 to 4096",
-                )?;
-                for i in 0..3 {
-                    let k = force_per_m_s[i];
-                    check(
-                        k.is_finite() && k >= 0.0,
-                        idx(v, "force_per_m_s", i),
-                        k,
-                        "must be finite and >= 0",
-                    )?;
-                }
-                check(
-                    azimuth_rad.is_finite(),
-                    name(v, "azimuth_rad"),
-                    *azimuth_rad,
-                    FINITE,
-                )?;
-            }
+            DisturbanceModel::DrydenGust(g) | DisturbanceModel::DrydenWind(g) => g.validate(v)?,
         }
         Ok(())
     }
@@ -484,56 +512,14 @@ impl DisturbanceModel {
                     force_n: Vec3(force_n),
                 }
             }
-            DisturbanceModel::DrydenGust {
-                sigma_m_s,
-                length_scale_m,
-                airspeed_m_s,
-                n_components,
-                seed,
-                force_per_m_s,
-                azimuth_rad,
-            } => BuiltDisturbance::DrydenGust(GustField::new(
-                sigma_m_s,
-                length_scale_m,
-                airspeed_m_s,
-                n_components,
-                seed,
-                force_per_m_s,
-                azimuth_rad,
-            )),
+            DisturbanceModel::DrydenGust(g) => BuiltDisturbance::DrydenGust(g.field()),
             DisturbanceModel::SteadyWind { velocity_m_s } => BuiltDisturbance::SteadyWind {
                 velocity_m_s: Vec3(velocity_m_s),
             },
-            DisturbanceModel::DrydenWind { .. } => match self.as_gust().build()? {
-                BuiltDisturbance::DrydenGust(g) => BuiltDisturbance::DrydenWind(WindField::new(g)),
-                _ => unreachable!("a DrydenGust builds a gust"),
-            },
+            DisturbanceModel::DrydenWind(w) => {
+                BuiltDisturbance::DrydenWind(WindField::new(w.field()))
+            }
         })
-    }
-
-    /// A `DrydenWind` as the `DrydenGust` of the same spectrum and seed,
-    /// with no force (its velocity tables are the wind's); any other
-    /// model unchanged.
-    fn as_gust(&self) -> DisturbanceModel {
-        match *self {
-            DisturbanceModel::DrydenWind {
-                sigma_m_s,
-                length_scale_m,
-                airspeed_m_s,
-                n_components,
-                seed,
-                azimuth_rad,
-            } => DisturbanceModel::DrydenGust {
-                sigma_m_s,
-                length_scale_m,
-                airspeed_m_s,
-                n_components,
-                seed,
-                force_per_m_s: [0.0; 3],
-                azimuth_rad,
-            },
-            ref other => other.clone(),
-        }
     }
 
     /// This model for Monte Carlo sample `sample_index`: a gust gets its own
@@ -542,10 +528,8 @@ impl DisturbanceModel {
     /// unchanged.
     pub fn for_sample(&self, sample_index: u64) -> Self {
         let mut out = self.clone();
-        if let DisturbanceModel::DrydenGust { seed, .. }
-        | DisturbanceModel::DrydenWind { seed, .. } = &mut out
-        {
-            *seed = derive_seed(*seed, DOMAIN_GUST_SAMPLE, sample_index);
+        if let DisturbanceModel::DrydenGust(d) | DisturbanceModel::DrydenWind(d) = &mut out {
+            d.seed = derive_seed(d.seed, DOMAIN_GUST_SAMPLE, sample_index);
         }
         out
     }

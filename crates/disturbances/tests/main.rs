@@ -20,15 +20,15 @@ fn add6(a: Vec6, b: Vec6) -> Vec6 {
 }
 
 fn gust_model(seed: u64) -> disturbances::DisturbanceModel {
-    disturbances::DisturbanceModel::DrydenGust {
+    disturbances::DisturbanceModel::DrydenGust(disturbances::Dryden {
         sigma_m_s: [1.5, 1.5, 1.0],
         length_scale_m: [20.0, 20.0, 10.0],
         airspeed_m_s: 10.0,
         n_components: 64,
         seed,
-        force_per_m_s: [0.3, 0.4, 0.5],
+        force_per_m_s: Some([0.3, 0.4, 0.5]),
         azimuth_rad: 0.0,
-    }
+    })
 }
 
 mod sinusoid {
@@ -482,15 +482,15 @@ mod gust {
 
     #[test]
     fn azimuth_turns_the_longitudinal_gust() {
-        let m = DisturbanceModel::DrydenGust {
+        let m = DisturbanceModel::DrydenGust(disturbances::Dryden {
             sigma_m_s: [1.0, 0.0, 0.0],
             length_scale_m: [50.0; 3],
             airspeed_m_s: 10.0,
             n_components: 16,
             seed: 1,
-            force_per_m_s: [1.0; 3],
+            force_per_m_s: Some([1.0; 3]),
             azimuth_rad: std::f64::consts::FRAC_PI_2,
-        };
+        });
         let BuiltDisturbance::DrydenGust(g) = m.build().unwrap() else {
             panic!()
         };
@@ -506,7 +506,7 @@ mod gust {
     fn zero_sigma_switches_one_axis_off_and_keeps_the_others() {
         let a = field(4);
         let mut m = gust_model(4);
-        if let DisturbanceModel::DrydenGust { sigma_m_s, .. } = &mut m {
+        if let DisturbanceModel::DrydenGust(disturbances::Dryden { sigma_m_s, .. }) = &mut m {
             sigma_m_s[1] = 0.0;
         }
         let BuiltDisturbance::DrydenGust(b) = m.build().unwrap() else {
@@ -520,7 +520,7 @@ mod gust {
     fn for_sample_reseeds_gusts_only() {
         let seeds: HashSet<u64> = (0..1000)
             .map(|k| match gust_model(77).for_sample(k) {
-                DisturbanceModel::DrydenGust { seed, .. } => seed,
+                DisturbanceModel::DrydenGust(disturbances::Dryden { seed, .. }) => seed,
                 _ => unreachable!(),
             })
             .collect();
@@ -533,11 +533,11 @@ mod gust {
     #[test]
     fn mil_f_8785c_low_altitude_scales() {
         let m = DisturbanceModel::dryden_low_altitude(30.48, 5.0, 12.0, 32, 0, [0.1; 3]).unwrap();
-        let DisturbanceModel::DrydenGust {
+        let DisturbanceModel::DrydenGust(disturbances::Dryden {
             sigma_m_s,
             length_scale_m,
             ..
-        } = m
+        }) = m
         else {
             panic!()
         };
@@ -832,7 +832,7 @@ mod validation {
         macro_rules! gust_field {
             ($name:ident, $val:expr) => {
                 set(&|m| {
-                    if let DisturbanceModel::DrydenGust { $name, .. } = m {
+                    if let DisturbanceModel::DrydenGust(disturbances::Dryden { $name, .. }) = m {
                         *$name = $val;
                     }
                 })
@@ -859,7 +859,7 @@ mod validation {
         assert_eq!(gust_field!(n_components, 0), "DrydenGust.n_components");
         assert_eq!(gust_field!(n_components, 5000), "DrydenGust.n_components");
         assert_eq!(
-            gust_field!(force_per_m_s, [0.1, 0.1, f64::NAN]),
+            gust_field!(force_per_m_s, Some([0.1, 0.1, f64::NAN])),
             "DrydenGust.force_per_m_s[2]"
         );
         assert_eq!(
@@ -896,7 +896,11 @@ mod ron_files {
 
     #[test]
     fn models_as_a_user_writes_them() {
-        let text = r#"[
+        // Scenario files enable both by default (the Dryden variants and
+        // the laws are newtype variants of a struct; a gust's force gains
+        // are an option, written bare).
+        let text = r#"#![enable(unwrap_variant_newtypes, implicit_some)]
+        [
             BodySinusoid(axis: Sway, amplitude: 0.2, omega_rad_s: 0.0314159, phase_rad: 0.0),
             ConstantBody(wrench: (0.0, 0.0, 0.0, 0.0, 0.0, 0.1)),
             ConstantEarthForce(force_n: (1.0, -0.5, 0.0)),
@@ -911,6 +915,15 @@ mod ron_files {
         ]"#;
         let ms: Vec<DisturbanceModel> = ron::from_str(text).unwrap();
         assert_eq!(ms.len(), 4);
+        // A gust's force gains are required, and a wind has none: both
+        // refused as they are read, where they are written.
+        let gust = "#![enable(unwrap_variant_newtypes, implicit_some)]\nDrydenGust(sigma_m_s: (1, 1, 1), length_scale_m: (1, 1, 1), airspeed_m_s: 1, n_components: 4, seed: 1)";
+        let e = ron::from_str::<DisturbanceModel>(gust).unwrap_err();
+        assert!(e.to_string().contains("give its force_per_m_s"), "{e}");
+        let wind = "#![enable(unwrap_variant_newtypes, implicit_some)]\nDrydenWind(sigma_m_s: (1, 1, 1), length_scale_m: (1, 1, 1), airspeed_m_s: 1, n_components: 4, seed: 1, force_per_m_s: (1, 1, 1))";
+        let e = ron::from_str::<DisturbanceModel>(wind).unwrap_err();
+        assert!(e.to_string().contains("takes no force_per_m_s"), "{e}");
+        assert_eq!(e.span.start.line, 2, "{e}");
         assert_eq!(
             ms[0],
             DisturbanceModel::BodySinusoid {
@@ -934,11 +947,11 @@ mod ron_files {
         );
         assert!(matches!(
             ms[3],
-            DisturbanceModel::DrydenGust {
+            DisturbanceModel::DrydenGust(disturbances::Dryden {
                 seed: 7,
                 azimuth_rad: 0.0,
                 ..
-            }
+            })
         ));
         DisturbanceSet::from_models(&ms).unwrap();
         // Round trip.
@@ -1048,14 +1061,15 @@ mod wind {
     use super::*;
 
     fn dryden_wind(seed: u64) -> DisturbanceModel {
-        DisturbanceModel::DrydenWind {
+        DisturbanceModel::DrydenWind(disturbances::Dryden {
             sigma_m_s: [1.5, 1.5, 1.0],
             length_scale_m: [20.0, 20.0, 10.0],
             airspeed_m_s: 10.0,
             n_components: 64,
             seed,
+            force_per_m_s: None,
             azimuth_rad: 0.7,
-        }
+        })
     }
 
     fn steady(w: [f64; 3]) -> DisturbanceModel {
@@ -1084,7 +1098,7 @@ mod wind {
     #[test]
     fn still_winds_leave_the_air_still() {
         let mut calm = dryden_wind(3);
-        if let DisturbanceModel::DrydenWind { sigma_m_s, .. } = &mut calm {
+        if let DisturbanceModel::DrydenWind(disturbances::Dryden { sigma_m_s, .. }) = &mut calm {
             *sigma_m_s = [0.0; 3];
         }
         let set = DisturbanceSet::from_models(&[steady([0.0; 3]), calm]).unwrap();
@@ -1097,15 +1111,15 @@ mod wind {
     fn the_dryden_wind_is_the_gusts_velocity_turned_by_its_azimuth() {
         // The same spectrum and seed as a DrydenGust: the same realisation,
         // sampled at knots and interpolated.
-        let gust = DisturbanceModel::DrydenGust {
+        let gust = DisturbanceModel::DrydenGust(disturbances::Dryden {
             sigma_m_s: [1.5, 1.5, 1.0],
             length_scale_m: [20.0, 20.0, 10.0],
             airspeed_m_s: 10.0,
             n_components: 64,
             seed: 9,
-            force_per_m_s: [1.0; 3],
+            force_per_m_s: Some([1.0; 3]),
             azimuth_rad: 0.7,
-        };
+        });
         let gust = DisturbanceSet::from_models(&[gust]).unwrap();
         let wind = DisturbanceSet::from_models(&[dryden_wind(9)]).unwrap();
         // Exactly at the first knot, to the interpolation's 1e-5 between.
@@ -1176,7 +1190,8 @@ mod wind {
         .to_string();
         assert!(e.contains("[1].SteadyWind.velocity_m_s[1]"), "{e}");
         let mut bad = dryden_wind(1);
-        if let DisturbanceModel::DrydenWind { length_scale_m, .. } = &mut bad {
+        if let DisturbanceModel::DrydenWind(disturbances::Dryden { length_scale_m, .. }) = &mut bad
+        {
             length_scale_m[2] = -1.0;
         }
         let e = DisturbanceSet::from_models(&[bad]).unwrap_err().to_string();
@@ -1197,14 +1212,15 @@ mod wind_table {
         seed: u64,
         azimuth_rad: f64,
     ) -> DisturbanceModel {
-        DisturbanceModel::DrydenWind {
+        DisturbanceModel::DrydenWind(disturbances::Dryden {
             sigma_m_s,
             length_scale_m,
             airspeed_m_s: 2.0,
             n_components,
             seed,
+            force_per_m_s: None,
             azimuth_rad,
-        }
+        })
     }
 
     const SIGMA: [f64; 3] = [0.6, 0.6, 0.35];
