@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{
     ControlError, ControlOutput, Controller, LawParams, LawVisitor, LinearSmcParams, NtsmcParams,
-    PidParams, RefSample, TsNtsmcParams,
+    PdParams, PidParams, RefSample, TsNtsmcParams,
 };
 
 macro_rules! laws {
@@ -151,4 +151,6 @@ laws! {
     LinearSmc(LinearSmcParams),
     /// The cascaded PID of blimp autopilots (a sampled law).
     Pid(PidParams),
+    /// A PD with model feed-forward (computed torque).
+    Pd(PdParams),
 }

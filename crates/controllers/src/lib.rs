@@ -2,9 +2,16 @@
 //!
 //! Tracking control laws for the 6-DOF airship of `airship-model`, as in
 //! `SPEC.md` section 4: the NTSMC (paper (4)-(5)), the time-specified NTSMC
-//! (paper (14)-(20)), a linear-surface SMC baseline, and the cascaded PID
+//! (paper (14)-(20)), a linear-surface SMC baseline, the cascaded PID
 //! of open-source blimp autopilots ([`Pid`], a sampled law that needs no
-//! model).
+//! model), and a PD with model feed-forward ([`Pd`]).
+//!
+//! ## Adding a law
+//! One file and one line: the law's parameters implement [`LawParams`]
+//! (how it is built, its tunable [`Gain`]s), the law implements
+//! [`Controller`] (generic over [`Real`](airship_model::Real), so that
+//! [`Lanes`] gives it a lock-step form), and `laws.rs` lists it. `pd.rs` is
+//! the smallest example; a tuning test flies, batches and tunes it.
 //!
 //! ## The contract
 //! - [`Controller::control`] maps the true state, the kinematics evaluated
@@ -44,6 +51,7 @@ mod law;
 mod laws;
 mod linear_smc;
 mod ntsmc;
+mod pd;
 mod pid;
 mod ts_ntsmc;
 
@@ -53,5 +61,6 @@ pub use law::{GROUP_LANES, Gain, Lanes, LawParams, LawVisitor};
 pub use laws::{AnyController, ControllerConfig};
 pub use linear_smc::{LinearSmc, LinearSmcParams};
 pub use ntsmc::{DEFAULT_EPS, Ntsmc, NtsmcParams};
+pub use pd::{Pd, PdParams};
 pub use pid::{Pid, PidParams, PidState};
 pub use ts_ntsmc::{InitialAcceleration, TsNtsmc, TsNtsmcParams};

@@ -3,6 +3,8 @@
 //! a small tuning: the same bytes whatever `--jobs`, and after a kill and a
 //! resume, with no candidate flown twice.
 
+mod new_law;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
