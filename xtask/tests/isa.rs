@@ -1,6 +1,8 @@
 //! The AVX2 and the baseline copies of the lock-step loop give the same
 //! bytes: a Monte Carlo batch run both ways, compared file by file.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -33,22 +35,23 @@ fn batch(scenario: &Path, out: &Path, isa: Option<&str>) {
     );
 }
 
-#[test]
-fn both_copies_of_the_lockstep_loop_give_the_same_bytes() {
+fn main() -> std::process::ExitCode {
     // Without AVX2 both runs take the baseline copy: comparing them would
     // compare the baseline with itself and prove nothing.
     #[cfg(target_arch = "x86_64")]
     let avx2 = std::arch::is_x86_feature_detected!("avx2");
     #[cfg(not(target_arch = "x86_64"))]
     let avx2 = false;
-    if !avx2 {
-        use std::io::Write;
-        let _ = writeln!(
-            std::io::stderr(),
-            "\nSKIPPED both_copies_of_the_lockstep_loop_give_the_same_bytes: this CPU has no AVX2, so there is only the baseline copy to run\n"
-        );
-        return;
-    }
+    let skip = (!avx2)
+        .then(|| "this CPU has no AVX2, so there is only the baseline copy to run".to_string());
+    support::run_trial(
+        "both_copies_of_the_lockstep_loop_give_the_same_bytes",
+        skip,
+        both_copies_of_the_lockstep_loop_give_the_same_bytes,
+    )
+}
+
+fn both_copies_of_the_lockstep_loop_give_the_same_bytes() {
     let dir = std::env::temp_dir().join(format!("airship-isa-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();

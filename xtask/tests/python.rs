@@ -8,7 +8,9 @@
 //! `python/examples/paper_figures.py` draws its figures. The environment
 //! is removed at the end. Installing from PyPI changes the machine, so it
 //! runs only when asked: `.ci/run` sets `AIRSHIP_SMC_SYSTEM_TESTS=1`;
-//! elsewhere it prints SKIPPED with how to enable it.
+//! elsewhere it is reported as ignored, with SKIPPED and how to enable it.
+
+mod support;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -48,14 +50,20 @@ fn run(what: &str, cmd: &mut Command) -> f64 {
     start.elapsed().as_secs_f64()
 }
 
-#[test]
+fn main() -> std::process::ExitCode {
+    let skip = (std::env::var(SYSTEM_TESTS_ENV).as_deref() != Ok("1")).then(|| {
+        format!(
+            "installs numpy, pandas, pytest and maturin from PyPI into a virtual environment; run with {SYSTEM_TESTS_ENV}=1 to allow it (.ci/run does)"
+        )
+    });
+    support::run_trial(
+        "the_python_package_installs_and_passes_its_tests",
+        skip,
+        the_python_package_installs_and_passes_its_tests,
+    )
+}
+
 fn the_python_package_installs_and_passes_its_tests() {
-    if std::env::var(SYSTEM_TESTS_ENV).as_deref() != Ok("1") {
-        say(&format!(
-            "\nSKIPPED the_python_package_installs_and_passes_its_tests: installs numpy, pandas, pytest and maturin from PyPI into a virtual environment; run with {SYSTEM_TESTS_ENV}=1 to allow it (.ci/run does)\n"
-        ));
-        return;
-    }
     let root = root();
     let target = target_dir();
     let venv = target.join("python-test-venv");

@@ -6,9 +6,13 @@
 //! (`scripts/slurm/install.sh`, `scripts/slurm/cluster.sh`) and stops it at
 //! the end, whatever happens. Installing packages and starting daemons
 //! changes the machine, so it runs only when asked: `.ci/run` sets
-//! `AIRSHIP_SMC_SYSTEM_TESTS=1`; elsewhere it prints SKIPPED with how to
-//! enable it. Asked, it still SKIPS (with the reason) where the packages
-//! cannot be installed or Slurm cannot start (not root, no registry).
+//! `AIRSHIP_SMC_SYSTEM_TESTS=1`; elsewhere it is reported as ignored, with
+//! SKIPPED and how to enable it. Asked, it is still ignored (with the
+//! reason) where the packages cannot be installed or Slurm cannot start
+//! (not root, no registry): the cluster is brought up before the trial, so
+//! that the harness knows.
+
+mod support;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -20,14 +24,6 @@ fn root() -> PathBuf {
         .join("..")
         .canonicalize()
         .unwrap()
-}
-
-/// A skip must be seen: written to the terminal, past the test harness's capture.
-fn skip(why: &str) {
-    let _ = writeln!(
-        std::io::stderr(),
-        "\nSKIPPED slurm_array_batch_equals_a_single_machine_run: {why}\n"
-    );
 }
 
 fn script(name: &str, args: &[&str]) -> Output {
@@ -89,12 +85,12 @@ fn ok(out: &Output, what: &str) -> String {
 /// Set to `1` to let tests install packages and start system services.
 const SYSTEM_TESTS_ENV: &str = "AIRSHIP_SMC_SYSTEM_TESTS";
 
-fn start_cluster() -> Option<Cluster> {
+/// The one-node cluster, up; or why it cannot be brought up here.
+fn start_cluster() -> Result<Cluster, String> {
     if std::env::var(SYSTEM_TESTS_ENV).as_deref() != Ok("1") {
-        skip(&format!(
+        return Err(format!(
             "installs and starts Slurm and munge daemons; run with {SYSTEM_TESTS_ENV}=1 to allow it (.ci/run does)"
         ));
-        return None;
     }
     let uid = Command::new("id")
         .arg("-u")
@@ -102,18 +98,16 @@ fn start_cluster() -> Option<Cluster> {
         .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
         .unwrap_or_default();
     if uid != "0" {
-        skip("needs root to install and run Slurm's daemons");
-        return None;
+        return Err("needs root to install and run Slurm's daemons".into());
     }
     let install = script("install.sh", &[]);
     match install.status.code() {
         Some(0) => {}
         Some(3) => {
-            skip(&format!(
+            return Err(format!(
                 "Slurm's packages cannot be installed here: {}",
                 String::from_utf8_lossy(&install.stderr).trim()
             ));
-            return None;
         }
         _ => panic!(
             "scripts/slurm/install.sh failed: {}",
@@ -125,11 +119,10 @@ fn start_cluster() -> Option<Cluster> {
     match started.status.code() {
         Some(0) => {}
         Some(3) => {
-            skip(&format!(
+            return Err(format!(
                 "Slurm cannot start here: {}",
                 String::from_utf8_lossy(&started.stderr).trim()
             ));
-            return None;
         }
         _ => {
             let _ = script("cluster.sh", &["stop", state.to_str().unwrap()]);
@@ -140,18 +133,32 @@ fn start_cluster() -> Option<Cluster> {
             );
         }
     }
-    Some(Cluster {
+    Ok(Cluster {
         conf: state.join("slurm.conf").display().to_string(),
         state,
     })
 }
 
-#[test]
-fn slurm_array_batch_equals_a_single_machine_run() {
+fn main() -> std::process::ExitCode {
     let start = Instant::now();
-    let Some(cluster) = start_cluster() else {
-        return;
+    let cluster = if support::listing() {
+        Err("listing only".to_string())
+    } else {
+        start_cluster()
     };
+    let skip = cluster.as_ref().err().cloned();
+    support::run_trial(
+        "slurm_array_batch_equals_a_single_machine_run",
+        skip,
+        move || {
+            if let Ok(cluster) = cluster {
+                slurm_array_batch_equals_a_single_machine_run(cluster, start);
+            }
+        },
+    )
+}
+
+fn slurm_array_batch_equals_a_single_machine_run(cluster: Cluster, start: Instant) {
     let work = root().join("target/slurm-test-run");
     let _ = std::fs::remove_dir_all(&work);
     std::fs::create_dir_all(&work).unwrap();

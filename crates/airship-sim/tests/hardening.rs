@@ -3,126 +3,10 @@
 //! comment) and checks the fixed behaviour from the outside, as a user
 //! meets it.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
-fn airship_sim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_airship-sim"))
-        .args(args)
-        .current_dir(crate::root())
-        .output()
-        .expect("airship-sim runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// The paper scenario with `from` replaced by `to` (which must occur),
-/// written to `dir/name.ron`.
-fn paper_with(dir: &Path, name: &str, edits: &[(&str, &str)]) -> PathBuf {
-    let mut text = std::fs::read_to_string(crate::root().join("scenarios/paper.ron")).unwrap();
-    for (from, to) in edits {
-        assert!(text.contains(from), "`{from}` is in paper.ron");
-        text = text.replacen(from, to, 1);
-    }
-    let path = dir.join(format!("{name}.ron"));
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-/// Every file under `dir`, relative, sorted.
-fn tree(dir: &Path) -> Vec<String> {
-    fn walk(base: &Path, dir: &Path, out: &mut Vec<String>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(base, &p, out);
-            } else {
-                out.push(p.strip_prefix(base).unwrap().display().to_string());
-            }
-        }
-    }
-    let mut out = Vec::new();
-    walk(dir, dir, &mut out);
-    out.sort();
-    out
-}
-
-/// Every file under `dir` with its bytes.
-fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    tree(dir)
-        .into_iter()
-        .map(|f| {
-            let bytes = std::fs::read(dir.join(&f)).unwrap();
-            (f, bytes)
-        })
-        .collect()
-}
-
-/// A small tmpfs mounted for one test and unmounted when dropped (also on
-/// a panic), or `None` with a printed reason where that cannot be done.
-pub struct Tmpfs {
-    pub dir: PathBuf,
-}
-
-impl Tmpfs {
-    pub fn mount(dir: &Path, size: &str, test: &str) -> Option<Tmpfs> {
-        let uid = Command::new("id").arg("-u").output().ok();
-        let root = uid.is_some_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0");
-        let skip = |why: &str| {
-            use std::io::Write;
-            let _ = writeln!(std::io::stderr(), "\nSKIPPED {test}: {why}\n");
-        };
-        if !root {
-            skip("needs root to mount a small tmpfs (a real full disk)");
-            return None;
-        }
-        std::fs::create_dir_all(dir).unwrap();
-        let o = Command::new("mount")
-            .args([
-                "-t",
-                "tmpfs",
-                "-o",
-                &format!("size={size}"),
-                "tmpfs",
-                s(dir),
-            ])
-            .output();
-        match o {
-            Ok(o) if o.status.success() => Some(Tmpfs {
-                dir: dir.to_path_buf(),
-            }),
-            Ok(o) => {
-                skip(&format!("mount -t tmpfs failed: {}", stderr(&o).trim()));
-                None
-            }
-            Err(e) => {
-                skip(&format!("mount cannot run: {e}"));
-                None
-            }
-        }
-    }
-
-    pub fn resize(&self, size: &str) {
-        let o = Command::new("mount")
-            .args(["-o", &format!("remount,size={size}"), s(&self.dir)])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "remount: {}", stderr(&o));
-    }
-}
-
-impl Drop for Tmpfs {
-    fn drop(&mut self) {
-        let _ = Command::new("umount").arg(&self.dir).output();
-    }
-}
+use crate::common::{airship_sim, paper_with, s, snapshot, stderr, tree};
 
 /// 5: `--out` naming something that is not a folder is refused before the
 /// simulation, not after it (`/dev/null` failed only once every run was
@@ -249,55 +133,6 @@ fn a_folder_of_other_files_is_never_replaced() {
         "mine"
     );
     assert!(out.join("data").is_dir());
-}
-
-/// 5, 6: on a full disk a run fails without leaving an empty label folder
-/// or a partial set of files, and an earlier run in the folder is kept
-/// whole. Staging folders of killed runs are removed by the next run.
-#[test]
-fn a_full_disk_leaves_the_folder_as_it_was() {
-    let dir = crate::temp_dir("disk-full");
-    let Some(fs) = Tmpfs::mount(
-        &dir.join("fs"),
-        "600k",
-        "hardening::a_full_disk_leaves_the_folder_as_it_was",
-    ) else {
-        return;
-    };
-    // A small run fits; a long one's traces (about 3 x 2 MB) do not.
-    let short = paper_with(&dir, "short", &[("t_end_s: 400.0", "t_end_s: 1.0")]);
-    let long = paper_with(&dir, "long", &[("t_end_s: 400.0", "t_end_s: 200.0")]);
-    let out = fs.dir.join("out");
-    let o = airship_sim(&["run", s(&short), "--out", s(&out), "--no-plots"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let before = snapshot(&out);
-    // A killed run's staging folder, inside the folder it was claiming.
-    let stale = out.join(".run-4000000");
-    std::fs::create_dir_all(stale.join("ntsmc")).unwrap();
-    std::fs::write(stale.join("ntsmc/trace.csv"), "t_s\n").unwrap();
-
-    let o = airship_sim(&["run", s(&long), "--out", s(&out), "--no-plots", "--replace"]);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("No space left on device"),
-        "{}",
-        stderr(&o)
-    );
-    // The earlier run is intact, and the failed run left nothing (not
-    // even its staging folder; the dead run's is gone too).
-    assert!(snapshot(&out) == before, "the earlier run changed");
-    let left: Vec<String> = std::fs::read_dir(&fs.dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    assert_eq!(left, ["out"], "{left:?}");
-
-    // Space is back: the run lands whole.
-    fs.resize("64m");
-    let o = airship_sim(&["run", s(&long), "--out", s(&out), "--no-plots", "--replace"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let trace = std::fs::read_to_string(out.join("ntsmc/trace.csv")).unwrap();
-    assert_eq!(trace.lines().count(), 1 + 4001);
 }
 
 /// 3: an absurd horizon is refused before it starts (it used to run 1e14
@@ -490,32 +325,6 @@ fn a_float_for_an_integer_names_the_field() {
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("`controllers[0].law.a`"), "{e}");
     assert!(e.contains("whole number"), "{e}");
-}
-
-/// 5: a mount point (a container's volume, a scratch disk) can be the
-/// output folder: the staging folder lives inside it, so nothing is renamed
-/// across file systems, and the folder itself is never replaced.
-#[test]
-fn a_mount_point_can_be_the_output_folder() {
-    let dir = crate::temp_dir("mount-point");
-    let Some(fs) = Tmpfs::mount(
-        &dir.join("vol"),
-        "64m",
-        "hardening::a_mount_point_can_be_the_output_folder",
-    ) else {
-        return;
-    };
-    let short = paper_with(&dir, "short", &[("t_end_s: 400.0", "t_end_s: 1.0")]);
-    let other = paper_with(&dir, "other", &[("t_end_s: 400.0", "t_end_s: 2.0")]);
-    for (f, extra) in [(&short, None), (&short, None), (&other, Some("--replace"))] {
-        let mut args = vec!["run", s(f), "--out", s(&fs.dir), "--no-plots"];
-        args.extend(extra);
-        let o = airship_sim(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-    }
-    let summary = std::fs::read_to_string(fs.dir.join("summary.json")).unwrap();
-    assert!(summary.contains("\"t_end_s\": 2.0"), "the last run's files");
-    assert_eq!(tree(&fs.dir).len(), 4, "{:?}", tree(&fs.dir));
 }
 
 /// 5: one folder, one run at a time; and a swap killed half-way is

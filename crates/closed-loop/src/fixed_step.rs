@@ -244,7 +244,7 @@ where
     let mut x = State::<T>::splat(&x0);
     // The actuators' state: settled on the first command (step 0's stage 1).
     let mut a: Option<A::Lag> = None;
-    let air_at = |d: &D, t_s: f64| if windy { d.air(t_s) } else { None };
+    let air_at = |d: &D, time_s: f64| if windy { d.air(time_s) } else { None };
     let mut d_now = cl.disturbance.time_parts(0.0);
     let mut air_now = air_at(&cl.disturbance, 0.0);
     let mut held: Option<Stage<T, A>> = None;

@@ -20,13 +20,13 @@ pub struct RefSample {
 /// Implementations live where they are composed (the simulation runner);
 /// controllers only read [`RefSample`]s.
 pub trait Reference {
-    /// The reference at time `t_s` (seconds since the start of the run).
-    fn sample(&self, t_s: f64) -> RefSample;
+    /// The reference at time `time_s` (seconds since the start of the run).
+    fn sample(&self, time_s: f64) -> RefSample;
 }
 
 impl<F: Fn(f64) -> RefSample> Reference for F {
-    fn sample(&self, t_s: f64) -> RefSample {
-        self(t_s)
+    fn sample(&self, time_s: f64) -> RefSample {
+        self(time_s)
     }
 }
 

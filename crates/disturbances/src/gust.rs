@@ -220,7 +220,7 @@ impl GustField {
     /// The cosines are the crate's own (`+` and `*` only, a few ulp from
     /// libm's), so evaluating the sum does not depend on the system libm.
     #[inline]
-    pub fn velocity_m_s(&self, t_s: f64) -> [f64; 3] {
+    pub fn velocity_m_s(&self, time_s: f64) -> [f64; 3] {
         let n = self.n_components;
         let mut v = [0.0; 3];
         for (i, vi) in v.iter_mut().enumerate() {
@@ -230,7 +230,7 @@ impl GustField {
             }
             let om = &self.omega_rad_s[i * n..(i + 1) * n];
             let ph = &self.phase_rad[i * n..(i + 1) * n];
-            *vi = a * cos_sum(om, ph, t_s);
+            *vi = a * cos_sum(om, ph, time_s);
         }
         v
     }
@@ -238,8 +238,8 @@ impl GustField {
     /// The gust velocity in the earth (NED) frame, m/s: gust axes turned
     /// about the down axis by the azimuth (the wind of a `DrydenWind`).
     #[inline]
-    pub fn velocity_earth_m_s(&self, t_s: f64) -> Vec3 {
-        self.to_earth(self.velocity_m_s(t_s))
+    pub fn velocity_earth_m_s(&self, time_s: f64) -> Vec3 {
+        self.to_earth(self.velocity_m_s(time_s))
     }
 
     /// The time derivative of [`GustField::velocity_earth_m_s`], m/s²:
@@ -247,7 +247,7 @@ impl GustField {
     /// `a_i sum_k omega_ik cos(omega_ik t + phi_ik + pi/2)` with the same
     /// portable cosine.
     #[inline]
-    pub fn acceleration_earth_m_s2(&self, t_s: f64) -> Vec3 {
+    pub fn acceleration_earth_m_s2(&self, time_s: f64) -> Vec3 {
         let n = self.n_components;
         let mut a = [0.0; 3];
         for (i, ai) in a.iter_mut().enumerate() {
@@ -259,7 +259,7 @@ impl GustField {
             let ph = &self.phase_rad[i * n..(i + 1) * n];
             let mut acc = 0.0;
             for (o, p) in om.iter().zip(ph) {
-                acc += o * cos_portable(o * t_s + p + std::f64::consts::FRAC_PI_2);
+                acc += o * cos_portable(o * time_s + p + std::f64::consts::FRAC_PI_2);
             }
             *ai = amp * acc;
         }
@@ -278,8 +278,8 @@ impl GustField {
     /// The gust force in the earth (NED) frame, N: the gain times the gust
     /// velocity in gust axes, turned about the down axis by the azimuth.
     #[inline]
-    pub fn force_earth_n(&self, t_s: f64) -> Vec3 {
-        let v = self.velocity_m_s(t_s);
+    pub fn force_earth_n(&self, time_s: f64) -> Vec3 {
+        let v = self.velocity_m_s(time_s);
         let f = [
             self.force_per_m_s[0] * v[0],
             self.force_per_m_s[1] * v[1],
@@ -501,10 +501,10 @@ impl WindField {
     }
 
     /// Wind velocity (m/s) and acceleration (m/s²) in the earth frame at
-    /// `t_s >= 0`.
+    /// `time_s >= 0`.
     #[inline]
-    pub fn at(&self, t_s: f64) -> (Vec3, Vec3) {
-        let x = t_s.max(0.0) * self.inv_knot_dt;
+    pub fn at(&self, time_s: f64) -> (Vec3, Vec3) {
+        let x = time_s.max(0.0) * self.inv_knot_dt;
         // x >= 0, so truncation is the floor (and needs no libm call
         // where SSE4.1's round is not assumed).
         let i = x as u64;

@@ -20,7 +20,7 @@ pub const MAX_GUST_COMPONENTS: usize = 4096;
 /// A body-frame wrench that depends on time and state.
 ///
 /// Implementations must be deterministic, side-effect-free functions of
-/// `(t_s, state)`: RK4 and adaptive integrators evaluate them at stage times,
+/// `(time_s, state)`: RK4 and adaptive integrators evaluate them at stage times,
 /// out of order, and may re-evaluate a rejected step. No hidden mutable
 /// state, no random draws per call. Closures
 /// `Fn(f64, &State, &Kinematics) -> Vec6` implement it.
@@ -38,8 +38,8 @@ pub const MAX_GUST_COMPONENTS: usize = 4096;
 /// ```
 pub trait Disturbance {
     /// The body-frame wrench `[X, Y, Z, K, M, N]` (N, N, N, N·m, N·m, N·m)
-    /// at time `t_s` (s) and `state`, with `kin` evaluated at `state.eta`.
-    fn wrench(&self, t_s: f64, state: &State, kin: &Kinematics) -> Vec6;
+    /// at time `time_s` (s) and `state`, with `kin` evaluated at `state.eta`.
+    fn wrench(&self, time_s: f64, state: &State, kin: &Kinematics) -> Vec6;
 
     /// The wrench split into parts that depend on time only, if it can be:
     /// `wrench(t, state, kin) == parts.apply(kin)`. An integrator that
@@ -51,7 +51,7 @@ pub trait Disturbance {
         None
     }
 
-    /// The air this member moves at `t_s` (earth frame, uniform over the
+    /// The air this member moves at `time_s` (earth frame, uniform over the
     /// hull), if it is a wind: the plant feels it through the relative
     /// velocity, not as a wrench. The default, `None`, is still air.
     #[inline]
@@ -120,8 +120,8 @@ where
     F: Fn(f64, &State, &Kinematics) -> Vec6,
 {
     #[inline]
-    fn wrench(&self, t_s: f64, state: &State, kin: &Kinematics) -> Vec6 {
-        self(t_s, state, kin)
+    fn wrench(&self, time_s: f64, state: &State, kin: &Kinematics) -> Vec6 {
+        self(time_s, state, kin)
     }
 }
 
@@ -576,14 +576,14 @@ impl BuiltDisturbance {
     /// The air it moves (earth frame), for the wind models; `None` for a
     /// wrench.
     #[inline]
-    fn wind(&self, t_s: f64) -> Option<Air> {
+    fn wind(&self, time_s: f64) -> Option<Air> {
         match self {
             BuiltDisturbance::SteadyWind { velocity_m_s } => Some(Air {
                 velocity_m_s: *velocity_m_s,
                 acceleration_m_s2: Vec3::ZERO,
             }),
             BuiltDisturbance::DrydenWind(w) => {
-                let (velocity_m_s, acceleration_m_s2) = w.at(t_s);
+                let (velocity_m_s, acceleration_m_s2) = w.at(time_s);
                 Some(Air {
                     velocity_m_s,
                     acceleration_m_s2,
@@ -614,7 +614,7 @@ fn force_only(f: Vec3) -> Vec6 {
 
 impl Disturbance for BuiltDisturbance {
     #[inline]
-    fn wrench(&self, t_s: f64, _state: &State, kin: &Kinematics) -> Vec6 {
+    fn wrench(&self, time_s: f64, _state: &State, kin: &Kinematics) -> Vec6 {
         match self {
             BuiltDisturbance::BodySinusoid {
                 axis,
@@ -623,25 +623,27 @@ impl Disturbance for BuiltDisturbance {
                 phase_rad,
             } => {
                 let mut w = [0.0; 6];
-                w[axis.index()] = amplitude * sinusoid_cos(omega_rad_s * t_s + phase_rad);
+                w[axis.index()] = amplitude * sinusoid_cos(omega_rad_s * time_s + phase_rad);
                 w
             }
             BuiltDisturbance::ConstantBody { wrench } => *wrench,
             BuiltDisturbance::ConstantEarthForce { force_n } => {
                 force_only(kin.r.tr_mul_vec(*force_n))
             }
-            BuiltDisturbance::DrydenGust(g) => force_only(kin.r.tr_mul_vec(g.force_earth_n(t_s))),
+            BuiltDisturbance::DrydenGust(g) => {
+                force_only(kin.r.tr_mul_vec(g.force_earth_n(time_s)))
+            }
             BuiltDisturbance::SteadyWind { .. } | BuiltDisturbance::DrydenWind(_) => [0.0; 6],
         }
     }
 
     #[inline]
-    fn air(&self, t_s: f64) -> Option<Air> {
-        self.wind(t_s)
+    fn air(&self, time_s: f64) -> Option<Air> {
+        self.wind(time_s)
     }
 
     #[inline]
-    fn time_parts(&self, t_s: f64) -> Option<TimeParts> {
+    fn time_parts(&self, time_s: f64) -> Option<TimeParts> {
         let mut p = TimeParts::default();
         match self {
             BuiltDisturbance::BodySinusoid {
@@ -649,10 +651,10 @@ impl Disturbance for BuiltDisturbance {
                 amplitude,
                 omega_rad_s,
                 phase_rad,
-            } => p.body[axis.index()] = amplitude * sinusoid_cos(omega_rad_s * t_s + phase_rad),
+            } => p.body[axis.index()] = amplitude * sinusoid_cos(omega_rad_s * time_s + phase_rad),
             BuiltDisturbance::ConstantBody { wrench } => p.body = *wrench,
             BuiltDisturbance::ConstantEarthForce { force_n } => p.earth_force_n = *force_n,
-            BuiltDisturbance::DrydenGust(g) => p.earth_force_n = g.force_earth_n(t_s),
+            BuiltDisturbance::DrydenGust(g) => p.earth_force_n = g.force_earth_n(time_s),
             BuiltDisturbance::SteadyWind { .. } | BuiltDisturbance::DrydenWind(_) => {}
         }
         Some(p)
@@ -803,7 +805,7 @@ impl DisturbanceSet {
 
 impl Disturbance for DisturbanceSet {
     #[inline]
-    fn wrench(&self, t_s: f64, state: &State, kin: &Kinematics) -> Vec6 {
+    fn wrench(&self, time_s: f64, state: &State, kin: &Kinematics) -> Vec6 {
         let mut w = self.constant_body;
         if self.has_earth {
             let f = kin.r.tr_mul_vec(self.constant_earth_n);
@@ -812,13 +814,13 @@ impl Disturbance for DisturbanceSet {
             }
         }
         for m in &self.members {
-            let d = m.wrench(t_s, state, kin);
+            let d = m.wrench(time_s, state, kin);
             for i in 0..6 {
                 w[i] += d[i];
             }
         }
         for c in &self.custom {
-            let d = c.wrench(t_s, state, kin);
+            let d = c.wrench(time_s, state, kin);
             for i in 0..6 {
                 w[i] += d[i];
             }
@@ -829,27 +831,27 @@ impl Disturbance for DisturbanceSet {
     /// `Some` unless a custom member is state-dependent (custom members
     /// are asked too).
     #[inline]
-    fn time_parts(&self, t_s: f64) -> Option<TimeParts> {
+    fn time_parts(&self, time_s: f64) -> Option<TimeParts> {
         let mut p = TimeParts {
             body: self.constant_body,
             earth_force_n: self.constant_earth_n,
         };
         for m in &self.members {
-            p.add(&m.time_parts(t_s)?);
+            p.add(&m.time_parts(time_s)?);
         }
         for c in &self.custom {
-            p.add(&c.time_parts(t_s)?);
+            p.add(&c.time_parts(time_s)?);
         }
         Some(p)
     }
 
     /// The sum of the members' winds, `None` when none moves air.
     #[inline]
-    fn air(&self, t_s: f64) -> Option<Air> {
+    fn air(&self, time_s: f64) -> Option<Air> {
         if !self.has_wind() {
             return None;
         }
-        self.wind_at(t_s)
+        self.wind_at(time_s)
     }
 }
 
@@ -859,7 +861,7 @@ impl DisturbanceSet {
     /// changed the code generated for the whole loop, and a batch in still
     /// air ran 10 % slower (measured).
     #[inline(never)]
-    fn wind_at(&self, t_s: f64) -> Option<Air> {
+    fn wind_at(&self, time_s: f64) -> Option<Air> {
         let mut sum = Air::default();
         let mut any = false;
         if let Some(v) = self.steady_wind_m_s {
@@ -867,7 +869,7 @@ impl DisturbanceSet {
             any = true;
         }
         for w in &self.dryden_winds {
-            let (v, a) = w.at(t_s);
+            let (v, a) = w.at(time_s);
             sum.velocity_m_s += v;
             sum.acceleration_m_s2 += a;
             any = true;
@@ -878,7 +880,7 @@ impl DisturbanceSet {
             any = true;
         };
         for c in &self.custom {
-            if let Some(a) = c.air(t_s) {
+            if let Some(a) = c.air(time_s) {
                 add(a);
             }
         }
