@@ -81,3 +81,9 @@ pub use reference::{
     TangentPath, Term,
 };
 pub use settings::{Bounds, DEFAULT_MAX_STEPS, IntegratorConfig, SimSettings};
+
+/// The README's Rust example, compiled and run as a doctest so the front
+/// door cannot drift from the API.
+#[doc = include_str!("../../../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
