@@ -247,19 +247,27 @@ fn the_only_unsafe_is_the_avx2_dispatch() {
     );
 }
 
-/// Only sim-runner composes a closed loop: montecarlo asks it to fly
-/// samples (`fly_samples`) and never builds a loop, a lane plant or a lane
-/// law itself (docs/architecture.md).
+/// Only `closed-loop` composes a closed loop: the crates above it fly
+/// through its entries (`fly_samples`, `fly_one`) and never build a loop,
+/// a lane plant or a lane law themselves (docs/architecture.md).
 #[test]
-fn montecarlo_composes_no_closed_loop() {
+fn only_closed_loop_composes_a_loop() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut files = Vec::new();
-    rust_files(&root.join("crates/montecarlo/src"), &mut files);
+    for dir in [
+        "crates/sim-runner/src",
+        "crates/montecarlo/src",
+        "crates/feasibility/src",
+        "crates/tuning/src",
+        "crates/airship-sim/src",
+        "crates/py/src",
+        "xtask/src",
+    ] {
+        rust_files(&root.join(dir), &mut files);
+    }
     let forbidden = [
-        "simulate(",
-        "simulate_any(",
-        "simulate_lockstep(",
-        "fly(",
+        "ClosedLoop",
+        "run_lanes(",
         "::lanes(",
         "Dynamics::",
         "Controller<",
@@ -278,10 +286,184 @@ fn montecarlo_composes_no_closed_loop() {
             }
         }
     }
-    assert!(hits.is_empty(), "montecarlo composes a loop: {hits:#?}");
-    // And it does fly its samples through the runner.
+    assert!(
+        hits.is_empty(),
+        "a crate above closed-loop composes a loop: {hits:#?}"
+    );
+    // And they do fly through the loop core's entries.
     let sample = std::fs::read_to_string(root.join("crates/montecarlo/src/sample.rs")).unwrap();
     assert!(sample.contains("fly_samples("));
+    let compare = std::fs::read_to_string(root.join("crates/sim-runner/src/compare.rs")).unwrap();
+    assert!(compare.contains("fly_one("));
+}
+
+/// The loop core compiles no file format, table or figure: whoever only
+/// wants to fly a law builds none of them (resolved dependency tree, so a
+/// crate below cannot bring one in either).
+#[test]
+fn the_loop_core_builds_no_formats_or_figures() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let out = std::process::Command::new(env!("CARGO"))
+        .args([
+            "tree",
+            "--offline",
+            "--locked",
+            "-p",
+            "closed-loop",
+            "-e",
+            "normal",
+        ])
+        .args(["--prefix", "none", "-f", "{p}"])
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let tree = String::from_utf8_lossy(&out.stdout);
+    let names: BTreeSet<&str> = tree
+        .lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    assert!(
+        names.contains("controllers") && names.contains("sensors"),
+        "{names:?}"
+    );
+    for banned in [
+        "ron",
+        "csv",
+        "serde_json",
+        "plotters",
+        "plots",
+        "clap",
+        "parquet",
+        "arrow",
+        "rayon",
+        "faer",
+        "sim-runner",
+    ] {
+        assert!(
+            !names.contains(banned),
+            "closed-loop depends on `{banned}`: {names:?}"
+        );
+    }
+}
+
+/// GitHub's anchor for a heading: lower case, punctuation dropped, spaces
+/// to hyphens.
+fn anchor(heading: &str) -> String {
+    heading
+        .trim()
+        .to_lowercase()
+        .chars()
+        .filter(|c| c.is_alphanumeric() || *c == ' ' || *c == '-' || *c == '_')
+        .map(|c| if c == ' ' { '-' } else { c })
+        .collect()
+}
+
+/// The anchors of a Markdown file's headings (outside code blocks).
+fn anchors(text: &str) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    let mut fenced = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with("```") {
+            fenced = !fenced;
+        } else if !fenced && line.starts_with('#') {
+            out.insert(anchor(line.trim_start_matches('#')));
+        }
+    }
+    out
+}
+
+/// The targets of a Markdown file's inline links and images, outside code
+/// blocks and code spans.
+fn link_targets(text: &str) -> Vec<(usize, String)> {
+    let mut out = Vec::new();
+    let mut fenced = false;
+    for (i, line) in text.lines().enumerate() {
+        if line.trim_start().starts_with("```") {
+            fenced = !fenced;
+            continue;
+        }
+        if fenced {
+            continue;
+        }
+        // Drop code spans, where `](` is not a link.
+        let prose: String = line.split('`').step_by(2).collect::<Vec<_>>().join(" ");
+        let mut rest = prose.as_str();
+        while let Some(at) = rest.find("](") {
+            let after = &rest[at + 2..];
+            let Some(close) = after.find(')') else { break };
+            out.push((i + 1, after[..close].trim().to_string()));
+            rest = &after[close..];
+        }
+    }
+    out
+}
+
+/// Every relative link and image in the README and docs/ points at a file
+/// that exists, and every `#anchor` at a heading of its page: the front
+/// door and its pages cannot lead a reader nowhere.
+#[test]
+fn every_link_in_the_readme_and_docs_resolves() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut pages = vec![root.join("README.md")];
+    for e in std::fs::read_dir(root.join("docs")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "md") {
+            pages.push(p);
+        }
+    }
+    assert!(pages.len() > 5, "{pages:?}");
+    let mut broken = Vec::new();
+    let mut checked = 0;
+    for page in &pages {
+        let text = std::fs::read_to_string(page).unwrap();
+        for (line, target) in link_targets(&text) {
+            if target.contains("://") || target.starts_with("mailto:") {
+                continue;
+            }
+            checked += 1;
+            let (path, frag) = match target.split_once('#') {
+                Some((p, f)) => (p, Some(f)),
+                None => (target.as_str(), None),
+            };
+            let file = if path.is_empty() {
+                page.clone()
+            } else {
+                page.parent().unwrap().join(path)
+            };
+            let at = format!(
+                "{}:{line}: ({target})",
+                page.strip_prefix(&root).unwrap().display()
+            );
+            if !file.exists() {
+                broken.push(format!("{at}: no such file"));
+                continue;
+            }
+            if let Some(frag) = frag {
+                let md = std::fs::read_to_string(&file).unwrap_or_default();
+                if !anchors(&md).contains(frag) {
+                    broken.push(format!("{at}: no heading with anchor #{frag}"));
+                }
+            }
+        }
+    }
+    assert!(
+        checked > 20,
+        "only {checked} links seen: is the parser right?"
+    );
+    assert!(broken.is_empty(), "broken links: {broken:#?}");
+}
+
+#[test]
+fn the_link_check_sees_links_and_anchors() {
+    let text = "# Memory does not grow, with the batch\n[a](b.md#x) `[no](c)`\n```\n[no](d)\n```\n![i](f.png)";
+    let links: Vec<String> = link_targets(text).into_iter().map(|(_, t)| t).collect();
+    assert_eq!(links, ["b.md#x", "f.png"]);
+    assert!(anchors(text).contains("memory-does-not-grow-with-the-batch"));
 }
 
 /// Each package's features in `cargo tree`'s view of `args`.
