@@ -1,8 +1,6 @@
 //! The AVX2 and the baseline copies of the lock-step loop give the same
 //! bytes: a Monte Carlo batch run both ways, compared file by file.
 
-mod support;
-
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -44,7 +42,7 @@ fn main() -> std::process::ExitCode {
     let avx2 = false;
     let skip = (!avx2)
         .then(|| "this CPU has no AVX2, so there is only the baseline copy to run".to_string());
-    support::run_trial(
+    test_support::run_trial(
         "both_copies_of_the_lockstep_loop_give_the_same_bytes",
         skip,
         both_copies_of_the_lockstep_loop_give_the_same_bytes,

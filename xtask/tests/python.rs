@@ -10,8 +10,6 @@
 //! runs only when asked: `.ci/run` sets `AIRSHIP_SMC_SYSTEM_TESTS=1`;
 //! elsewhere it is reported as ignored, with SKIPPED and how to enable it.
 
-mod support;
-
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -56,7 +54,7 @@ fn main() -> std::process::ExitCode {
             "installs numpy, pandas, pytest and maturin from PyPI into a virtual environment; run with {SYSTEM_TESTS_ENV}=1 to allow it (.ci/run does)"
         )
     });
-    support::run_trial(
+    test_support::run_trial(
         "the_python_package_installs_and_passes_its_tests",
         skip,
         the_python_package_installs_and_passes_its_tests,

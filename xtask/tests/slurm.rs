@@ -12,8 +12,6 @@
 //! (not root, no registry): the cluster is brought up before the trial, so
 //! that the harness knows.
 
-mod support;
-
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -141,13 +139,13 @@ fn start_cluster() -> Result<Cluster, String> {
 
 fn main() -> std::process::ExitCode {
     let start = Instant::now();
-    let cluster = if support::listing() {
+    let cluster = if test_support::listing() {
         Err("listing only".to_string())
     } else {
         start_cluster()
     };
     let skip = cluster.as_ref().err().cloned();
-    support::run_trial(
+    test_support::run_trial(
         "slurm_array_batch_equals_a_single_machine_run",
         skip,
         move || {

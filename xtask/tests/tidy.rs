@@ -59,6 +59,9 @@ fn dependencies_point_one_way() {
         ("airship-model", &["lanes"][..]),
         ("sliding-manifolds", &["lanes"][..]),
         ("plots", &[][..]),
+        // For tests only (a dev-dependency): the harness of tests that
+        // cannot run everywhere, and the full-disk tests' tmpfs.
+        ("test-support", &[][..]),
         ("disturbances", &["airship-model"][..]),
         ("actuators", &["airship-model"][..]),
         ("sensors", &["airship-model", "disturbances"][..]),
@@ -302,30 +305,10 @@ fn only_closed_loop_composes_a_loop() {
 /// crate below cannot bring one in either).
 #[test]
 fn the_loop_core_builds_no_formats_or_figures() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let out = std::process::Command::new(env!("CARGO"))
-        .args([
-            "tree",
-            "--offline",
-            "--locked",
-            "-p",
-            "closed-loop",
-            "-e",
-            "normal",
-        ])
-        .args(["--prefix", "none", "-f", "{p}"])
-        .current_dir(root)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let tree = String::from_utf8_lossy(&out.stdout);
+    let tree = tree_features(&["-p", "closed-loop", "-e", "normal"]);
     let names: BTreeSet<&str> = tree
-        .lines()
-        .filter_map(|l| l.split_whitespace().next())
+        .keys()
+        .filter_map(|k| k.split_whitespace().next())
         .collect();
     assert!(
         names.contains("controllers") && names.contains("sensors"),

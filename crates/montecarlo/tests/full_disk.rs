@@ -5,99 +5,29 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::process::ExitCode;
 
 use common::{assert_same_files, cfg, short_paper, temp_dir};
-use libtest_mimic::{Arguments, Trial};
 use montecarlo::journal::{JournalWriter, read_journal};
 use montecarlo::{MonteCarloError, Shard, run_batch_file, run_sample};
 use sim_runner::Scenario;
-
-/// A small tmpfs mounted for one test and unmounted when dropped.
-struct Tmpfs {
-    dir: PathBuf,
-}
-
-impl Tmpfs {
-    /// Mounts one of `size` at `dir`, or says why it cannot.
-    fn try_mount(dir: &Path, size: &str) -> Result<Tmpfs, String> {
-        let uid = Command::new("id").arg("-u").output().ok();
-        if uid.is_none_or(|o| String::from_utf8_lossy(&o.stdout).trim() != "0") {
-            return Err("needs root to mount a small tmpfs (a real full disk)".into());
-        }
-        std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
-        match Command::new("mount")
-            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
-            .arg(dir)
-            .output()
-        {
-            Ok(o) if o.status.success() => Ok(Tmpfs {
-                dir: dir.to_path_buf(),
-            }),
-            Ok(o) => Err(format!(
-                "mount -t tmpfs failed: {}",
-                String::from_utf8_lossy(&o.stderr).trim()
-            )),
-            Err(e) => Err(format!("mount cannot run: {e}")),
-        }
-    }
-
-    fn mount(dir: &Path, size: &str) -> Tmpfs {
-        Tmpfs::try_mount(dir, size).expect("a tmpfs mounts (it did for the probe)")
-    }
-
-    fn resize(&self, size: &str) {
-        let o = Command::new("mount")
-            .args(["-o", &format!("remount,size={size}")])
-            .arg(&self.dir)
-            .output()
-            .unwrap();
-        assert!(o.status.success());
-    }
-}
-
-impl Drop for Tmpfs {
-    fn drop(&mut self) {
-        let _ = Command::new("umount").arg(&self.dir).output();
-    }
-}
-
-/// Why no tmpfs can be mounted here (`None`: one can), by mounting one.
-fn unavailable() -> Option<String> {
-    let probe = temp_dir("tmpfs-probe");
-    let why = Tmpfs::try_mount(&probe.join("fs"), "64k").err();
-    let _ = std::fs::remove_dir_all(&probe);
-    why
-}
+use test_support::{Tmpfs, run_trials};
 
 fn main() -> ExitCode {
-    let args = Arguments::from_args();
-    let why = unavailable();
-    let tests: [(&str, fn()); 2] = [
-        (
-            "a_transient_full_disk_never_corrupts_the_journal",
-            a_transient_full_disk_never_corrupts_the_journal,
-        ),
-        (
-            "a_batch_on_a_full_disk_resumes_to_the_same_bytes",
-            a_batch_on_a_full_disk_resumes_to_the_same_bytes,
-        ),
-    ];
-    let trials = tests
-        .into_iter()
-        .map(|(name, f)| {
-            if let Some(w) = &why {
-                eprintln!("\nSKIPPED {name}: {w}\n");
-            }
-            Trial::test(name, move || {
-                f();
-                Ok(())
-            })
-            .with_ignored_flag(why.is_some())
-        })
-        .collect();
-    libtest_mimic::run(&args, trials).exit_code()
+    let why = Tmpfs::unavailable(&temp_dir("tmpfs-probe"));
+    run_trials(
+        &[
+            (
+                "a_transient_full_disk_never_corrupts_the_journal",
+                a_transient_full_disk_never_corrupts_the_journal,
+            ),
+            (
+                "a_batch_on_a_full_disk_resumes_to_the_same_bytes",
+                a_batch_on_a_full_disk_resumes_to_the_same_bytes,
+            ),
+        ],
+        why,
+    )
 }
 
 /// 1: a failed append must not leave a fragment for a later record to
@@ -113,7 +43,7 @@ fn a_transient_full_disk_never_corrupts_the_journal() {
     scenario.sim.t_end_s = 0.5;
     let prepared = scenario.prepare().unwrap();
     let record = run_sample(&scenario, &prepared, 1, 0).unwrap();
-    let dir = fs.dir.join("batch");
+    let dir = fs.dir().join("batch");
     std::fs::create_dir_all(dir.join("journal")).unwrap();
     let mut w = JournalWriter::open(&dir, 0, 0, 0).unwrap();
     let mut written = Vec::new();
@@ -173,7 +103,7 @@ fn a_batch_on_a_full_disk_resumes_to_the_same_bytes() {
     let n = 200;
     run_batch_file(&scenario, &cfg(&root.join("straight"), n, 2)).unwrap();
     let fs = Tmpfs::mount(&root.join("fs"), "96k");
-    let dir = fs.dir.join("b");
+    let dir = fs.dir().join("b");
     let e = run_batch_file(&scenario, &cfg(&dir, n, 2)).unwrap_err();
     assert!(
         matches!(e, MonteCarloError::JournalWrite { .. }),
