@@ -449,6 +449,38 @@ fn the_link_check_sees_links_and_anchors() {
     assert!(anchors(text).contains("memory-does-not-grow-with-the-batch"));
 }
 
+/// A file's name says its one job: no two source files of the workspace
+/// share a name, except the roles every crate has (its `lib.rs` or
+/// `main.rs`, its `error.rs`, and `figures.rs` for the figures of what it
+/// computes). Two `engine.rs` doing different things once misled readers.
+#[test]
+fn no_two_modules_share_a_name() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut files = Vec::new();
+    for dir in ["crates", "xtask/src"] {
+        rust_files(&root.join(dir), &mut files);
+    }
+    let mut by_name: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for f in &files {
+        let rel = f.strip_prefix(&root).unwrap().display().to_string();
+        // Sources only: tests, benches and examples are named by what they test.
+        if !rel.contains("/src/") {
+            continue;
+        }
+        let name = f.file_name().unwrap().to_string_lossy().into_owned();
+        by_name.entry(name).or_default().push(rel);
+    }
+    assert!(by_name.contains_key("stage.rs"), "{by_name:?}");
+    let shared: Vec<_> = by_name
+        .iter()
+        .filter(|(name, at)| {
+            at.len() > 1
+                && !["lib.rs", "main.rs", "error.rs", "figures.rs"].contains(&name.as_str())
+        })
+        .collect();
+    assert!(shared.is_empty(), "modules that share a name: {shared:#?}");
+}
+
 /// Each package's features in `cargo tree`'s view of `args`.
 fn tree_features(args: &[&str]) -> BTreeMap<String, BTreeSet<String>> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");

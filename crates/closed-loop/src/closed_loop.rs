@@ -255,16 +255,60 @@ impl<'r, P, C, R: ?Sized, A, D> ClosedLoop<'r, P, C, R, A, D> {
         A: Actuator<F64x<N>>,
         D: LaneDisturbance<F64x<N>>,
     {
+        if let Some(refused) = self.start_lanes::<N>(x0, sim, observers.len())? {
+            return Ok(refused);
+        }
+        Ok(crate::lockstep::fly(self, isa, x0, sim, observers))
+    }
+
+    /// [`run_lanes`](Self::run_lanes) on AVX2 only, for a batch's groups
+    /// (`Ok(None)`: `isa` has no AVX2 and nothing flew; the batch flies the
+    /// samples one by one), so that no portable group loop is compiled for
+    /// the batch.
+    pub(crate) fn run_lanes_on_avx2<const N: usize, O: Observer>(
+        &mut self,
+        isa: Isa,
+        x0: State,
+        sim: &SimSettings,
+        observers: &mut [O],
+    ) -> Result<Option<Vec<RunSummary>>, LoopError>
+    where
+        P: Plant<F64x<N>>,
+        C: Controller<F64x<N>>,
+        R: Reference,
+        A: Actuator<F64x<N>>,
+        D: LaneDisturbance<F64x<N>>,
+    {
+        if let Some(refused) = self.start_lanes::<N>(x0, sim, observers.len())? {
+            return Ok(Some(refused));
+        }
+        Ok(crate::lockstep::fly_on_avx2(self, isa, x0, sim, observers))
+    }
+
+    /// The checks before a group's first step: the settings and the lanes
+    /// (an error), then the refusals (`Some`: every lane's refused summary).
+    fn start_lanes<const N: usize>(
+        &self,
+        x0: State,
+        sim: &SimSettings,
+        observers: usize,
+    ) -> Result<Option<Vec<RunSummary>>, LoopError>
+    where
+        P: Plant<F64x<N>>,
+        C: Controller<F64x<N>>,
+        R: Reference,
+        A: Actuator<F64x<N>>,
+        D: LaneDisturbance<F64x<N>>,
+    {
         if !sim.integrator.is_fixed_step() {
             return Err(LoopError::NotFixedStep {
                 integrator: sim.integrator.name(),
             });
         }
-        self.check_lanes(N, observers.len())?;
-        if let Some(why) = self.check_start::<F64x<N>>(&x0, sim) {
-            return Ok(self.refused(&why, N, x0, sim));
-        }
-        Ok(crate::lockstep::fly(self, isa, x0, sim, observers))
+        self.check_lanes(N, observers)?;
+        Ok(self
+            .check_start::<F64x<N>>(&x0, sim)
+            .map(|why| self.refused(&why, N, x0, sim)))
     }
 
     /// Observers and sensors, one per lane (or no sensors), all sensors at

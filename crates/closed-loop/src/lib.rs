@@ -54,12 +54,12 @@
 //! ```
 
 mod adaptive;
-mod batch;
 mod checks;
 mod closed_loop;
 mod disturbance;
 mod error;
 mod fixed_step;
+mod flight;
 mod lockstep;
 mod metrics;
 mod observer;
@@ -68,10 +68,10 @@ pub mod reference;
 mod settings;
 mod stage;
 
-pub use batch::{Flight, Sample, fly_one, fly_samples};
 pub use closed_loop::ClosedLoop;
 pub use disturbance::{Calm, LaneDisturbance, MAX_LANES, PerLane, Same};
 pub use error::LoopError;
+pub use flight::{Flight, Sample, fly_one, fly_samples};
 pub use lockstep::{ISA_ENV, Isa};
 pub use metrics::{Metrics, MetricsConfig};
 pub use observer::{ActuatorView, ObserveWith, Observer, StepView};

@@ -87,7 +87,8 @@ impl std::fmt::Display for Isa {
     }
 }
 
-/// The fixed-step loop for a group, compiled for AVX2 when `isa` says so.
+/// The fixed-step loop for a group, compiled for AVX2 when `isa` says so,
+/// else the portable copy.
 pub(crate) fn fly<const N: usize, P, C, R, A, D, O>(
     cl: &mut ClosedLoop<'_, P, C, R, A, D>,
     isa: Isa,
@@ -103,6 +104,31 @@ where
     D: LaneDisturbance<F64x<N>>,
     O: Observer,
 {
+    match fly_on_avx2(cl, isa, x0, sim, observers) {
+        Some(summaries) => summaries,
+        None => fixed_step::fly(cl, x0, sim, observers),
+    }
+}
+
+/// The fixed-step loop for a group compiled for AVX2, when `isa` says so
+/// (`None`: it does not, and nothing flew). A batch flies its groups only
+/// so, and samples one by one without AVX2: its instantiations compile no
+/// portable copy of the group loop (a dozen copies, minutes of build).
+pub(crate) fn fly_on_avx2<const N: usize, P, C, R, A, D, O>(
+    cl: &mut ClosedLoop<'_, P, C, R, A, D>,
+    isa: Isa,
+    x0: State,
+    sim: &SimSettings,
+    observers: &mut [O],
+) -> Option<Vec<RunSummary>>
+where
+    P: Plant<F64x<N>>,
+    C: Controller<F64x<N>>,
+    R: Reference + ?Sized,
+    A: Actuator<F64x<N>>,
+    D: LaneDisturbance<F64x<N>>,
+    O: Observer,
+{
     #[cfg(target_arch = "x86_64")]
     if isa.is_avx2() {
         // The one `unsafe` of the workspace (xtask's tidy test keeps it so).
@@ -110,10 +136,10 @@ where
         // only when `Isa::detect` found it on this CPU (its variants are
         // private: no other constructor says AVX2).
         #[allow(unsafe_code)]
-        return unsafe { fly_avx2(cl, x0, sim, observers) };
+        return Some(unsafe { fly_avx2(cl, x0, sim, observers) });
     }
-    let _ = isa;
-    fixed_step::fly(cl, x0, sim, observers)
+    let _ = (cl, isa, x0, sim, observers);
+    None
 }
 
 /// The fixed-step loop compiled for AVX2: the same IEEE operations (Rust

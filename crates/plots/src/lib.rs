@@ -67,18 +67,18 @@
 
 mod axis;
 mod error;
+mod figure;
 mod geometry;
 mod hist;
-mod model;
-mod output;
 mod render;
+mod write;
 
 use std::path::{Path, PathBuf};
 
 pub use error::PlotError;
+pub use figure::{Band, Color, Figure, Histogram, LineStyle, Panel, Scatter, Series};
 pub use geometry::{decimate, split_finite};
 pub use hist::bin_counts;
-pub use model::{Band, Color, Figure, Histogram, LineStyle, Panel, Scatter, Series};
 
 use axis::{Extent, fixed_range, tight_range};
 use render::{BarGroup, ChartSpec, Scene};
@@ -108,7 +108,7 @@ pub fn render_figure(fig: &Figure, out_stem: &Path) -> Result<[PathBuf; 2], Plot
         columns: fig.columns,
         size: (fig.width_px, fig.height_px),
     };
-    output::write_scene(&scene, out_stem)
+    write::write_scene(&scene, out_stem)
 }
 
 /// Render `h` at [`HISTOGRAM_SIZE_PX`] to `<out_stem>.svg` and
@@ -194,5 +194,5 @@ pub fn render_histogram_sized(
         columns: 1,
         size: size_px,
     };
-    output::write_scene(&scene, out_stem)
+    write::write_scene(&scene, out_stem)
 }

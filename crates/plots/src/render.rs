@@ -17,11 +17,11 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::axis::{Extent, auto_range, equalize, fixed_range, tick_formatter};
 use crate::error::PlotError;
+use crate::figure::{Color, LineStyle, Panel};
 use crate::geometry::{
     Window, clip_polygon, clip_polyline, dash_polylines, decimate, decimate_band, drawable,
     split_finite,
 };
-use crate::model::{Color, LineStyle, Panel};
 
 /// The font family every text uses; registered from the embedded DejaVu Sans.
 pub(crate) const FONT_FAMILY: &str = "sans-serif";

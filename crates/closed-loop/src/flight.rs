@@ -138,7 +138,8 @@ fn fly_observed(
                     isa,
                     observers: &mut *obs,
                 })
-                .ok(),
+                .ok()
+                .flatten(),
         };
         match together {
             Some(v) => out.extend(v),
@@ -201,7 +202,8 @@ struct Group<'a, 'o, 'd> {
 }
 
 impl LawVisitor for Group<'_, '_, '_> {
-    type Output = Result<Vec<RunSummary>, LoopError>;
+    /// `Ok(None)`: not flown together (no AVX2); the samples fly alone.
+    type Output = Result<Option<Vec<RunSummary>>, LoopError>;
 
     fn visit<L: Lanes + Copy>(self, law: &L) -> Self::Output {
         fly_group(
@@ -220,7 +222,7 @@ fn fly_group<C: Controller<F64x<GROUP_LANES>>>(
     group: &[Sample<'_>],
     isa: Isa,
     group_obs: &mut [&mut dyn Observer],
-) -> Result<Vec<RunSummary>, LoopError> {
+) -> Result<Option<Vec<RunSummary>>, LoopError> {
     const N: usize = GROUP_LANES;
     let lane = |l: usize| &group[l.min(group.len() - 1)];
     let plant = Dynamics::<F64x<N>>::from_lanes(|l| *lane(l).plant);
@@ -251,20 +253,22 @@ fn fly_group<C: Controller<F64x<GROUP_LANES>>>(
     let cl = ClosedLoop::new(plant, law, flight.reference)
         .with_sensors((0..N).filter_map(|l| lane(l).sensors));
     let (isa, x0, sim, obs) = (isa, flight.initial, &flight.sim, &mut observers[..]);
-    let mut summaries = match flight.actuators {
+    let summaries = match flight.actuators {
         None if shared => cl
             .with_disturbance(group[0].disturbances)
-            .run_lanes(isa, x0, sim, obs)?,
+            .run_lanes_on_avx2(isa, x0, sim, obs)?,
         None => cl
             .with_lane_disturbance(per_lane)
-            .run_lanes(isa, x0, sim, obs)?,
+            .run_lanes_on_avx2(isa, x0, sim, obs)?,
         // Lane by lane even when shared (the same bits): one instantiation
         // of the loop fewer to compile.
         Some(ch) => cl
             .with_lane_disturbance(per_lane)
             .with_actuators(ch.clone())
-            .run_lanes(isa, x0, sim, obs)?,
+            .run_lanes_on_avx2(isa, x0, sim, obs)?,
     };
-    summaries.truncate(group.len());
-    Ok(summaries)
+    Ok(summaries.map(|mut s| {
+        s.truncate(group.len());
+        s
+    }))
 }
