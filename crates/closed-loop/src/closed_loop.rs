@@ -121,11 +121,6 @@ impl<'r, P, C, R: ?Sized, A, D> ClosedLoop<'r, P, C, R, A, D> {
         &self.law
     }
 
-    /// The actuators (their warm starts, after a flight).
-    pub fn actuators(&self) -> &A {
-        &self.actuators
-    }
-
     /// Why this loop would be refused from `x0` with `sim`, checked before
     /// the first step by every integrator (`None`: it flies).
     pub fn refusal(&self, x0: &State, sim: &SimSettings) -> Option<Refusal>
@@ -255,10 +250,12 @@ impl<'r, P, C, R: ?Sized, A, D> ClosedLoop<'r, P, C, R, A, D> {
         A: Actuator<F64x<N>>,
         D: LaneDisturbance<F64x<N>>,
     {
-        if let Some(refused) = self.start_lanes::<N>(x0, sim, observers.len())? {
-            return Ok(refused);
+        match self.run_lanes_on_avx2(isa, x0, sim, observers)? {
+            Some(summaries) => Ok(summaries),
+            // The portable copy of the loop, compiled only for callers of
+            // `run_lanes` (a batch flies samples alone without AVX2).
+            None => Ok(crate::fixed_step::fly(self, x0, sim, observers)),
         }
-        Ok(crate::lockstep::fly(self, isa, x0, sim, observers))
     }
 
     /// [`run_lanes`](Self::run_lanes) on AVX2 only, for a batch's groups

@@ -1,12 +1,9 @@
 //! The disturbance of a closed loop, lane by lane: one run's, the same for
 //! every lane of a group ([`Same`]), or each lane its own ([`PerLane`]).
 
+use actuators::MAX_LANES;
 use airship_model::{Air, Kinematics, Real, State, Vec6};
 use disturbances::{Disturbance, TimeParts};
-
-/// The most lanes a group may have (the widest lane vector of this
-/// workspace is 4; room to spare).
-pub const MAX_LANES: usize = 8;
 
 /// The disturbance of a closed loop, lane by lane.
 ///

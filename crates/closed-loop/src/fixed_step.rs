@@ -7,14 +7,14 @@
 //! bits alone or in any lane of a group, by construction: there is no
 //! second loop to agree with.
 
-use actuators::{Actuator, ActuatorAcc, LagState};
+use actuators::{Actuator, ActuatorAcc, LagState, MAX_LANES};
 use airship_model::{Mask, Plant, Real, State, Vec6};
 use controllers::{ControlOutput, Controller, Reference};
 use sensors::Sensing;
 
 use crate::ClosedLoop;
 use crate::checks::{error, explain, kinematics_error, state_ok};
-use crate::disturbance::{LaneDisturbance, MAX_LANES};
+use crate::disturbance::LaneDisturbance;
 use crate::metrics::{ControlAcc, MetricsAcc};
 use crate::observer::{ActuatorView, Observer, StepView};
 use crate::outcome::{Outcome, RunSummary, diverged};

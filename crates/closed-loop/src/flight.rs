@@ -13,13 +13,13 @@ use controllers::{AnyController, Controller, GROUP_LANES, Lanes, LawVisitor};
 use disturbances::{DisturbanceModel, DisturbanceSet};
 use sensors::SensorModel;
 
+use crate::ClosedLoop;
 use crate::disturbance::PerLane;
 use crate::lockstep::Isa;
 use crate::observer::Observer;
 use crate::outcome::RunSummary;
 use crate::reference::PathReference;
 use crate::settings::SimSettings;
-use crate::{ClosedLoop, LoopError};
 
 /// What every sample of a batch shares: the initial state, the reference,
 /// the settings and the actuators (a scenario's, prepared).
@@ -129,17 +129,15 @@ fn fly_observed(
     let mut out = Vec::with_capacity(samples.len());
     let n = isa.lanes();
     for (group, obs) in samples.chunks(n).zip(observers.chunks_mut(n)) {
-        let together = match apart(flight, group, isa) {
-            Some(_) => None,
-            None => law
-                .visit(Group {
-                    flight,
-                    group,
-                    isa,
-                    observers: &mut *obs,
-                })
-                .ok()
-                .flatten(),
+        let together = if flies_together(flight, group, isa) {
+            law.visit(Group {
+                flight,
+                group,
+                isa,
+                observers: &mut *obs,
+            })
+        } else {
+            None
         };
         match together {
             Some(v) => out.extend(v),
@@ -154,45 +152,23 @@ fn fly_observed(
     out
 }
 
-/// Why the samples of `group` fly one by one rather than in lock-step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Apart {
-    /// Groups of 4 fly on AVX2 only (2 baseline lanes gain little).
-    NotAvx2,
-    /// A lone sample flies faster alone.
-    Lone,
-    /// An adaptive integrator's steps are each run's own.
-    Adaptive,
-    /// Lanes read sensors at one rate, or none do: a group that mixes them
-    /// (which no scenario makes) flies one by one.
-    MixedSensors,
-    /// A lane in still air flies the still-air equation alone, not the
-    /// wind's with zero wind.
-    MixedWind,
-}
-
-fn apart(flight: &Flight<'_>, group: &[Sample<'_>], isa: Isa) -> Option<Apart> {
-    if !isa.is_avx2() || isa.lanes() != GROUP_LANES {
-        return Some(Apart::NotAvx2);
-    }
-    if group.len() < 2 {
-        return Some(Apart::Lone);
-    }
-    if !flight.sim.integrator.is_fixed_step() {
-        return Some(Apart::Adaptive);
-    }
+/// Whether the samples of `group` fly in lock-step rather than one by one:
+/// not without AVX2 (2 baseline lanes gain little), nor a lone sample
+/// (faster alone), nor with an adaptive integrator (each run's steps are
+/// its own), nor lanes that mix sensor rates (which no scenario makes) or
+/// wind and still air (a lane in still air flies the still-air equation
+/// alone, not the wind's with zero wind).
+fn flies_together(flight: &Flight<'_>, group: &[Sample<'_>], isa: Isa) -> bool {
     let period = |s: &Sample<'_>| s.sensors.map(SensorModel::period_steps);
-    if group.iter().any(|s| period(s) != period(&group[0])) {
-        return Some(Apart::MixedSensors);
-    }
     let windy = |s: &Sample<'_>| s.disturbances.has_wind();
-    if group.iter().any(|s| windy(s) != windy(&group[0])) {
-        return Some(Apart::MixedWind);
-    }
-    None
+    isa.is_avx2()
+        && group.len() >= 2
+        && flight.sim.integrator.is_fixed_step()
+        && group.iter().all(|s| period(s) == period(&group[0]))
+        && group.iter().all(|s| windy(s) == windy(&group[0]))
 }
 
-/// A lock-step group of 2 to 4 samples ([`apart`] said it may fly so),
+/// A lock-step group of 2 to 4 samples ([`flies_together`] said it may),
 /// observed by `observers`; the padding lanes are observed by nothing.
 struct Group<'a, 'o, 'd> {
     flight: &'a Flight<'a>,
@@ -202,8 +178,8 @@ struct Group<'a, 'o, 'd> {
 }
 
 impl LawVisitor for Group<'_, '_, '_> {
-    /// `Ok(None)`: not flown together (no AVX2); the samples fly alone.
-    type Output = Result<Option<Vec<RunSummary>>, LoopError>;
+    /// `None`: not flown together (no AVX2); the samples fly alone.
+    type Output = Option<Vec<RunSummary>>;
 
     fn visit<L: Lanes + Copy>(self, law: &L) -> Self::Output {
         fly_group(
@@ -222,7 +198,7 @@ fn fly_group<C: Controller<F64x<GROUP_LANES>>>(
     group: &[Sample<'_>],
     isa: Isa,
     group_obs: &mut [&mut dyn Observer],
-) -> Result<Option<Vec<RunSummary>>, LoopError> {
+) -> Option<Vec<RunSummary>> {
     const N: usize = GROUP_LANES;
     let lane = |l: usize| &group[l.min(group.len() - 1)];
     let plant = Dynamics::<F64x<N>>::from_lanes(|l| *lane(l).plant);
@@ -256,19 +232,20 @@ fn fly_group<C: Controller<F64x<GROUP_LANES>>>(
     let summaries = match flight.actuators {
         None if shared => cl
             .with_disturbance(group[0].disturbances)
-            .run_lanes_on_avx2(isa, x0, sim, obs)?,
+            .run_lanes_on_avx2(isa, x0, sim, obs),
         None => cl
             .with_lane_disturbance(per_lane)
-            .run_lanes_on_avx2(isa, x0, sim, obs)?,
+            .run_lanes_on_avx2(isa, x0, sim, obs),
         // Lane by lane even when shared (the same bits): one instantiation
         // of the loop fewer to compile.
         Some(ch) => cl
             .with_lane_disturbance(per_lane)
             .with_actuators(ch.clone())
-            .run_lanes_on_avx2(isa, x0, sim, obs)?,
+            .run_lanes_on_avx2(isa, x0, sim, obs),
     };
-    Ok(summaries.map(|mut s| {
-        s.truncate(group.len());
-        s
-    }))
+    // A group's errors are the settings and lanes flies_together checked.
+    let mut summaries = summaries
+        .expect("a fixed step, one sensor rate, an observer per lane: flies_together checked")?;
+    summaries.truncate(group.len());
+    Some(summaries)
 }

@@ -69,7 +69,7 @@ mod settings;
 mod stage;
 
 pub use closed_loop::ClosedLoop;
-pub use disturbance::{Calm, LaneDisturbance, MAX_LANES, PerLane, Same};
+pub use disturbance::{Calm, LaneDisturbance, PerLane, Same};
 pub use error::LoopError;
 pub use flight::{Flight, Sample, fly_one, fly_samples};
 pub use lockstep::{ISA_ENV, Isa};

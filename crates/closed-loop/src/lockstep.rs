@@ -12,7 +12,7 @@
 
 use actuators::Actuator;
 use airship_model::{F64x, Plant, State};
-use controllers::{Controller, Reference};
+use controllers::{Controller, GROUP_LANES, Reference};
 
 use crate::disturbance::LaneDisturbance;
 use crate::observer::Observer;
@@ -67,10 +67,11 @@ impl Isa {
         }
     }
 
-    /// Samples per lock-step group: 4 with AVX2, 2 otherwise.
+    /// Samples per lock-step group: 4 with AVX2 (a law's
+    /// [`GROUP_LANES`]), 2 otherwise (flown one by one).
     pub fn lanes(self) -> usize {
         match self.0 {
-            IsaKind::Avx2 => 4,
+            IsaKind::Avx2 => GROUP_LANES,
             IsaKind::Baseline => 2,
         }
     }
@@ -87,33 +88,11 @@ impl std::fmt::Display for Isa {
     }
 }
 
-/// The fixed-step loop for a group, compiled for AVX2 when `isa` says so,
-/// else the portable copy.
-pub(crate) fn fly<const N: usize, P, C, R, A, D, O>(
-    cl: &mut ClosedLoop<'_, P, C, R, A, D>,
-    isa: Isa,
-    x0: State,
-    sim: &SimSettings,
-    observers: &mut [O],
-) -> Vec<RunSummary>
-where
-    P: Plant<F64x<N>>,
-    C: Controller<F64x<N>>,
-    R: Reference + ?Sized,
-    A: Actuator<F64x<N>>,
-    D: LaneDisturbance<F64x<N>>,
-    O: Observer,
-{
-    match fly_on_avx2(cl, isa, x0, sim, observers) {
-        Some(summaries) => summaries,
-        None => fixed_step::fly(cl, x0, sim, observers),
-    }
-}
-
 /// The fixed-step loop for a group compiled for AVX2, when `isa` says so
 /// (`None`: it does not, and nothing flew). A batch flies its groups only
 /// so, and samples one by one without AVX2: its instantiations compile no
-/// portable copy of the group loop (a dozen copies, minutes of build).
+/// portable copy of the group loop (a dozen copies, minutes of build);
+/// [`ClosedLoop::run_lanes`] falls back to that copy.
 pub(crate) fn fly_on_avx2<const N: usize, P, C, R, A, D, O>(
     cl: &mut ClosedLoop<'_, P, C, R, A, D>,
     isa: Isa,

@@ -33,10 +33,6 @@ pub trait LawParams: Copy + PartialEq + Debug + 'static {
     /// The law these parameters build.
     type Law: Lanes + Copy + PartialEq + Debug;
 
-    /// Whether the law is a discrete-time update that must be called once
-    /// per control period (a zero-order hold), never at RK4's trial stages.
-    const SAMPLED: bool = false;
-
     /// The gains a tuning may set, by name.
     const GAINS: &'static [Gain<Self>];
 

@@ -40,15 +40,6 @@ macro_rules! laws {
                 }
             }
 
-            /// Whether the law is a discrete-time update that must be called
-            /// once per control period (a zero-order hold), not at every RK4
-            /// stage.
-            pub fn is_sampled(&self) -> bool {
-                match self {
-                    $(ControllerConfig::$name(_) => <$params as LawParams>::SAMPLED,)*
-                }
-            }
-
             /// The specified convergence time, for laws that have one.
             pub fn specified_time_s(&self) -> Option<f64> {
                 match self {

@@ -261,7 +261,6 @@ impl<T: Real> Controller<T> for Pid<T> {
 /// A sampled law that needs no model: the nominal airship is not used.
 impl crate::LawParams for PidParams {
     type Law = Pid;
-    const SAMPLED: bool = true;
     const GAINS: &'static [crate::Gain<Self>] = &[
         crate::Gain::position("pos_p_pos", |p| &mut p.pos_p),
         crate::Gain::attitude("pos_p_att", |p| &mut p.pos_p),

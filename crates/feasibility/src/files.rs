@@ -7,14 +7,11 @@ use std::path::{Path, PathBuf};
 use actuators::AXES;
 use plots::{Band, Color, Figure, Panel, Scatter, Series, render_figure};
 
+use sim_runner::output::write_atomic;
+
 use crate::FeasibilityError;
 use crate::a_priori::{Feasibility, TsCheck};
 use crate::verify::Verification;
-
-/// Writes `bytes` to `path` through a temporary and a rename.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FeasibilityError> {
-    sim_runner::output::write_atomic(path, bytes).map_err(FeasibilityError::from)
-}
 
 /// `feasibility.json` and (with `figures`) the figure `feasibility` (SVG and PNG) in `out`:
 /// per axis, the required peak against `t_s`, nominal and worst case with

@@ -174,7 +174,7 @@ pub fn verify(
     for (t_s, s) in grid.iter().zip(&derived) {
         let name = case_dir_name(*t_s);
         let ron_path = out.join(format!("{name}.ron"));
-        crate::files::write_atomic(&ron_path, s.to_ron().as_bytes())?;
+        sim_runner::output::write_atomic(&ron_path, s.to_ron().as_bytes())?;
         let mut c = cfg.clone();
         c.out = out.join(&name);
         let report = run_batch(s, &ron_path.display().to_string(), &c)?;

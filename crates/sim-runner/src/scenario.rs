@@ -519,7 +519,7 @@ impl Scenario {
             return Err(ScenarioError::invalid(
                 root.key("sim").key("integrator"),
                 "DormandPrince",
-                "actuators other than Ideal need a fixed-step integrator (Rk4 or ZohRk4), which integrates their state",
+                closed_loop::Refusal::ActuatorsNeedFixedStep.to_string(),
             ));
         }
         let sensors = self.sensors.build(sim.dt_s).map_err(|e| match e {
@@ -607,7 +607,9 @@ impl Scenario {
                 .law
                 .build(nominal)
                 .map_err(|e| from_control(&path.key("law"), e))?;
-            if c.law.is_sampled() && !matches!(sim.integrator, IntegratorConfig::ZohRk4 { .. }) {
+            if controllers::Controller::is_sampled(&built)
+                && !matches!(sim.integrator, IntegratorConfig::ZohRk4 { .. })
+            {
                 return Err(ScenarioError::invalid(
                     path.key("law"),
                     c.law.kind(),
