@@ -119,8 +119,23 @@ fn dependencies_point_one_way() {
                 "plots",
             ][..],
         ),
-        // The command line: a door over scenarios and feasibility.
-        ("airship-sim", &["sim-runner", "feasibility"][..]),
+        // Real flights: logs, and scenarios' airships replayed on them.
+        (
+            "identification",
+            &[
+                "airship-model",
+                "actuators",
+                "closed-loop",
+                "sim-runner",
+                "plots",
+            ][..],
+        ),
+        // The command line: a door over scenarios, feasibility and
+        // identification.
+        (
+            "airship-sim",
+            &["sim-runner", "feasibility", "identification"][..],
+        ),
         (
             "tuning",
             &[
@@ -261,6 +276,7 @@ fn only_closed_loop_composes_a_loop() {
         "crates/sim-runner/src",
         "crates/montecarlo/src",
         "crates/feasibility/src",
+        "crates/identification/src",
         "crates/tuning/src",
         "crates/airship-sim/src",
         "crates/py/src",

@@ -2,7 +2,8 @@
 
 use lanes::Real;
 
-use crate::linalg::{Vec3, Vec6, join, split};
+use crate::aero::AeroLanes;
+use crate::linalg::{Mat3, Mat6, Vec3, Vec6, join, mul6, spd_inverse6, split};
 use crate::{AirshipParams, Kinematics, ModelError};
 
 /// Position and body velocity of the airship: `eta = [x, y, z, roll, pitch,
@@ -110,6 +111,23 @@ pub struct Dynamics<T = f64> {
     /// Mass of the displaced air `B / g0`, kg (its Froude-Krylov force in
     /// accelerating air).
     displaced_kg: T,
+    /// The mass matrix couples translation and rotation (in any lane): the
+    /// CG is off the origin or the inertia has products. Then `m_inv` is
+    /// the whole inverse and the equations take the general path; else
+    /// every field below is zero and the paper's diagonal path runs, bit
+    /// for bit as before the option existed.
+    coupled: bool,
+    /// First moment of the rigid mass about the origin `m r_g`, kg·m.
+    m_r_g: Vec3<T>,
+    /// The weight's moment arm times the weight `W r_g`, N·m.
+    w_r_g: Vec3<T>,
+    /// Products of inertia `(I_xy, I_xz, I_yz)`, kg·m².
+    i_products: Vec3<T>,
+    /// The inverse of the whole mass matrix (a lane that is not coupled
+    /// holds its diagonal inverse).
+    m_inv: Mat6<T>,
+    /// Quasi-steady aerodynamic loads, if the airship has them.
+    aero: Option<AeroLanes<T>>,
 }
 
 /// The air around the airship, uniform over the hull: its velocity and
@@ -181,6 +199,18 @@ impl Dynamics {
             m_a1: Vec3::new(p.m_u_kg, p.m_v_kg, p.m_w_kg),
             m_a2: Vec3::new(p.i_p_kg_m2, p.i_q_kg_m2, p.i_r_kg_m2),
             displaced_kg: p.buoyancy_ratio * p.m_kg,
+            coupled: p.is_coupled(),
+            m_r_g: Vec3::new(p.x_g_m, p.y_g_m, p.z_g_m) * p.m_kg,
+            w_r_g: Vec3::new(p.x_g_m, p.y_g_m, p.z_g_m) * weight_n,
+            i_products: Vec3::new(p.i_xy_kg_m2, p.i_xz_kg_m2, p.i_yz_kg_m2),
+            m_inv: if p.is_coupled() {
+                // validate() has checked it is positive definite.
+                spd_inverse6(&p.mass_matrix()).unwrap_or_default()
+            } else {
+                let d = join(inv(m1), inv(m2));
+                std::array::from_fn(|i| std::array::from_fn(|j| if i == j { d[i] } else { 0.0 }))
+            },
+            aero: p.aero.as_ref().map(AeroLanes::new),
         }
     }
 }
@@ -211,6 +241,20 @@ impl<T: Real> Dynamics<T> {
             m_a1: v3(&|d| d.m_a1),
             m_a2: v3(&|d| d.m_a2),
             displaced_kg: T::from_fn(|i| lanes[i].displaced_kg),
+            coupled: lanes.iter().any(|d| d.coupled),
+            m_r_g: v3(&|d| d.m_r_g),
+            w_r_g: v3(&|d| d.w_r_g),
+            i_products: v3(&|d| d.i_products),
+            m_inv: lanes::array_from_fn(|r| {
+                lanes::array_from_fn(|c| T::from_fn(|i| lanes[i].m_inv[r][c]))
+            }),
+            aero: match lanes.iter().filter(|d| d.aero.is_some()).count() {
+                0 => None,
+                n if n == lanes.len() => Some(AeroLanes::from_lanes(
+                    &lanes.iter().filter_map(|d| d.aero).collect::<Vec<_>>(),
+                )),
+                _ => panic!("the airships of a lane group must all have aerodynamic loads or none"),
+            },
         }
     }
 
@@ -219,7 +263,8 @@ impl<T: Real> Dynamics<T> {
         Self::from_lanes(|_| *airship)
     }
 
-    /// Diagonal of the mass matrix `M` (rigid body plus added mass).
+    /// Diagonal of the mass matrix `M` (rigid body plus added mass); a
+    /// coupled airship has more ([`Dynamics::mul_mass`]).
     #[inline(always)]
     pub fn mass_diag(&self) -> Vec6<T> {
         join(self.m1, self.m2)
@@ -231,7 +276,8 @@ impl<T: Real> Dynamics<T> {
         (self.m1, self.m2)
     }
 
-    /// Inverses of the mass blocks, as diagonals.
+    /// Inverses of the mass blocks, as diagonals (`M^-1` itself unless the
+    /// airship is coupled: [`Dynamics::mul_mass_inv`]).
     #[inline(always)]
     pub fn inv_mass_blocks(&self) -> (Vec3<T>, Vec3<T>) {
         (self.m1_inv, self.m2_inv)
@@ -239,12 +285,100 @@ impl<T: Real> Dynamics<T> {
 
     /// Coriolis and centripetal terms `C(V) V = [w x (M1 v) ; v x (M1 v) + w x (M2 w)]`,
     /// skew-symmetric by construction, so `V^T C(V) V = 0`.
+    /// For a coupled airship it is Kirchhoff's form with the whole `M`:
+    /// `[w x p1 ; w x p2 + v x p1]`, `(p1, p2) = M V`.
     #[inline(always)]
     pub fn coriolis(&self, nu: &Vec6<T>) -> Vec6<T> {
+        if self.coupled {
+            return self.coupled_coriolis(nu);
+        }
         let (v, w) = split(nu);
         let m1v = self.m1.hadamard(v);
         let m2w = self.m2.hadamard(w);
         join(w.cross(m1v), v.cross(m1v) + w.cross(m2w))
+    }
+
+    /// Kirchhoff's `C(V) V` with the whole mass matrix. Out of line, as
+    /// every path of the options is, so that the paper's diagonal
+    /// equations stay as small as they were in the hot loop.
+    #[inline(never)]
+    fn coupled_coriolis(&self, nu: &Vec6<T>) -> Vec6<T> {
+        let (v, w) = split(nu);
+        let (p1, p2) = split(&self.mul_mass(nu));
+        join(w.cross(p1), w.cross(p2) + v.cross(p1))
+    }
+
+    /// `M x` with the whole mass matrix (diagonal unless coupled).
+    #[inline(always)]
+    pub fn mul_mass(&self, x: &Vec6<T>) -> Vec6<T> {
+        let m = self.mass_diag();
+        let mut out: Vec6<T> = lanes::array_from_fn(|i| m[i] * x[i]);
+        if self.coupled {
+            let (a, b) = split(x);
+            let (top, bottom) = self.coupling(a, b);
+            for i in 0..3 {
+                out[i] += top.0[i];
+                out[i + 3] += bottom.0[i];
+            }
+        }
+        out
+    }
+
+    /// The off-diagonal part of `M (a, b)`: `(-m r_g x b, m r_g x a -
+    /// products(b))`.
+    #[inline(always)]
+    fn coupling(&self, a: Vec3<T>, b: Vec3<T>) -> (Vec3<T>, Vec3<T>) {
+        let [xy, xz, yz] = self.i_products.0;
+        let [p, q, r] = b.0;
+        let products = Vec3::new(xy * q + xz * r, xy * p + yz * r, xz * p + yz * q);
+        (-self.m_r_g.cross(b), self.m_r_g.cross(a) - products)
+    }
+
+    /// `M^-1 x` with the whole mass matrix.
+    #[inline(always)]
+    pub fn mul_mass_inv(&self, x: &Vec6<T>) -> Vec6<T> {
+        if self.coupled {
+            return mul6(&self.m_inv, x);
+        }
+        let minv = join(self.m1_inv, self.m2_inv);
+        lanes::array_from_fn(|i| minv[i] * x[i])
+    }
+
+    /// Whether the mass matrix couples translation and rotation.
+    #[inline(always)]
+    pub fn is_coupled(&self) -> bool {
+        self.coupled
+    }
+
+    /// Whether the airship has aerodynamic loads.
+    #[inline(always)]
+    pub fn has_aero(&self) -> bool {
+        self.aero.is_some()
+    }
+
+    /// The aerodynamic loads on the hull (body frame) at air-relative
+    /// velocity `v_r` and rates `w`; zero without the option.
+    #[inline(always)]
+    pub fn aero_load(&self, v_r: Vec3<T>, w: Vec3<T>) -> Vec6<T> {
+        match &self.aero {
+            Some(a) => a.load(v_r, w),
+            None => [T::zero(); 6],
+        }
+    }
+
+    /// The whole inverse mass matrix of a one-airship `Dynamics`.
+    pub fn m_inv_dense(&self) -> Mat6<T> {
+        self.m_inv
+    }
+
+    /// The diagonal blocks `((M^-1)_11, (M^-1)_22)` of the whole inverse
+    /// mass matrix.
+    #[inline(always)]
+    pub(crate) fn inv_diagonal_blocks(&self) -> (Mat3<T>, Mat3<T>) {
+        (
+            Mat3::block(&self.m_inv, 0, 0),
+            Mat3::block(&self.m_inv, 1, 1),
+        )
     }
 
     /// Damping `D(V) V = (d_lin + d_quad |V|) ∘ V`, zero for the paper's airship.
@@ -267,14 +401,29 @@ impl<T: Real> Dynamics<T> {
         let Kinematics { sr, cr, sp, cp, .. } = *kin;
         let [xc, yc, zc] = self.r_b_m.0;
         let wb = w - b;
-        [
+        let mut out = [
             wb * sp,
             -wb * cp * sr,
             -wb * cp * cr,
             yc * b * cp * cr - zc * b * cp * sr,
             -zc * b * sp - xc * b * cp * cr,
             xc * b * cp * sr + yc * b * sp,
-        ]
+        ];
+        if self.coupled {
+            self.add_weight_moment(&mut out, kin);
+        }
+        out
+    }
+
+    /// The weight's moment about an origin off the CG, added to `g(eta)`:
+    /// `-(r_g x W R^T e3)`.
+    #[inline(never)]
+    fn add_weight_moment(&self, out: &mut Vec6<T>, kin: &Kinematics<T>) {
+        let Kinematics { sr, cr, sp, cp, .. } = *kin;
+        let [xg, yg, zg] = self.w_r_g.0;
+        out[3] += zg * cp * sr - yg * cp * cr;
+        out[4] += zg * sp + xg * cp * cr;
+        out[5] -= xg * cp * sr + yg * sp;
     }
 
     /// Body acceleration `V_dot = M^-1 (tau - C(V)V - D(V)V - g(eta))`.
@@ -285,11 +434,59 @@ impl<T: Real> Dynamics<T> {
         kin: &Kinematics<T>,
         tau: &Vec6<T>,
     ) -> Vec6<T> {
+        if self.coupled || self.aero.is_some() {
+            return self.general_acceleration(state, kin, tau, None);
+        }
         let c = self.coriolis(&state.nu);
         let d = self.damping(&state.nu);
         let g = self.restoring(kin);
         let minv = join(self.m1_inv, self.m2_inv);
         lanes::array_from_fn(|i| minv[i] * (tau[i] - c[i] - d[i] - g[i]))
+    }
+
+    /// The equations of an airship whose mass matrix is coupled or which
+    /// has aerodynamic loads, in still air (`air` none) or moving air: the
+    /// rigid body's Kirchhoff terms on `V`, the added mass's on `V_r`, the
+    /// damping and the loads on `V_r`, and the whole `M^-1`. With neither
+    /// option it is the diagonal equations (written apart so that those
+    /// keep their bits, and out of line so that they stay as small).
+    #[inline(never)]
+    fn general_acceleration(
+        &self,
+        state: &State<T>,
+        kin: &Kinematics<T>,
+        tau: &Vec6<T>,
+        air: Option<&Air<T>>,
+    ) -> Vec6<T> {
+        let (v, w) = split(&state.nu);
+        let (v_r, push) = match air {
+            None => (v, [T::zero(); 6]),
+            Some(air) => {
+                let v_c = kin.r.tr_mul_vec(air.velocity_m_s);
+                let a_c = kin.r.tr_mul_vec(air.acceleration_m_s2);
+                let vc_dot = a_c - w.cross(v_c);
+                let f_fk = a_c * self.displaced_kg;
+                (
+                    v - v_c,
+                    join(self.m_a1.hadamard(vc_dot) + f_fk, self.r_b_m.cross(f_fk)),
+                )
+            }
+        };
+        // Rigid body: (p1, p2) = M_RB V.
+        let (k1, k2) = self.coupling(v, w);
+        let p1 = v * self.m_rb_kg + k1;
+        let p2 = self.i_rb.hadamard(w) + k2;
+        let c_rb = join(w.cross(p1), w.cross(p2) + v.cross(p1));
+        // Added mass on the relative velocity.
+        let a1 = self.m_a1.hadamard(v_r);
+        let a2 = self.m_a2.hadamard(w);
+        let c_a = join(w.cross(a1), w.cross(a2) + v_r.cross(a1));
+        let d = self.damping(&join(v_r, w));
+        let g = self.restoring(kin);
+        let f = self.aero_load(v_r, w);
+        let rhs: Vec6<T> =
+            lanes::array_from_fn(|i| tau[i] + push[i] + f[i] - c_rb[i] - c_a[i] - d[i] - g[i]);
+        mul6(&self.m_inv, &rhs)
     }
 
     /// Body acceleration in moving air (Fossen 2011, ch. 10, with the
@@ -319,6 +516,9 @@ impl<T: Real> Dynamics<T> {
         tau: &Vec6<T>,
         air: &Air<T>,
     ) -> Vec6<T> {
+        if self.coupled || self.aero.is_some() {
+            return self.general_acceleration(state, kin, tau, Some(air));
+        }
         let (v, w) = split(&state.nu);
         let v_c = kin.r.tr_mul_vec(air.velocity_m_s);
         let a_c = kin.r.tr_mul_vec(air.acceleration_m_s2);
@@ -428,6 +628,10 @@ impl Airship {
 
     /// Kinetic energy `V^T M V / 2`, J.
     pub fn kinetic_energy(&self, nu: &Vec6) -> f64 {
+        if self.dynamics.coupled {
+            let p = self.dynamics.mul_mass(nu);
+            return 0.5 * (0..6).map(|i| p[i] * nu[i]).sum::<f64>();
+        }
         let m = self.mass_diag();
         0.5 * (0..6).map(|i| m[i] * nu[i] * nu[i]).sum::<f64>()
     }
@@ -438,6 +642,11 @@ impl Airship {
     pub fn potential_energy(&self, eta: &Vec6, kin: &Kinematics) -> f64 {
         let d = &self.dynamics;
         let z_cb_offset = kin.r.row(2).dot(d.r_b_m);
+        if d.coupled {
+            // The weight at the CG: -W (z + (R r_g)_z).
+            let w_z_cg = kin.r.row(2).dot(d.w_r_g);
+            return -d.weight_n * eta[2] - w_z_cg + d.buoyancy_n * (eta[2] + z_cb_offset);
+        }
         -d.weight_n * eta[2] + d.buoyancy_n * (eta[2] + z_cb_offset)
     }
 

@@ -52,6 +52,7 @@
 //! # Ok::<(), airship_model::ModelError>(())
 //! ```
 
+mod aero;
 mod dynamics;
 mod earth;
 mod error;
@@ -61,12 +62,13 @@ mod params;
 mod plant;
 pub mod regressor;
 
+pub use aero::{AeroLoads, MAX_POWER, MAX_TERMS, Poly, Term};
 pub use dynamics::{Air, Airship, Dynamics, State};
 pub use earth::EarthTerms;
 pub use error::ModelError;
 pub use kinematics::{Kinematics, PITCH_SINGULAR_TOL_RAD};
 pub use lanes::{F64x, Mask, Real, array_from_fn};
-pub use linalg::{Mat3, Vec3, Vec6};
+pub use linalg::{Mat3, Mat6, Vec3, Vec6};
 pub use params::{AirshipParams, Damping, G0_M_S2, ParamId, Perturbation};
 pub use plant::Plant;
 pub use regressor::{Interval, Regressor, THETA_LEN, THETA_NAMES, theta, theta_box};

@@ -233,3 +233,81 @@ pub fn block_diag(a: &Mat3, b: &Mat3) -> [[f64; 6]; 6] {
     }
     out
 }
+
+/// A dense 6x6 matrix, row-major: the mass matrix of an airship whose
+/// origin is not its CG (built once per airship, never per step).
+pub type Mat6<T = f64> = [[T; 6]; 6];
+
+/// The lower Cholesky factor `L` of a symmetric matrix (`A = L L^T`), or
+/// `None` unless it is positive definite.
+pub fn cholesky6(a: &Mat6) -> Option<Mat6> {
+    let mut l = [[0.0; 6]; 6];
+    for i in 0..6 {
+        for j in 0..=i {
+            let s: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
+            if i == j {
+                let d = a[i][i] - s;
+                if !(d.is_finite() && d > 0.0) {
+                    return None;
+                }
+                l[i][i] = d.sqrt();
+            } else {
+                l[i][j] = (a[i][j] - s) / l[j][j];
+            }
+        }
+    }
+    Some(l)
+}
+
+/// The inverse of a symmetric positive-definite 6x6 matrix, by its
+/// Cholesky factor, or `None` unless it is positive definite.
+pub fn spd_inverse6(a: &Mat6) -> Option<Mat6> {
+    let l = cholesky6(a)?;
+    let mut inv = [[0.0; 6]; 6];
+    for col in 0..6 {
+        // Solve L y = e_col, then L^T x = y.
+        let mut y = [0.0; 6];
+        for i in 0..6 {
+            let e = if i == col { 1.0 } else { 0.0 };
+            let s: f64 = (0..i).map(|k| l[i][k] * y[k]).sum();
+            y[i] = (e - s) / l[i][i];
+        }
+        let mut x = [0.0; 6];
+        for i in (0..6).rev() {
+            let s: f64 = (i + 1..6).map(|k| l[k][i] * x[k]).sum();
+            x[i] = (y[i] - s) / l[i][i];
+        }
+        for i in 0..6 {
+            inv[i][col] = x[i];
+        }
+    }
+    Some(inv)
+}
+
+/// `A x` for a dense 6x6 `A`.
+#[inline(always)]
+pub fn mul6<T: Real>(a: &Mat6<T>, x: &Vec6<T>) -> Vec6<T> {
+    lanes::array_from_fn(|i| {
+        let mut s = a[i][0] * x[0];
+        for j in 1..6 {
+            s += a[i][j] * x[j];
+        }
+        s
+    })
+}
+
+impl<T: Real> Mat3<T> {
+    /// `A B A^T` for a general `B` (symmetric when `B` is).
+    #[inline]
+    pub fn congruence(a: &Mat3<T>, b: &Mat3<T>) -> Mat3<T> {
+        a.mul_mat(b).mul_mat(&a.transpose())
+    }
+
+    /// Block `(r, c)` (each 0 or 1) of a 6x6 matrix.
+    #[inline]
+    pub fn block(m: &Mat6<T>, r: usize, c: usize) -> Mat3<T> {
+        Mat3(lanes::array_from_fn(|i| {
+            lanes::array_from_fn(|j| m[3 * r + i][3 * c + j])
+        }))
+    }
+}

@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::ModelError;
 use crate::linalg::Vec6;
+use crate::{AeroLoads, ModelError};
 
 /// Standard gravity used by the paper's model, m/s².
 pub const G0_M_S2: f64 = 9.81;
@@ -37,25 +37,51 @@ pub struct AirshipParams {
     pub m_v_kg: f64,
     /// Added mass in heave `m_w`, kg.
     pub m_w_kg: f64,
-    /// Roll inertia about the CG `I_x`, kg·m².
+    /// Roll inertia about the body origin `I_x`, kg·m² (the origin is the
+    /// CG unless [`AirshipParams::x_g_m`] and its kin say otherwise).
     pub i_x_kg_m2: f64,
-    /// Pitch inertia about the CG `I_y`, kg·m².
+    /// Pitch inertia about the body origin `I_y`, kg·m².
     pub i_y_kg_m2: f64,
-    /// Yaw inertia about the CG `I_z`, kg·m².
+    /// Yaw inertia about the body origin `I_z`, kg·m².
     pub i_z_kg_m2: f64,
+    /// Product of inertia `I_xy = ∫ x y dm` about the origin, kg·m²: the
+    /// inertia tensor is `[[I_x, -I_xy, -I_xz], [-I_xy, I_y, -I_yz],
+    /// [-I_xz, -I_yz, I_z]]` (default 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub i_xy_kg_m2: f64,
+    /// Product of inertia `I_xz`, kg·m² (a gondola below and ahead of the
+    /// origin gives `m_b x_b z_b`).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub i_xz_kg_m2: f64,
+    /// Product of inertia `I_yz`, kg·m².
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub i_yz_kg_m2: f64,
     /// Added roll inertia `I_p`, kg·m².
     pub i_p_kg_m2: f64,
     /// Added pitch inertia `I_q`, kg·m².
     pub i_q_kg_m2: f64,
     /// Added yaw inertia `I_r`, kg·m².
     pub i_r_kg_m2: f64,
-    /// Centre of buoyancy relative to the CG, body x (forward), m.
+    /// Centre of buoyancy relative to the body origin, body x (forward), m.
     pub x_c_m: f64,
-    /// Centre of buoyancy relative to the CG, body y (right), m.
+    /// Centre of buoyancy relative to the body origin, body y (right), m.
     pub y_c_m: f64,
-    /// Centre of buoyancy relative to the CG, body z (down), m; negative is
-    /// above the CG, which gives the pendulum stability of an airship.
+    /// Centre of buoyancy relative to the body origin, body z (down), m;
+    /// above the CG (negative with the origin at the CG) gives the pendulum
+    /// stability of an airship.
     pub z_c_m: f64,
+    /// The CG relative to the body origin, body x, m (default 0: the origin
+    /// is the CG, as in the paper). An origin elsewhere (at the centre of
+    /// volume, where added mass and the aerodynamic loads are taken)
+    /// couples translation and rotation in the mass matrix.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub x_g_m: f64,
+    /// The CG relative to the body origin, body y, m.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub y_g_m: f64,
+    /// The CG relative to the body origin, body z (down), m.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub z_g_m: f64,
     /// Buoyancy over weight `B / W` (1 = neutrally buoyant, the default).
     #[serde(default = "one")]
     pub buoyancy_ratio: f64,
@@ -65,6 +91,14 @@ pub struct AirshipParams {
     /// Aerodynamic damping (default none).
     #[serde(default)]
     pub damping: Damping,
+    /// Quasi-steady aerodynamic loads on the relative airspeed (default
+    /// none: the paper's idealisation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aero: Option<AeroLoads>,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 fn one() -> f64 {
@@ -231,13 +265,77 @@ impl AirshipParams {
             x_c_m: 0.0,
             y_c_m: 0.0,
             z_c_m: -0.05,
+            x_g_m: 0.0,
+            y_g_m: 0.0,
+            z_g_m: 0.0,
+            i_xy_kg_m2: 0.0,
+            i_xz_kg_m2: 0.0,
+            i_yz_kg_m2: 0.0,
             buoyancy_ratio: 1.0,
             g0_m_s2: G0_M_S2,
             damping: Damping {
                 linear: [0.0; 6],
                 quadratic: [0.0; 6],
             },
+            aero: None,
         }
+    }
+
+    /// Whether the mass matrix couples translation and rotation: the CG is
+    /// off the body origin or the inertia has products.
+    pub fn is_coupled(&self) -> bool {
+        [
+            self.x_g_m,
+            self.y_g_m,
+            self.z_g_m,
+            self.i_xy_kg_m2,
+            self.i_xz_kg_m2,
+            self.i_yz_kg_m2,
+        ]
+        .iter()
+        .any(|&x| x != 0.0)
+    }
+
+    /// The rigid body's inertia tensor about the body origin, kg·m².
+    pub fn inertia_tensor(&self) -> [[f64; 3]; 3] {
+        let (xy, xz, yz) = (self.i_xy_kg_m2, self.i_xz_kg_m2, self.i_yz_kg_m2);
+        [
+            [self.i_x_kg_m2, -xy, -xz],
+            [-xy, self.i_y_kg_m2, -yz],
+            [-xz, -yz, self.i_z_kg_m2],
+        ]
+    }
+
+    /// The whole 6x6 mass matrix about the body origin, rigid body plus the
+    /// (diagonal) added mass: `[[m I + M_A1, -m S(r_g)], [m S(r_g), I_o +
+    /// M_A2]]`, `S(a) b = a x b`.
+    pub fn mass_matrix(&self) -> [[f64; 6]; 6] {
+        let m = self.m_kg;
+        let (x, y, z) = (m * self.x_g_m, m * self.y_g_m, m * self.z_g_m);
+        // m S(r_g)
+        let s = [[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]];
+        let i = self.inertia_tensor();
+        let added = [
+            self.m_u_kg,
+            self.m_v_kg,
+            self.m_w_kg,
+            self.i_p_kg_m2,
+            self.i_q_kg_m2,
+            self.i_r_kg_m2,
+        ];
+        let mut out = [[0.0; 6]; 6];
+        for r in 0..3 {
+            for c in 0..3 {
+                out[r][c + 3] = -s[r][c];
+                out[r + 3][c] = s[r][c];
+                out[r + 3][c + 3] = i[r][c];
+            }
+            out[r][r] = m;
+        }
+        for k in 0..6 {
+            out[k][k] += added[k];
+        }
+        out
     }
 
     /// The value of one perturbable parameter.
@@ -355,6 +453,12 @@ impl AirshipParams {
         finite("x_c_m", self.x_c_m)?;
         finite("y_c_m", self.y_c_m)?;
         finite("z_c_m", self.z_c_m)?;
+        finite("x_g_m", self.x_g_m)?;
+        finite("y_g_m", self.y_g_m)?;
+        finite("z_g_m", self.z_g_m)?;
+        finite("i_xy_kg_m2", self.i_xy_kg_m2)?;
+        finite("i_xz_kg_m2", self.i_xz_kg_m2)?;
+        finite("i_yz_kg_m2", self.i_yz_kg_m2)?;
         non_negative("buoyancy_ratio", self.buoyancy_ratio)?;
         positive("g0_m_s2", self.g0_m_s2)?;
         const LIN: [&str; 6] = [
@@ -376,6 +480,17 @@ impl AirshipParams {
         for i in 0..6 {
             non_negative(LIN[i], self.damping.linear[i])?;
             non_negative(QUAD[i], self.damping.quadratic[i])?;
+        }
+        if let Some(aero) = &self.aero {
+            aero.validate()?;
+        }
+        if self.is_coupled() && crate::linalg::cholesky6(&self.mass_matrix()).is_none() {
+            return Err(ModelError::InvalidParam {
+                field: "i_xz_kg_m2",
+                value: self.i_xz_kg_m2,
+                reason: "the mass matrix about the origin (inertia with its products, \
+                         the CG offset x_g_m..z_g_m and the added mass) must be positive definite",
+            });
         }
         Ok(())
     }

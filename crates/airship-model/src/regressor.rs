@@ -8,16 +8,19 @@
 //! parameters where one of them enters two columns (the mass `m` is in
 //! `m`, `(1 - beta) m` and `beta m r_b`).
 
-use crate::linalg::Vec6;
+use crate::linalg::{Vec3, Vec6};
 use crate::{AirshipParams, Kinematics, ParamId};
 
 /// Number of parameters in `theta`.
-pub const THETA_LEN: usize = 26;
+pub const THETA_LEN: usize = 32;
 
 /// The entries of `theta`, in order, with their units:
 /// masses (kg), inertias (kg·m²), the net heaviness `(1 - beta) m` (kg),
-/// the buoyancy moments `beta m r_b` (kg·m), then linear and quadratic
-/// damping per body axis.
+/// the buoyancy moments `beta m r_b` (kg·m), linear and quadratic damping
+/// per body axis, then the rigid body's first moment `m r_g` about the
+/// origin (kg·m) and its products of inertia (kg·m²), zero when the origin
+/// is the CG. The aerodynamic loads' coefficients are columns of their own
+/// ([`Regressor::aero`]), as many as the loads have terms.
 pub const THETA_NAMES: [&str; THETA_LEN] = [
     "m_kg",
     "m_u_kg",
@@ -45,12 +48,20 @@ pub const THETA_NAMES: [&str; THETA_LEN] = [
     "damping_quadratic_p",
     "damping_quadratic_q",
     "damping_quadratic_r",
+    "first_moment_x_kg_m",
+    "first_moment_y_kg_m",
+    "first_moment_z_kg_m",
+    "i_xy_kg_m2",
+    "i_xz_kg_m2",
+    "i_yz_kg_m2",
 ];
 
 const HEAVY: usize = 10;
 const MOMENT: usize = 11;
 const D_LIN: usize = 14;
 const D_QUAD: usize = 20;
+const FIRST: usize = 26;
+const PROD: usize = 29;
 
 /// `theta` of an airship: what [`Regressor::apply`] multiplies.
 pub fn theta(p: &AirshipParams) -> [f64; THETA_LEN] {
@@ -74,6 +85,12 @@ pub fn theta(p: &AirshipParams) -> [f64; THETA_LEN] {
     t[MOMENT + 2] = b * p.z_c_m;
     t[D_LIN..D_LIN + 6].copy_from_slice(&p.damping.linear);
     t[D_QUAD..D_QUAD + 6].copy_from_slice(&p.damping.quadratic);
+    t[FIRST] = p.m_kg * p.x_g_m;
+    t[FIRST + 1] = p.m_kg * p.y_g_m;
+    t[FIRST + 2] = p.m_kg * p.z_g_m;
+    t[PROD] = p.i_xy_kg_m2;
+    t[PROD + 1] = p.i_xz_kg_m2;
+    t[PROD + 2] = p.i_yz_kg_m2;
     t
 }
 
@@ -152,6 +169,13 @@ pub fn theta_box(nominal: &AirshipParams, rel: impl Fn(ParamId) -> f64) -> [Inte
     {
         out[MOMENT + k] = bm.times(iv(id));
     }
+    // The first moment moves with the mass (r_g is not dispersed).
+    for (k, r) in [nominal.x_g_m, nominal.y_g_m, nominal.z_g_m]
+        .into_iter()
+        .enumerate()
+    {
+        out[FIRST + k] = m.times(Interval::point(r));
+    }
     out
 }
 
@@ -219,7 +243,59 @@ impl Regressor {
         y[4][bx] -= g * cp * cr;
         y[5][bx] += g * cp * sr;
         y[5][by] += g * sp;
+        // The first moment c = m r_g (origin off the CG), a unit at a time:
+        // M V_dot gives (-c x w_dot, c x v_dot); Kirchhoff's terms with
+        // (p1, p2) = (-c x w, c x v) give [w x p1 ; w x p2 + v x p1]; the
+        // weight at r_g gives -g c x R^T e3.
+        let (vv, ww) = (Vec3::new(u, v, w), Vec3::new(p, q, r));
+        let (vd, wd) = (
+            Vec3::new(nu_dot[0], nu_dot[1], nu_dot[2]),
+            Vec3::new(nu_dot[3], nu_dot[4], nu_dot[5]),
+        );
+        let down = Vec3::new(-sp, cp * sr, cp * cr);
+        for k in 0..3 {
+            let mut c = Vec3::new(0.0, 0.0, 0.0);
+            c.0[k] = 1.0;
+            let p1 = -c.cross(ww);
+            let p2 = c.cross(vv);
+            let top = -c.cross(wd) + ww.cross(p1);
+            let bottom = c.cross(vd) + ww.cross(p2) + vv.cross(p1) - c.cross(down) * g;
+            for i in 0..3 {
+                y[i][FIRST + k] += top.0[i];
+                y[3 + i][FIRST + k] += bottom.0[i];
+            }
+        }
+        // The products of inertia: I_o w has -(xy q + xz r, xy p + yz r,
+        // xz p + yz q) off its diagonal.
+        let off = |b: Vec3, k: usize| -> Vec3 {
+            let [bp, bq, br] = b.0;
+            match k {
+                0 => Vec3::new(-bq, -bp, 0.0),
+                1 => Vec3::new(-br, 0.0, -bp),
+                _ => Vec3::new(0.0, -br, -bq),
+            }
+        };
+        for k in 0..3 {
+            let bottom = off(wd, k) + ww.cross(off(ww, k));
+            for i in 0..3 {
+                y[3 + i][PROD + k] += bottom.0[i];
+            }
+        }
         Regressor(y)
+    }
+
+    /// The columns of the aerodynamic loads' coefficients (in
+    /// [`crate::AeroLoads::coefficients`]' order) at the air-relative
+    /// velocity `v_r` and rates `w`: `tau = Y theta + sum_j aero[j] c_j`,
+    /// each column the load of its coefficient at one unit, with the sign
+    /// of the inverse dynamics (a load the airship feels is a wrench it
+    /// does not need).
+    pub fn aero(loads: &crate::AeroLoads, v_r: Vec3, w: Vec3) -> Vec<Vec6> {
+        loads
+            .basis(v_r, w)
+            .into_iter()
+            .map(|c| c.map(|x| -x))
+            .collect()
     }
 
     /// `Y theta`: the wrench of the airship `theta`.

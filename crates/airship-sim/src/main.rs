@@ -1,4 +1,5 @@
-//! `airship-sim`: run or check a scenario file.
+//! `airship-sim`: run or check a scenario file, the feasibility of its
+//! `t_s`, and how far its airship drifts from logged flights.
 //!
 //! Exit codes: 0 success, 2 invalid scenario or arguments (nothing is
 //! written), 1 a failure while running or writing results.
@@ -10,6 +11,8 @@ use clap::{Args, Parser, Subcommand};
 use feasibility::{
     FeasibilityError, FeasibilityOptions, feasibility, feasibility_table, write_feasibility,
 };
+use identification::files::{validate_table, write_validation};
+use identification::{DriftConfig, IdentifyError, Model, Validation, rgblimp};
 use sim_runner::{Limits, Scenario, WriteOptions, output, run_and_write};
 
 #[derive(Parser)]
@@ -97,6 +100,30 @@ enum Command {
         #[command(flatten)]
         limits: LimitArgs,
     },
+    /// Replay logged flights on scenarios' airships and measure how far each drifts from what
+    /// flew (SPEC 10.4): from each flight's start, and restarted every second, at 1, 5 and 10 s;
+    /// writes validate.json, validate.csv and the figures validate-tracks and validate-growth.
+    Validate {
+        /// The scenario files (RON) whose airships and thruster layouts are replayed, side by side.
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// The flight logs: the toolkit's CSV format or RGBlimp files (told by their header),
+        /// optionally gzipped.
+        #[arg(long, required = true, num_args = 1..)]
+        logs: Vec<PathBuf>,
+        /// Output folder (created if missing; validate.* replaced).
+        #[arg(long, short)]
+        out: PathBuf,
+        /// RK4 steps between two logged rows.
+        #[arg(long, value_name = "N", default_value_t = 1)]
+        substeps: u32,
+        /// Time between two restarts of the multi-step prediction, s.
+        #[arg(long, value_name = "S", default_value_t = 1.0)]
+        restart_every_s: f64,
+        /// Skip the figures.
+        #[arg(long)]
+        no_plots: bool,
+    },
     /// Validate a scenario file without running it.
     Check {
         /// The scenario file (RON).
@@ -114,6 +141,56 @@ fn fail(message: &dyn std::fmt::Display, bad_input: bool) -> ExitCode {
         ExitCode::from(2)
     } else {
         ExitCode::FAILURE
+    }
+}
+
+fn validate(
+    scenarios: &[PathBuf],
+    logs: &[PathBuf],
+    out: &Path,
+    config: DriftConfig,
+    figures: bool,
+) -> ExitCode {
+    let bad = |e: &IdentifyError| fail(e, e.is_bad_input());
+    let models = match scenarios
+        .iter()
+        .map(|p| Model::from_scenario(p))
+        .collect::<Result<Vec<_>, _>>()
+    {
+        Ok(m) => m,
+        Err(e) => return bad(&e),
+    };
+    let flights = match logs
+        .iter()
+        .map(|p| rgblimp::read_any(p))
+        .collect::<Result<Vec<_>, _>>()
+    {
+        Ok(f) => f,
+        Err(e) => return bad(&e),
+    };
+    let started = std::time::Instant::now();
+    let drift = match identification::validate(&Validation {
+        models,
+        flights: flights.clone(),
+        config,
+    }) {
+        Ok(d) => d,
+        Err(e) => return bad(&e),
+    };
+    let wall = started.elapsed().as_secs_f64();
+    match write_validation(&drift, &flights, &config, out, figures) {
+        Ok(files) => {
+            print!("{}", validate_table(&drift));
+            println!(
+                "{} flights on {} models in {wall:.3} s; wrote {} files under {}",
+                flights.len(),
+                drift.len(),
+                files.len(),
+                out.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => bad(&e),
     }
 }
 
@@ -150,6 +227,24 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
+        Command::Validate {
+            scenarios,
+            logs,
+            out,
+            substeps,
+            restart_every_s,
+            no_plots,
+        } => validate(
+            &scenarios,
+            &logs,
+            &out,
+            DriftConfig {
+                substeps,
+                restart_every_s,
+                ..DriftConfig::default()
+            },
+            !no_plots,
+        ),
         Command::Feasibility {
             scenario,
             out,

@@ -7,6 +7,7 @@ mod cli;
 mod common;
 mod feasibility;
 mod hardening;
+mod replay;
 mod validation;
 
 pub use common::{root, temp_dir};

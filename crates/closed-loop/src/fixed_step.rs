@@ -22,7 +22,7 @@ use crate::settings::{IntegratorConfig, SimSettings};
 use crate::stage::{At, Command, Stage};
 
 #[inline(always)]
-fn rk4_combine<T: Real>(
+pub(crate) fn rk4_combine<T: Real>(
     x: &State<T>,
     h: f64,
     k1: &State<T>,

@@ -63,6 +63,7 @@ mod flight;
 mod lockstep;
 mod metrics;
 mod observer;
+mod open_loop;
 mod outcome;
 pub mod reference;
 mod settings;
@@ -75,6 +76,7 @@ pub use flight::{Flight, Sample, fly_one, fly_samples};
 pub use lockstep::{ISA_ENV, Isa};
 pub use metrics::{Metrics, MetricsConfig};
 pub use observer::{ActuatorView, ObserveWith, Observer, StepView};
+pub use open_loop::{Replayed, replay, rk4_step};
 pub use outcome::{Outcome, Refusal, RunSummary};
 pub use reference::{
     AxisHeading, Heading, Helix, MIN_TANGENT_SPEED_M_S, PathReference, ReferenceConfig,

@@ -18,7 +18,10 @@
 //! own needs are computed once and every `t_s` only samples `[0, t_s]`.
 
 use actuators::{AXES, Reach};
-use airship_model::{Interval, Kinematics, Regressor, State, THETA_LEN, Vec6, theta, theta_box};
+use airship_model::linalg::split;
+use airship_model::{
+    AeroLoads, Interval, Kinematics, Regressor, State, THETA_LEN, Vec6, theta, theta_box,
+};
 use controllers::{Controller, ControllerConfig, RefSample, Reference, TsNtsmcParams};
 use serde::Serialize;
 use sliding_manifolds::ZetaSample;
@@ -169,6 +172,9 @@ struct Planner<'a> {
     g0: f64,
     theta: [f64; THETA_LEN],
     theta_box: [Interval; THETA_LEN],
+    /// The aerodynamic loads, if the airship has them (not dispersed: a
+    /// point added to the range).
+    aero: Option<AeroLoads>,
     gamma: f64,
     reach: Option<&'a Reach>,
 }
@@ -185,8 +191,21 @@ impl Planner<'_> {
         let jdot_nu = kin.jdot_nu(&nu);
         let nu_dot = kin.body_velocity(&std::array::from_fn(|i| eta_ddot[i] - jdot_nu[i]));
         let y = Regressor::new(self.g0, &kin, &nu, &nu_dot);
-        let nominal = y.apply(&self.theta);
-        let range = y.range(&self.theta_box);
+        let mut nominal = y.apply(&self.theta);
+        let mut range = y.range(&self.theta_box);
+        if let Some(loads) = &self.aero {
+            let (v, w) = split(&nu);
+            for (col, c) in Regressor::aero(loads, v, w)
+                .iter()
+                .zip(loads.coefficients())
+            {
+                for i in 0..6 {
+                    nominal[i] += col[i] * c;
+                    range[i].lo += col[i] * c;
+                    range[i].hi += col[i] * c;
+                }
+            }
+        }
         // |(J^T u)_i| <= ||J e_i|| ||u||, ||u|| <= gamma: R's columns are
         // unit, T's are not.
         let t = kin.t;
@@ -349,6 +368,7 @@ pub fn feasibility(
             &params,
             |id| if dispersed.contains(&id) { rel } else { 0.0 },
         ),
+        aero: params.aero,
         gamma: base.gamma,
         reach: reach.as_ref(),
     };

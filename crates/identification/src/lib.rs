@@ -1,0 +1,204 @@
+//! # identification
+//!
+//! Meets a real airship (SPEC 10): flight logs read and checked, and a
+//! scenario's airship replayed on them to measure how far it drifts from
+//! what flew.
+//!
+//! - [`FlightLog`]: the toolkit's log format (CSV, optionally gzipped; docs
+//!   in [`flight_log`]), refused with its file, row and column when
+//!   malformed, split at gaps.
+//! - [`rgblimp`]: the RGBlimp's published flights, mapped to that format.
+//! - [`drift`]: the validation numbers of SPEC 10.4, from the start and as
+//!   multi-step predictions.
+//! - [`Model`]: a scenario's airship and actuators, and the body wrench
+//!   each logged row applies.
+//! - [`validate`] (with [`files`]): several models on the same flights,
+//!   side by side, as `validate.json`, `validate.csv` and figures.
+//!
+//! ```no_run
+//! use identification::{DriftConfig, Model, rgblimp};
+//! let model = Model::from_scenario("scenarios/rgblimp.ron".as_ref())?;
+//! let flight = rgblimp::read("data/rgblimp/data_4.csv.gz".as_ref())?;
+//! let tau = model.wrenches(&flight.log)?;
+//! let d = identification::drift::flight_drift(model.airship(), &flight.log, &tau, &DriftConfig::default());
+//! println!("{:.2} m mean drift", d.from_start.mean_position_m);
+//! # Ok::<(), identification::IdentifyError>(())
+//! ```
+
+pub mod drift;
+mod error;
+pub mod files;
+pub mod flight_log;
+pub mod rgblimp;
+
+use std::path::{Path, PathBuf};
+
+use actuators::Channels;
+use airship_model::{Airship, Vec6};
+use sim_runner::Scenario;
+
+pub use drift::{DriftConfig, DriftSummary, FlightDrift};
+pub use error::IdentifyError;
+pub use flight_log::{FlightLog, Inputs};
+
+/// A scenario's airship and actuators: what a log is replayed on.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// Its name in reports (the scenario's name).
+    pub label: String,
+    /// The scenario file.
+    pub path: PathBuf,
+    airship: Airship,
+    channels: Option<Channels>,
+}
+
+impl Model {
+    /// The nominal airship and the actuators of a scenario file.
+    pub fn from_scenario(path: &Path) -> Result<Model, IdentifyError> {
+        let scenario = Scenario::load(path)?;
+        Model::new(&scenario, path)
+    }
+
+    /// The nominal airship and the actuators of a loaded scenario.
+    pub fn new(scenario: &Scenario, path: &Path) -> Result<Model, IdentifyError> {
+        let airship = Airship::new(scenario.airship).map_err(|e| IdentifyError::Mismatch {
+            path: path.to_path_buf(),
+            reason: format!("airship: {e}"),
+        })?;
+        let channels =
+            scenario
+                .actuators
+                .build(scenario.sim.dt_s)
+                .map_err(|e| IdentifyError::Mismatch {
+                    path: path.to_path_buf(),
+                    reason: format!("actuators: {e}"),
+                })?;
+        Ok(Model {
+            label: scenario.name.clone(),
+            path: path.to_path_buf(),
+            airship,
+            channels,
+        })
+    }
+
+    /// The airship.
+    pub fn airship(&self) -> &Airship {
+        &self.airship
+    }
+
+    /// The body wrench of each row of `log`: its logged wrench, or its
+    /// thrusts through the scenario's layout `tau = B f` (each thruster of
+    /// the layout must be logged, and each logged thrust be one of the
+    /// layout's; lags and ranges are not applied: the log says what the
+    /// thrusters gave).
+    pub fn wrenches(&self, log: &FlightLog) -> Result<Vec<Vec6>, IdentifyError> {
+        match &log.inputs {
+            Inputs::Wrench(w) => Ok(w.clone()),
+            Inputs::Thrusts { names, values } => {
+                let mismatch = |reason: String| IdentifyError::Mismatch {
+                    path: log.path.clone(),
+                    reason,
+                };
+                let ch = match &self.channels {
+                    Some(ch) if ch.is_thrusters() => ch,
+                    _ => {
+                        return Err(mismatch(format!(
+                            "the log gives thrusts, but scenario {} has no Thrusters layout to map them",
+                            self.path.display()
+                        )));
+                    }
+                };
+                let layout: Vec<&str> = (0..ch.len()).map(|j| ch.name(j)).collect();
+                let index: Vec<usize> = names
+                    .iter()
+                    .map(|n| {
+                        layout.iter().position(|l| l == n).ok_or_else(|| {
+                            mismatch(format!(
+                                "column thrust_{n}_n: the layout of {} has no thruster `{n}` (it has {})",
+                                self.path.display(),
+                                layout.join(", ")
+                            ))
+                        })
+                    })
+                    .collect::<Result<_, _>>()?;
+                if let Some(missing) = layout.iter().find(|l| !names.iter().any(|n| n == *l)) {
+                    return Err(mismatch(format!(
+                        "the log has no column thrust_{missing}_n for thruster `{missing}` of {}",
+                        self.path.display()
+                    )));
+                }
+                Ok(values
+                    .iter()
+                    .map(|row| {
+                        let mut y = vec![0.0; ch.len()];
+                        for (v, &j) in row.iter().zip(&index) {
+                            y[j] = *v;
+                        }
+                        ch.wrench_of(&y)
+                    })
+                    .collect())
+            }
+        }
+    }
+}
+
+/// What [`validate`] compares: models on flights.
+#[derive(Clone, Debug)]
+pub struct Validation {
+    /// The models, in report order.
+    pub models: Vec<Model>,
+    /// The flights.
+    pub flights: Vec<FlightLog>,
+    /// How to replay.
+    pub config: DriftConfig,
+}
+
+/// One model's drift on every flight.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ModelDrift {
+    /// The model's label.
+    pub model: String,
+    /// Its scenario file.
+    pub scenario: String,
+    /// The averages over the flights.
+    pub summary: DriftSummary,
+    /// Per flight.
+    pub flights: Vec<FlightDrift>,
+}
+
+/// Replays every flight on every model.
+pub fn validate(v: &Validation) -> Result<Vec<ModelDrift>, IdentifyError> {
+    if !(v.config.restart_every_s.is_finite() && v.config.restart_every_s > 0.0) {
+        return Err(IdentifyError::InvalidArgument {
+            arg: "--restart-every",
+            value: v.config.restart_every_s.to_string(),
+            reason: "must be finite and > 0 s".into(),
+        });
+    }
+    if v.config.substeps == 0 {
+        return Err(IdentifyError::InvalidArgument {
+            arg: "--substeps",
+            value: "0".into(),
+            reason: "must be at least 1".into(),
+        });
+    }
+    v.models
+        .iter()
+        .map(|m| {
+            let flights = v
+                .flights
+                .iter()
+                .map(|log| {
+                    let tau = m.wrenches(log)?;
+                    Ok(drift::flight_drift(m.airship(), log, &tau, &v.config))
+                })
+                .collect::<Result<Vec<_>, IdentifyError>>()?;
+            Ok(ModelDrift {
+                model: m.label.clone(),
+                scenario: m.path.display().to_string(),
+                summary: drift::summarise(&flights),
+                flights,
+            })
+        })
+        .collect()
+}

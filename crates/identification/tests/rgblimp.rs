@@ -1,0 +1,108 @@
+//! The RGBlimp's published model, as the toolkit writes it
+//! (scenarios/rgblimp.ron), against the authors' own: their accelerations
+//! at every logged state of the shipped flights, and the drift of their
+//! model on the test flights as the data's README measured it.
+
+use std::path::{Path, PathBuf};
+
+use airship_model::{Kinematics, Plant, State};
+use identification::{DriftConfig, Model, Validation, rgblimp, validate};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn flight(n: u32) -> PathBuf {
+    root().join(format!("data/rgblimp/data_{n}.csv.gz"))
+}
+
+/// The authors' split: per thrust pair, flights 1-3 fit and 4 tests.
+const TEST_FLIGHTS: [u32; 7] = [4, 24, 44, 64, 84, 104, 124];
+
+#[test]
+fn the_toolkit_model_gives_the_authors_accelerations() {
+    let model = Model::from_scenario(&root().join("scenarios/rgblimp.ron")).unwrap();
+    let (mut worst, mut sum_sq) = (0.0f64, 0.0);
+    let mut rows = 0;
+    for n in TEST_FLIGHTS {
+        let f = rgblimp::read(&flight(n)).unwrap();
+        assert_eq!(f.gondola_m, [0.0747, 0.0006, 0.238]);
+        let tau = model.wrenches(&f.log).unwrap();
+        let nu = f.log.nu.as_ref().unwrap();
+        for k in 0..f.log.len() {
+            let s = State {
+                eta: f.log.eta[k],
+                nu: nu[k],
+            };
+            let kin = Kinematics::new(&s.eta).unwrap();
+            let d = model.airship().derivative(&s, &kin, &tau[k]);
+            for i in 0..6 {
+                let e = d.nu[i] - f.model_acceleration[k][i];
+                worst = worst.max(e.abs());
+                sum_sq += e * e;
+            }
+            rows += 1;
+        }
+    }
+    let rms = (sum_sq / (6 * rows) as f64).sqrt();
+    eprintln!("{rows} rows, worst acceleration difference {worst:e}, rms {rms:e}");
+    assert_eq!(rows, 19_047);
+    // A line-by-line port of RGBlimp_dynamics.py in plain Python gives the
+    // toolkit's numbers to 1e-11 at the worst row (flight 84, row 228, pitch
+    // at 0.85 m/s); the files' columns differ from both by up to 8.4e-5
+    // (m/s², rad/s²; rms 1.3e-5), as much as parameters.py's rounding to
+    // four decimals moves them (half a unit of Cmy0 alone is 3e-4 rad/s²
+    // of pitch at that speed).
+    assert!(worst < 1e-4, "worst {worst:e}");
+    assert!(rms < 2e-5, "rms {rms:e}");
+}
+
+#[test]
+fn the_published_model_drifts_as_the_readme_measured() {
+    let model = Model::from_scenario(&root().join("scenarios/rgblimp.ron")).unwrap();
+    let flights = TEST_FLIGHTS
+        .iter()
+        .map(|&n| rgblimp::read(&flight(n)).unwrap().log)
+        .collect();
+    let out = validate(&Validation {
+        models: vec![model],
+        flights,
+        config: DriftConfig::default(),
+    })
+    .unwrap();
+    let s = &out[0].summary;
+    // data/rgblimp/README.md: 0.96 m on average, 1.82 m at the end; 0.05,
+    // 0.41 and 0.61 m at 1, 5 and 10 s after the start.
+    let close = |got: f64, want: f64| (got - want).abs() < 0.005;
+    assert!(close(s.mean_position_m, 0.96), "{s:#?}");
+    assert!(close(s.final_position_m, 1.82), "{s:#?}");
+    // The straight glide data_124 lasts less than 10 s.
+    for ((at, want), count) in s.at.iter().zip([0.05, 0.41, 0.61]).zip([7, 7, 6]) {
+        assert_eq!(at.count, count);
+        assert!(close(at.position_m.unwrap(), want), "{s:#?}");
+    }
+    assert!(
+        out[0]
+            .flights
+            .iter()
+            .all(|f| f.stopped.is_none() && f.segments == 1)
+    );
+}
+
+#[test]
+fn every_shipped_flight_reads() {
+    let mut n = 0;
+    let mut rows = 0;
+    for pair in [0, 20, 40, 60, 80, 100, 120] {
+        for k in 1..=4 {
+            let f = rgblimp::read(&flight(pair + k)).unwrap();
+            assert_eq!(f.gondola_m, [0.0747, 0.0006, 0.238]);
+            assert_eq!(f.log.name, format!("data_{}", pair + k));
+            assert_eq!(f.log.segments, vec![0..f.log.len()]);
+            rows += f.log.len();
+            n += 1;
+        }
+    }
+    assert_eq!(n, 28);
+    assert!(rows > 50_000, "{rows}");
+}
