@@ -108,7 +108,7 @@ enum Command {
         #[arg(required = true)]
         scenarios: Vec<PathBuf>,
         /// The flight logs: the toolkit's CSV format or RGBlimp files (told by their header),
-        /// optionally gzipped.
+        /// optionally gzipped, or Parquet files of the toolkit's columns.
         #[arg(long, required = true, num_args = 1..)]
         logs: Vec<PathBuf>,
         /// Output folder (created if missing; validate.* replaced).

@@ -1,5 +1,9 @@
 //! The toolkit's flight-log format (docs/identification.md#the-flight-log-format):
-//! a CSV file (optionally gzip-compressed, `.csv.gz`) with a header row.
+//! a CSV file (optionally gzip-compressed, `.csv.gz`) with a header row, or
+//! a Parquet file (`.parquet`, uncompressed or Snappy) with the same
+//! columns as numbers (double, float or integer). Rows are numbered as in
+//! the CSV form: the header is row 1, so a Parquet file's record `k`
+//! (from 1) is row `k + 1`.
 //!
 //! | column | unit | |
 //! |---|---|---|
@@ -88,10 +92,11 @@ impl FlightLog {
         self.t_s.is_empty()
     }
 
-    /// Reads a log in the toolkit's format (`.csv` or `.csv.gz`).
+    /// Reads a log in the toolkit's format (`.csv`, `.csv.gz` or
+    /// `.parquet`).
     pub fn read(path: &Path) -> Result<FlightLog, IdentifyError> {
-        let text = read_text(path)?;
-        parse(path, &text)
+        let (header, rows) = read_table(path)?;
+        parse(path, &header, &rows)
     }
 
     /// Builds a log from its columns, with the same checks as a file (rows
@@ -164,13 +169,7 @@ impl FlightLog {
         }
         let segments = segments(path, &t_s)?;
         Ok(FlightLog {
-            name: path
-                .file_name()
-                .map(|s| s.to_string_lossy())
-                .unwrap_or_default()
-                .trim_end_matches(".gz")
-                .trim_end_matches(".csv")
-                .to_string(),
+            name: log_name(path),
             path: path.to_path_buf(),
             t_s,
             eta,
@@ -213,6 +212,98 @@ impl FlightLog {
         }
         out
     }
+}
+
+/// A log file's header and rows of numbers, whatever its format (told by
+/// its name: `.parquet`, else CSV, gunzipped when it ends in `.gz`).
+pub(crate) fn read_table(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), IdentifyError> {
+    if path.extension().is_some_and(|e| e == "parquet") {
+        parquet_table(path)
+    } else {
+        numeric_table(path, &read_text(path)?)
+    }
+}
+
+/// A Parquet file's column names and its records as numbers.
+fn parquet_table(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), IdentifyError> {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let file = std::fs::File::open(path).map_err(|e| IdentifyError::io(path, e))?;
+    let bad =
+        |e: parquet::errors::ParquetError| IdentifyError::log(path, None, None, e.to_string());
+    let reader = SerializedFileReader::new(file).map_err(bad)?;
+    let header: Vec<String> = reader
+        .metadata()
+        .file_metadata()
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name().to_string())
+        .collect();
+    check_unique(path, &header)?;
+    let mut rows = Vec::new();
+    for (k, rec) in reader.get_row_iter(None).map_err(bad)?.enumerate() {
+        let row = k + 2;
+        let rec = rec.map_err(|e| IdentifyError::log(path, Some(row), None, e.to_string()))?;
+        let mut values = Vec::with_capacity(header.len());
+        for (name, field) in rec.get_column_iter() {
+            let v = match field {
+                Field::Double(x) => *x,
+                Field::Float(x) => f64::from(*x),
+                Field::Int(x) => f64::from(*x),
+                Field::Long(x) => *x as f64,
+                Field::Null => f64::NAN,
+                other => {
+                    return Err(IdentifyError::log(
+                        path,
+                        Some(row),
+                        Some(name),
+                        format!("{other} is not a number"),
+                    ));
+                }
+            };
+            values.push(v);
+        }
+        rows.push(values);
+    }
+    if rows.len() < 2 {
+        return Err(IdentifyError::log(
+            path,
+            None,
+            None,
+            format!("{} rows: a log needs at least two", rows.len()),
+        ));
+    }
+    Ok((header, rows))
+}
+
+fn check_unique(path: &Path, header: &[String]) -> Result<(), IdentifyError> {
+    let mut seen = std::collections::BTreeSet::new();
+    for h in header {
+        if !seen.insert(h) {
+            return Err(IdentifyError::log(
+                path,
+                Some(1),
+                Some(h),
+                "the column appears twice",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A log's name: its file name without `.csv.gz`, `.csv` or `.parquet`.
+fn log_name(path: &Path) -> String {
+    let file = path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    for ext in [".csv.gz", ".csv", ".parquet", ".gz"] {
+        if let Some(stem) = file.strip_suffix(ext) {
+            return stem.to_string();
+        }
+    }
+    file
 }
 
 /// A file's text, gunzipped when its name ends in `.gz`.
@@ -293,8 +384,12 @@ pub(crate) fn numeric_table(
     Ok((header, rows))
 }
 
-fn parse(path: &Path, text: &str) -> Result<FlightLog, IdentifyError> {
-    let (header, rows) = numeric_table(path, text)?;
+/// A log from its table: the columns checked and mapped.
+pub(crate) fn parse(
+    path: &Path,
+    header: &[String],
+    rows: &[Vec<f64>],
+) -> Result<FlightLog, IdentifyError> {
     let col = |name: &str| header.iter().position(|h| h == name);
     let need = |name: &str| {
         col(name)

@@ -4,9 +4,9 @@
 //! scenario's airship replayed on them to measure how far it drifts from
 //! what flew.
 //!
-//! - [`FlightLog`]: the toolkit's log format (CSV, optionally gzipped; docs
-//!   in [`flight_log`]), refused with its file, row and column when
-//!   malformed, split at gaps.
+//! - [`FlightLog`]: the toolkit's log format (CSV, optionally gzipped, or
+//!   Parquet; docs in [`flight_log`]), refused with its file, row and
+//!   column when malformed, split at gaps.
 //! - [`rgblimp`]: the RGBlimp's published flights, mapped to that format.
 //! - [`drift`]: the validation numbers of SPEC 10.4, from the start and as
 //!   multi-step predictions.

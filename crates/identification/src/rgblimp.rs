@@ -14,7 +14,7 @@ use std::path::Path;
 
 use airship_model::Vec6;
 
-use crate::flight_log::{Inputs, numeric_table, read_text};
+use crate::flight_log::{Inputs, parse, read_table};
 use crate::{FlightLog, IdentifyError};
 
 /// The RGBlimp's logging rate, Hz.
@@ -44,8 +44,15 @@ pub fn is_rgblimp_header(header: &[String]) -> bool {
 
 /// Reads an RGBlimp flight file (`data_*.csv` or `.csv.gz`).
 pub fn read(path: &Path) -> Result<RgblimpFlight, IdentifyError> {
-    let text = read_text(path)?;
-    let (header, rows) = numeric_table(path, &text)?;
+    let (header, rows) = read_table(path)?;
+    from_table(path, &header, &rows)
+}
+
+fn from_table(
+    path: &Path,
+    header: &[String],
+    rows: &[Vec<f64>],
+) -> Result<RgblimpFlight, IdentifyError> {
     let col = |name: &str| {
         header.iter().position(|h| h == name).ok_or_else(|| {
             IdentifyError::log(
@@ -106,12 +113,10 @@ pub fn read(path: &Path) -> Result<RgblimpFlight, IdentifyError> {
 /// Reads a log in either format: an RGBlimp file (told by its header) or
 /// the toolkit's.
 pub fn read_any(path: &Path) -> Result<FlightLog, IdentifyError> {
-    let text = read_text(path)?;
-    let first = text.lines().next().unwrap_or_default();
-    let header: Vec<String> = first.split(',').map(|s| s.trim().to_string()).collect();
+    let (header, rows) = read_table(path)?;
     if is_rgblimp_header(&header) {
-        read(path).map(|f| f.log)
+        from_table(path, &header, &rows).map(|f| f.log)
     } else {
-        FlightLog::read(path)
+        parse(path, &header, &rows)
     }
 }

@@ -253,3 +253,80 @@ fn thrusts_must_match_the_scenario_layout() {
     let e = paper.wrenches(&ok).unwrap_err().to_string();
     assert!(e.contains("no Thrusters layout"), "{e}");
 }
+
+/// A Parquet file of double columns.
+fn write_parquet(path: &Path, header: &[&str], rows: &[Vec<f64>]) {
+    use parquet::basic::{Repetition, Type as Physical};
+    use parquet::data_type::DoubleType;
+    use parquet::file::properties::WriterProperties;
+    use parquet::file::writer::SerializedFileWriter;
+    use parquet::schema::types::Type;
+    use std::sync::Arc;
+    let fields = header
+        .iter()
+        .map(|h| {
+            Arc::new(
+                Type::primitive_type_builder(h, Physical::DOUBLE)
+                    .with_repetition(Repetition::REQUIRED)
+                    .build()
+                    .unwrap(),
+            )
+        })
+        .collect();
+    let schema = Arc::new(
+        Type::group_type_builder("log")
+            .with_fields(fields)
+            .build()
+            .unwrap(),
+    );
+    let file = std::fs::File::create(path).unwrap();
+    let props = Arc::new(WriterProperties::builder().build());
+    let mut w = SerializedFileWriter::new(file, schema, props).unwrap();
+    let mut group = w.next_row_group().unwrap();
+    let mut j = 0;
+    while let Some(mut col) = group.next_column().unwrap() {
+        let values: Vec<f64> = rows.iter().map(|r| r[j]).collect();
+        col.typed::<DoubleType>()
+            .write_batch(&values, None, None)
+            .unwrap();
+        col.close().unwrap();
+        j += 1;
+    }
+    group.close().unwrap();
+    w.close().unwrap();
+}
+
+#[test]
+fn a_parquet_log_reads_as_its_csv() {
+    let a = Airship::paper();
+    let (t, s, tau) = simulated(&a);
+    let csv_path = temp("pq.csv");
+    let log = log_of(&csv_path, &t, &s, &tau, true);
+    std::fs::write(&csv_path, log.to_csv()).unwrap();
+    let text = log.to_csv();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let pq = temp("pq.parquet");
+    write_parquet(&pq, &header, &rows);
+    let from_pq = FlightLog::read(&pq).unwrap();
+    let from_csv = FlightLog::read(&csv_path).unwrap();
+    assert_eq!(from_pq.eta, from_csv.eta);
+    assert_eq!(from_pq.nu, from_csv.nu);
+    assert_eq!(from_pq.inputs, from_csv.inputs);
+    assert_eq!(from_pq.t_s, from_csv.t_s);
+    assert_eq!(from_pq.name, "pq");
+    // A NaN in record 3 is row 4, as in the CSV form.
+    let mut bad = rows.clone();
+    bad[2][2] = f64::NAN;
+    let pq_bad = temp("pq-bad.parquet");
+    write_parquet(&pq_bad, &header, &bad);
+    match FlightLog::read(&pq_bad) {
+        Err(IdentifyError::Log { row, column, .. }) => {
+            assert_eq!((row, column.as_deref()), (Some(4), Some("y_m")));
+        }
+        other => panic!("{other:?}"),
+    }
+}
