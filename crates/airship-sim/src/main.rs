@@ -11,7 +11,7 @@ use clap::{Args, Parser, Subcommand};
 use feasibility::{
     FeasibilityError, FeasibilityOptions, feasibility, feasibility_table, write_feasibility,
 };
-use identification::files::{validate_table, write_validation};
+use identification::validation::{validate_table, write_validation};
 use identification::{DriftConfig, IdentifyError, Model, Validation, rgblimp};
 use sim_runner::{Limits, Scenario, WriteOptions, output, run_and_write};
 

@@ -12,7 +12,7 @@
 //!   multi-step predictions.
 //! - [`Model`]: a scenario's airship and actuators, and the body wrench
 //!   each logged row applies.
-//! - [`validate`] (with [`files`]): several models on the same flights,
+//! - [`validate`] (with [`validation`]): several models on the same flights,
 //!   side by side, as `validate.json`, `validate.csv` and figures.
 //!
 //! ```no_run
@@ -27,7 +27,7 @@
 
 pub mod drift;
 mod error;
-pub mod files;
+pub mod validation;
 pub mod flight_log;
 pub mod rgblimp;
 
