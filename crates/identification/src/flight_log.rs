@@ -266,14 +266,6 @@ fn parquet_table(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), IdentifyEr
         }
         rows.push(values);
     }
-    if rows.len() < 2 {
-        return Err(IdentifyError::log(
-            path,
-            None,
-            None,
-            format!("{} rows: a log needs at least two", rows.len()),
-        ));
-    }
     Ok((header, rows))
 }
 
@@ -372,14 +364,6 @@ pub(crate) fn numeric_table(
             values.push(v);
         }
         rows.push(values);
-    }
-    if rows.len() < 2 {
-        return Err(IdentifyError::log(
-            path,
-            None,
-            None,
-            format!("{} rows: a log needs at least two", rows.len()),
-        ));
     }
     Ok((header, rows))
 }
@@ -493,7 +477,7 @@ fn segments(path: &Path, t: &[f64]) -> Result<Vec<std::ops::Range<usize>>, Ident
             path,
             None,
             None,
-            "a log needs at least two rows",
+            format!("{} rows: a log needs at least two", t.len()),
         ));
     }
     for k in 1..t.len() {

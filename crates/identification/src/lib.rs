@@ -27,9 +27,9 @@
 
 pub mod drift;
 mod error;
-pub mod validation;
 pub mod flight_log;
 pub mod rgblimp;
+pub mod validation;
 
 use std::path::{Path, PathBuf};
 

@@ -77,7 +77,9 @@ fn from_table(
     let pair = |r: &[f64], a: [usize; 3], b: [usize; 3]| -> Vec6 {
         [r[a[0]], r[a[1]], r[a[2]], r[b[0]], r[b[1]], r[b[2]]]
     };
-    let gondola_m = [rows[0][rb[0]], rows[0][rb[1]], rows[0][rb[2]]];
+    let gondola_m = rows
+        .first()
+        .map_or([0.0; 3], |r| [r[rb[0]], r[rb[1]], r[rb[2]]]);
     for (k, r) in rows.iter().enumerate() {
         for (i, &c) in rb.iter().enumerate() {
             if r[c] != gondola_m[i] {

@@ -106,3 +106,28 @@ fn every_shipped_flight_reads() {
     assert_eq!(n, 28);
     assert!(rows > 50_000, "{rows}");
 }
+
+#[test]
+fn a_truncated_rgblimp_file_is_refused_not_a_panic() {
+    let text = rgblimp_header();
+    let dir = std::env::temp_dir().join(format!("rgblimp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("data_0.csv");
+    std::fs::write(&p, &text).unwrap();
+    let e = rgblimp::read(&p).unwrap_err().to_string();
+    assert!(e.contains("data_0.csv") && e.contains("0 rows"), "{e}");
+    // And read_any tells it by its header.
+    let e = rgblimp::read_any(&p).unwrap_err().to_string();
+    assert!(e.contains("0 rows"), "{e}");
+}
+
+/// The header line of an RGBlimp file.
+fn rgblimp_header() -> String {
+    use std::io::Read;
+    let bytes = std::fs::read(flight(4)).unwrap();
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(&bytes[..])
+        .read_to_string(&mut text)
+        .unwrap();
+    format!("{}\n", text.lines().next().unwrap())
+}
