@@ -366,7 +366,8 @@ impl<T: Real> Dynamics<T> {
         }
     }
 
-    /// The whole inverse mass matrix of a one-airship `Dynamics`.
+    /// The whole inverse mass matrix, per lane (the diagonal inverse for an
+    /// airship that is not coupled).
     pub fn m_inv_dense(&self) -> Mat6<T> {
         self.m_inv
     }

@@ -55,7 +55,13 @@ pub fn replay<P: Plant>(
     for k in 1..times_s.len() {
         let h = (times_s[k] - times_s[k - 1]) / f64::from(substeps);
         for _ in 0..substeps {
-            match rk4_step(plant, &x, &inputs[k - 1], h) {
+            let next = rk4_step(plant, &x, &inputs[k - 1], h).and_then(|next| {
+                match next.first_non_finite() {
+                    Some((name, value)) => Err(ModelError::NonFiniteState { name, value }),
+                    None => Ok(next),
+                }
+            });
+            match next {
                 Ok(next) => x = next,
                 Err(e) => {
                     return Replayed {

@@ -330,3 +330,23 @@ fn a_parquet_log_reads_as_its_csv() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn a_replay_that_leaves_the_envelope_stops_and_says_why() {
+    let a = Airship::paper();
+    let x0 = State {
+        eta: [0.0, 0.0, 10.0, 0.0, 0.0, 0.0],
+        nu: [0.0; 6],
+    };
+    let t: Vec<f64> = (0..10).map(|k| k as f64 * 0.1).collect();
+    // A wrench no airship survives: the state overflows within a step.
+    let tau = vec![[1e306, 0.0, 0.0, 0.0, 1e306, 0.0]; 10];
+    let r = closed_loop::replay(&a, &x0, &t, &tau, 1);
+    assert!(r.stopped.is_some(), "{:?}", r.states.last());
+    assert!(r.states.iter().all(|s| s.first_non_finite().is_none()));
+    assert!(r.states.len() < t.len());
+    let log = log_of(Path::new("wild.csv"), &t, &vec![x0; 10], &tau, true);
+    let d = flight_drift(&a, &log, &tau, &DriftConfig::default());
+    let why = d.stopped.expect("the drift reports the stop");
+    assert!(why.contains("at t = "), "{why}");
+}
