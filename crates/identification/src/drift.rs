@@ -180,13 +180,19 @@ fn mean(x: impl Iterator<Item = f64>) -> Option<f64> {
 }
 
 /// Replays `log` on `plant` with its body wrenches `inputs` (one per row)
-/// and measures the drift.
+/// and measures the drift. `cfg`'s intervals must be positive
+/// ([`crate::validate`] checks them and says which is not).
 pub fn flight_drift<P: Plant>(
     plant: &P,
     log: &FlightLog,
     inputs: &[Vec6],
     cfg: &DriftConfig,
 ) -> FlightDrift {
+    assert!(
+        cfg.restart_every_s > 0.0 && cfg.curve_step_s > 0.0,
+        "DriftConfig's intervals must be positive: {cfg:?}"
+    );
+    assert_eq!(inputs.len(), log.len(), "one input per logged row");
     let nu = velocities(log);
     let state_at = |k: usize| State {
         eta: log.eta[k],

@@ -175,6 +175,13 @@ pub fn validate(v: &Validation) -> Result<Vec<ModelDrift>, IdentifyError> {
             reason: "must be finite and > 0 s".into(),
         });
     }
+    if !(v.config.curve_step_s.is_finite() && v.config.curve_step_s > 0.0) {
+        return Err(IdentifyError::InvalidArgument {
+            arg: "curve_step_s",
+            value: v.config.curve_step_s.to_string(),
+            reason: "must be finite and > 0 s".into(),
+        });
+    }
     if v.config.substeps == 0 {
         return Err(IdentifyError::InvalidArgument {
             arg: "--substeps",
