@@ -127,14 +127,6 @@ impl Poly {
     pub fn coefficients_mut(&mut self) -> impl Iterator<Item = &mut f64> {
         self.terms[..self.len as usize].iter_mut().map(|t| &mut t.c)
     }
-
-    /// Its value at `(alpha, beta)`.
-    pub fn eval(&self, alpha: f64, beta: f64) -> f64 {
-        self.terms()
-            .iter()
-            .map(|t| t.c * powi(alpha, t.alpha) * powi(beta, t.beta))
-            .sum()
-    }
 }
 
 /// `x^n` by repeated multiplication (the same bits in every lane type).
@@ -194,15 +186,15 @@ fn one_m() -> f64 {
 
 impl AeroLoads {
     /// The six polynomials in load order (drag, side, lift, roll, pitch,
-    /// yaw), with their field names.
+    /// yaw), with their fields' paths in an airship (`aero.drag`).
     pub fn polys(&self) -> [(&'static str, &Poly); 6] {
         [
-            ("drag", &self.drag),
-            ("side", &self.side),
-            ("lift", &self.lift),
-            ("roll", &self.roll),
-            ("pitch", &self.pitch),
-            ("yaw", &self.yaw),
+            ("aero.drag", &self.drag),
+            ("aero.side", &self.side),
+            ("aero.lift", &self.lift),
+            ("aero.roll", &self.roll),
+            ("aero.pitch", &self.pitch),
+            ("aero.yaw", &self.yaw),
         ]
     }
 
@@ -236,20 +228,9 @@ impl AeroLoads {
                 return bad(field, v, "must be finite and > 0");
             }
         }
-        for (name, p) in self.polys() {
+        for (field, p) in self.polys() {
             if let Some(t) = p.terms().iter().find(|t| !t.c.is_finite()) {
-                return bad(
-                    match name {
-                        "drag" => "aero.drag",
-                        "side" => "aero.side",
-                        "lift" => "aero.lift",
-                        "roll" => "aero.roll",
-                        "pitch" => "aero.pitch",
-                        _ => "aero.yaw",
-                    },
-                    t.c,
-                    "coefficients must be finite",
-                );
+                return bad(field, t.c, "coefficients must be finite");
             }
         }
         if let Some(&k) = self.rate_moment_n_m_s.iter().find(|k| !k.is_finite()) {
@@ -297,7 +278,7 @@ impl AeroLoads {
         let mut out: Vec<String> = self
             .polys()
             .iter()
-            .flat_map(|(name, p)| (0..p.terms().len()).map(move |j| format!("aero.{name}[{j}]")))
+            .flat_map(|(name, p)| (0..p.terms().len()).map(move |j| format!("{name}[{j}]")))
             .collect();
         out.extend((0..3).map(|k| format!("aero.rate_moment_n_m_s[{k}]")));
         out
@@ -307,28 +288,12 @@ impl AeroLoads {
     /// in a regression: `load = sum_j basis[j] c_j`), in
     /// [`AeroLoads::coefficients`]' order.
     pub fn basis(&self, v_r: Vec3, w: Vec3) -> Vec<Vec6> {
-        let [u, v, wz] = v_r.0;
-        let uw2 = u * u + wz * wz;
-        let v2 = uw2 + v * v;
-        let speed = v2.sqrt();
-        let alpha = wz.atan2(u);
-        let beta = if speed > 0.0 {
-            (v / speed).clamp(-1.0, 1.0).asin()
-        } else {
-            0.0
-        };
-        let x_w = if speed > 0.0 {
-            Vec3::new(u / speed, v / speed, wz / speed)
-        } else {
-            Vec3::new(1.0, 0.0, 0.0)
-        };
-        let uw = uw2.sqrt();
-        let z_w = if uw > 0.0 {
-            Vec3::new(-wz / uw, 0.0, u / uw)
-        } else {
-            Vec3::new(0.0, 0.0, 1.0)
-        };
-        let axes = [x_w, z_w.cross(x_w), z_w];
+        let WindAxes {
+            alpha,
+            beta,
+            v2,
+            axes,
+        } = WindAxes::of(v_r);
         let half_rho_a = 0.5 * self.air_density_kg_m3 * self.area_m2;
         let qa = half_rho_a * v2;
         let qal = half_rho_a * self.length_m * v2;
@@ -361,6 +326,57 @@ impl AeroLoads {
             out.push(col);
         }
         out
+    }
+}
+
+/// The angles of attack and sideslip of an air-relative velocity, its
+/// square, and the wind axes `(x_w, y_w, z_w)` in body coordinates (the
+/// columns of `R_bw`; the body axes at rest).
+struct WindAxes<T> {
+    alpha: T,
+    beta: T,
+    v2: T,
+    axes: [Vec3<T>; 3],
+}
+
+impl<T: Real> WindAxes<T> {
+    #[inline(always)]
+    fn of(v_r: Vec3<T>) -> Self {
+        let [u, v, wz] = v_r.0;
+        let uw2 = u * u + wz * wz;
+        let v2 = uw2 + v * v;
+        // Angles per lane with the scalar functions (so every lane type
+        // gives the same bits).
+        let alpha = T::from_fn(|l| wz.lane(l).atan2(u.lane(l)));
+        let beta = T::from_fn(|l| {
+            let speed = v2.lane(l).sqrt();
+            if speed > 0.0 {
+                (v.lane(l) / speed).clamp(-1.0, 1.0).asin()
+            } else {
+                0.0
+            }
+        });
+        let speed = v2.sqrt();
+        let uw = uw2.sqrt();
+        let one = T::splat(1.0);
+        let zero = T::zero();
+        let moving = zero.lt(speed);
+        let inv_speed = T::select(moving, one / speed, zero);
+        // x_w = V_r / |V_r| (body x at rest); z_w = (-sin a, 0, cos a).
+        let x_w = Vec3::new(
+            T::select(moving, u * inv_speed, one),
+            v * inv_speed,
+            wz * inv_speed,
+        );
+        let off_axis = zero.lt(uw);
+        let inv_uw = T::select(off_axis, one / uw, zero);
+        let z_w = Vec3::new(-(wz * inv_uw), zero, T::select(off_axis, u * inv_uw, one));
+        WindAxes {
+            alpha,
+            beta,
+            v2,
+            axes: [x_w, z_w.cross(x_w), z_w],
+        }
     }
 }
 
@@ -430,36 +446,13 @@ impl<T: Real> AeroLanes<T> {
     /// The loads at air-relative velocity `v_r` and body rates `w`.
     #[inline]
     pub(crate) fn load(&self, v_r: Vec3<T>, w: Vec3<T>) -> Vec6<T> {
-        let [u, v, wz] = v_r.0;
-        let uw2 = u * u + wz * wz;
-        let v2 = uw2 + v * v;
-        // Angles per lane with the scalar functions (so every lane type
-        // gives the same bits); at rest the wind axes are the body axes.
-        let alpha = T::from_fn(|l| wz.lane(l).atan2(u.lane(l)));
-        let beta = T::from_fn(|l| {
-            let speed = v2.lane(l).sqrt();
-            if speed > 0.0 {
-                (v.lane(l) / speed).clamp(-1.0, 1.0).asin()
-            } else {
-                0.0
-            }
-        });
-        let speed = v2.sqrt();
-        let uw = uw2.sqrt();
-        let one = T::splat(1.0);
+        let WindAxes {
+            alpha,
+            beta,
+            v2,
+            axes: [x_w, y_w, z_w],
+        } = WindAxes::of(v_r);
         let zero = T::zero();
-        let moving = zero.lt(speed);
-        let inv_speed = T::select(moving, one / speed, zero);
-        // x_w = V_r / |V_r| (body x at rest); z_w = (-sin a, 0, cos a).
-        let x_w = Vec3::new(
-            T::select(moving, u * inv_speed, one),
-            v * inv_speed,
-            wz * inv_speed,
-        );
-        let off_axis = zero.lt(uw);
-        let inv_uw = T::select(off_axis, one / uw, zero);
-        let z_w = Vec3::new(-(wz * inv_uw), zero, T::select(off_axis, u * inv_uw, one));
-        let y_w = z_w.cross(x_w);
         let mut c = [zero; 6];
         for (k, ck) in c.iter_mut().enumerate() {
             for j in 0..self.len[k] as usize {

@@ -277,7 +277,7 @@ impl<T: Real> Dynamics<T> {
     }
 
     /// Inverses of the mass blocks, as diagonals (`M^-1` itself unless the
-    /// airship is coupled: [`Dynamics::mul_mass_inv`]).
+    /// airship is coupled: [`Dynamics::m_inv_dense`]).
     #[inline(always)]
     pub fn inv_mass_blocks(&self) -> (Vec3<T>, Vec3<T>) {
         (self.m1_inv, self.m2_inv)
@@ -332,16 +332,6 @@ impl<T: Real> Dynamics<T> {
         let [p, q, r] = b.0;
         let products = Vec3::new(xy * q + xz * r, xy * p + yz * r, xz * p + yz * q);
         (-self.m_r_g.cross(b), self.m_r_g.cross(a) - products)
-    }
-
-    /// `M^-1 x` with the whole mass matrix.
-    #[inline(always)]
-    pub fn mul_mass_inv(&self, x: &Vec6<T>) -> Vec6<T> {
-        if self.coupled {
-            return mul6(&self.m_inv, x);
-        }
-        let minv = join(self.m1_inv, self.m2_inv);
-        lanes::array_from_fn(|i| minv[i] * x[i])
     }
 
     /// Whether the mass matrix couples translation and rotation.
@@ -445,6 +435,23 @@ impl<T: Real> Dynamics<T> {
         lanes::array_from_fn(|i| minv[i] * (tau[i] - c[i] - d[i] - g[i]))
     }
 
+    /// The air's velocity in the body frame `v_c = R^T w` and what moving
+    /// air pushes the hull with: its acceleration seen from the turning
+    /// body frame (`R^T w_dot - omega x v_c`) on the added mass, and the
+    /// displaced air's Froude-Krylov force `rho_vol R^T w_dot` at the
+    /// centre of buoyancy.
+    #[inline(always)]
+    fn air_push(&self, kin: &Kinematics<T>, w: Vec3<T>, air: &Air<T>) -> (Vec3<T>, Vec6<T>) {
+        let v_c = kin.r.tr_mul_vec(air.velocity_m_s);
+        let a_c = kin.r.tr_mul_vec(air.acceleration_m_s2);
+        let vc_dot = a_c - w.cross(v_c);
+        let f_fk = a_c * self.displaced_kg;
+        (
+            v_c,
+            join(self.m_a1.hadamard(vc_dot) + f_fk, self.r_b_m.cross(f_fk)),
+        )
+    }
+
     /// The equations of an airship whose mass matrix is coupled or which
     /// has aerodynamic loads, in still air (`air` none) or moving air: the
     /// rigid body's Kirchhoff terms on `V`, the added mass's on `V_r`, the
@@ -463,14 +470,8 @@ impl<T: Real> Dynamics<T> {
         let (v_r, push) = match air {
             None => (v, [T::zero(); 6]),
             Some(air) => {
-                let v_c = kin.r.tr_mul_vec(air.velocity_m_s);
-                let a_c = kin.r.tr_mul_vec(air.acceleration_m_s2);
-                let vc_dot = a_c - w.cross(v_c);
-                let f_fk = a_c * self.displaced_kg;
-                (
-                    v - v_c,
-                    join(self.m_a1.hadamard(vc_dot) + f_fk, self.r_b_m.cross(f_fk)),
-                )
+                let (v_c, push) = self.air_push(kin, w, air);
+                (v - v_c, push)
             }
         };
         // Rigid body: (p1, p2) = M_RB V.
@@ -521,11 +522,8 @@ impl<T: Real> Dynamics<T> {
             return self.general_acceleration(state, kin, tau, Some(air));
         }
         let (v, w) = split(&state.nu);
-        let v_c = kin.r.tr_mul_vec(air.velocity_m_s);
-        let a_c = kin.r.tr_mul_vec(air.acceleration_m_s2);
+        let (v_c, push) = self.air_push(kin, w, air);
         let v_r = v - v_c;
-        // The air's acceleration seen from the turning body frame.
-        let vc_dot = a_c - w.cross(v_c);
         let m_rb = self.m_rb_kg;
         let c_rb = join(w.cross(v * m_rb), w.cross(self.i_rb.hadamard(w)));
         let ma_vr = self.m_a1.hadamard(v_r);
@@ -535,8 +533,6 @@ impl<T: Real> Dynamics<T> {
         );
         let d = self.damping(&join(v_r, w));
         let g = self.restoring(kin);
-        let f_fk = a_c * self.displaced_kg;
-        let push = join(self.m_a1.hadamard(vc_dot) + f_fk, self.r_b_m.cross(f_fk));
         let minv = join(self.m1_inv, self.m2_inv);
         lanes::array_from_fn(|i| minv[i] * (tau[i] + push[i] - c_rb[i] - c_a[i] - d[i] - g[i]))
     }

@@ -328,17 +328,7 @@ pub(crate) fn numeric_table(
         .iter()
         .map(str::to_string)
         .collect();
-    let mut seen = std::collections::BTreeSet::new();
-    for h in &header {
-        if !seen.insert(h) {
-            return Err(IdentifyError::log(
-                path,
-                Some(1),
-                Some(h),
-                "the column appears twice",
-            ));
-        }
-    }
+    check_unique(path, &header)?;
     let mut rows = Vec::new();
     for (k, rec) in reader.records().enumerate() {
         let row = k + 2;
