@@ -1,5 +1,6 @@
 //! Parameter dispersions (SPEC 5): `p_true = p_nom (1 + d)` with `d` drawn
-//! independently per listed parameter.
+//! independently per listed parameter, or jointly with correlations (a
+//! fit's covariance: [`Distribution::Gaussian`]).
 
 use airship_model::{AirshipParams, ParamId, Perturbation};
 use rand_distr::{Distribution as _, StandardNormal};
@@ -12,8 +13,9 @@ use crate::seed::{sample_rng, unit_f64};
 
 /// The law of the relative error `d` of one parameter.
 ///
-/// In RON: `Uniform(half_width: 0.15)` or `TruncatedNormal(sigma: 0.05, bound: 0.15)`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// In RON: `Uniform(half_width: 0.15)`, `TruncatedNormal(sigma: 0.05, bound: 0.15)`
+/// or `Gaussian(sigma: [0.02, 0.05], correlation: [[1, -0.3], [-0.3, 1]], bound: 0.5)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[non_exhaustive]
 pub enum Distribution {
@@ -36,6 +38,43 @@ pub enum Distribution {
         /// Truncation bound.
         bound: f64,
     },
+    /// The relative errors of the listed parameters drawn jointly, normal
+    /// with standard deviations `sigma` (one per listed parameter, > 0)
+    /// and correlation matrix `correlation` (symmetric, unit diagonal,
+    /// positive definite), truncated to `|d_i| <= bound` (`bound` in
+    /// (0, 1)) by redrawing the whole vector: what `airship-sim identify`
+    /// writes from a fit's covariance. Drawn as `d = L z`, `L` the
+    /// Cholesky factor of the covariance and `z` standard normals in the
+    /// parameters' order.
+    Gaussian {
+        /// Standard deviation of each listed parameter's relative error.
+        sigma: Vec<f64>,
+        /// Correlation matrix, in the listed order.
+        correlation: Vec<Vec<f64>>,
+        /// Truncation bound of every relative error.
+        bound: f64,
+    },
+}
+
+/// The lower Cholesky factor of `a` (`None` if `a` is not positive
+/// definite): at most 14 x 14 here, once per draw.
+fn cholesky(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+    let n = a.len();
+    let mut l = vec![vec![0.0; n]; n];
+    for i in 0..n {
+        for j in 0..=i {
+            let s = a[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
+            if i == j {
+                if s.is_nan() || s <= 0.0 {
+                    return None;
+                }
+                l[i][i] = s.sqrt();
+            } else {
+                l[i][j] = s / l[j][j];
+            }
+        }
+    }
+    Some(l)
 }
 
 impl Default for Distribution {
@@ -69,6 +108,70 @@ impl Distribution {
                     "must be within (0, 1)",
                 )
             }
+            Distribution::Gaussian {
+                ref sigma,
+                ref correlation,
+                bound,
+            } => {
+                for (i, &s) in sigma.iter().enumerate() {
+                    check(
+                        s.is_finite() && s > 0.0,
+                        || format!("Gaussian.sigma[{i}]"),
+                        s,
+                        "must be finite and > 0",
+                    )?;
+                }
+                check(
+                    bound.is_finite() && bound > 0.0 && bound < 1.0,
+                    || "Gaussian.bound".to_owned(),
+                    bound,
+                    "must be within (0, 1)",
+                )?;
+                let n = sigma.len();
+                check(
+                    correlation.len() == n,
+                    || "Gaussian.correlation".to_owned(),
+                    correlation.len() as f64,
+                    "must have one row per sigma",
+                )?;
+                for (i, row) in correlation.iter().enumerate() {
+                    check(
+                        row.len() == n,
+                        || format!("Gaussian.correlation[{i}]"),
+                        row.len() as f64,
+                        "must have one entry per sigma",
+                    )?;
+                    for (j, &r) in row.iter().enumerate() {
+                        let want = if i == j {
+                            r == 1.0
+                        } else {
+                            r.is_finite() && r.abs() <= 1.0
+                        };
+                        check(
+                            want,
+                            || format!("Gaussian.correlation[{i}][{j}]"),
+                            r,
+                            if i == j {
+                                "must be 1 on the diagonal"
+                            } else {
+                                "must be within [-1, 1]"
+                            },
+                        )?;
+                        check(
+                            r == correlation[j][i],
+                            || format!("Gaussian.correlation[{i}][{j}]"),
+                            r,
+                            "must equal its transpose entry (symmetric)",
+                        )?;
+                    }
+                }
+                check(
+                    cholesky(correlation).is_some(),
+                    || "Gaussian.correlation".to_owned(),
+                    f64::NAN,
+                    "must be positive definite",
+                )
+            }
         }
     }
 
@@ -76,11 +179,46 @@ impl Distribution {
     pub fn max_abs(&self) -> f64 {
         match *self {
             Distribution::Uniform { half_width } => half_width,
-            Distribution::TruncatedNormal { bound, .. } => bound,
+            Distribution::TruncatedNormal { bound, .. } | Distribution::Gaussian { bound, .. } => {
+                bound
+            }
         }
     }
 
-    /// One relative error `d`. The parameters must be valid.
+    /// The relative errors of `n` parameters, drawn in order from `rng`.
+    /// The parameters must be valid (and a Gaussian's length `n`).
+    pub fn draw_all(&self, n: usize, rng: &mut Pcg64Mcg) -> Vec<f64> {
+        match self {
+            Distribution::Gaussian {
+                sigma,
+                correlation,
+                bound,
+            } => {
+                let cov: Vec<Vec<f64>> = (0..n)
+                    .map(|i| {
+                        (0..n)
+                            .map(|j| sigma[i] * sigma[j] * correlation[i][j])
+                            .collect()
+                    })
+                    .collect();
+                let l = cholesky(&cov).expect("a valid Gaussian's covariance is positive definite");
+                loop {
+                    let z: Vec<f64> = (0..n).map(|_| StandardNormal.sample(rng)).collect();
+                    let d: Vec<f64> = (0..n)
+                        .map(|i| (0..=i).map(|k| l[i][k] * z[k]).sum())
+                        .collect();
+                    if d.iter().all(|x: &f64| x.abs() <= *bound) {
+                        return d;
+                    }
+                }
+            }
+            _ => (0..n).map(|_| self.draw(rng)).collect(),
+        }
+    }
+
+    /// One relative error `d`. The parameters must be valid, and not a
+    /// [`Distribution::Gaussian`]'s (its errors are drawn together:
+    /// [`Distribution::draw_all`]).
     pub fn draw(&self, rng: &mut Pcg64Mcg) -> f64 {
         match *self {
             Distribution::Uniform { half_width } => half_width * (2.0 * unit_f64(rng) - 1.0),
@@ -102,6 +240,9 @@ impl Distribution {
                         }
                     }
                 }
+            }
+            Distribution::Gaussian { .. } => {
+                panic!("a Gaussian dispersion's errors are drawn together: draw_all")
             }
         }
     }
@@ -158,6 +299,15 @@ impl Dispersion {
             },
             other => other,
         })?;
+        if let Distribution::Gaussian { sigma, .. } = &self.distribution
+            && sigma.len() != self.params.len()
+        {
+            return Err(DisturbanceError::InvalidParam {
+                field: "Dispersion.distribution.Gaussian.sigma".into(),
+                value: sigma.len() as f64,
+                reason: "must have one entry per listed parameter (Dispersion.params)",
+            });
+        }
         let mut seen = [false; ParamId::ALL.len()];
         for (i, p) in self.params.iter().enumerate() {
             if std::mem::replace(&mut seen[p.index()], true) {
@@ -176,8 +326,9 @@ impl Dispersion {
     /// be valid.
     pub fn sample(&self, rng: &mut Pcg64Mcg) -> Perturbation {
         let mut p = Perturbation::identity();
-        for &id in &self.params {
-            p.set(id, 1.0 + self.distribution.draw(rng));
+        let d = self.distribution.draw_all(self.params.len(), rng);
+        for (&id, d) in self.params.iter().zip(d) {
+            p.set(id, 1.0 + d);
         }
         p
     }

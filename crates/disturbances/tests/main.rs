@@ -1310,3 +1310,79 @@ mod wind_table {
         assert_eq!(knot([0.6; 3], [1.0; 3], 4096), 1e-3);
     }
 }
+
+/// A correlated Gaussian dispersion (what `airship-sim identify` writes):
+/// its draws have the covariance asked for, stay within the bound, are a
+/// pure function of `(seed, sample)`, and a malformed one is refused at
+/// its field.
+#[test]
+fn gaussian_dispersion_draws_its_covariance() {
+    use airship_model::ParamId;
+    use disturbances::Dispersion;
+    let d: Dispersion = ron::from_str(
+        "(distribution: Gaussian(sigma: [0.02, 0.05, 0.01], correlation: [[1.0, -0.6, 0.2], [-0.6, 1.0, 0.0], [0.2, 0.0, 1.0]], bound: 0.3), params: [m_kg, i_z_kg_m2, buoyancy_ratio])",
+    )
+    .unwrap();
+    d.validate().unwrap();
+    let n = 20_000u64;
+    let ids = [ParamId::M, ParamId::IZ, ParamId::BuoyancyRatio];
+    let draws: Vec<[f64; 3]> = (0..n)
+        .map(|k| {
+            let p = d.sample_at(9, k);
+            ids.map(|id| p.get(id) - 1.0)
+        })
+        .collect();
+    let sigma = [0.02, 0.05, 0.01];
+    let rho = [[1.0, -0.6, 0.2], [-0.6, 1.0, 0.0], [0.2, 0.0, 1.0]];
+    for i in 0..3 {
+        for j in 0..3 {
+            let c = draws.iter().map(|x| x[i] * x[j]).sum::<f64>() / n as f64;
+            let want = sigma[i] * sigma[j] * rho[i][j];
+            // 4 standard errors of a sample covariance.
+            let se = 4.0 * sigma[i] * sigma[j] * ((1.0 + rho[i][j] * rho[i][j]) / n as f64).sqrt();
+            assert!((c - want).abs() < se, "cov[{i}][{j}] = {c} vs {want}");
+        }
+    }
+    assert!(draws.iter().all(|x| x.iter().all(|v| v.abs() <= 0.3)));
+    // A bound at 1.2 sigma of i_z truncates: every draw within it.
+    let tight: Dispersion = ron::from_str(
+        "(distribution: Gaussian(sigma: [0.02, 0.05], correlation: [[1.0, -0.6], [-0.6, 1.0]], bound: 0.06), params: [m_kg, i_z_kg_m2])",
+    )
+    .unwrap();
+    assert!((0..2000).all(|k| {
+        let p = tight.sample_at(1, k);
+        (p.get(ParamId::IZ) - 1.0).abs() <= 0.06 && (p.get(ParamId::M) - 1.0).abs() <= 0.06
+    }));
+    assert_eq!(d.sample_at(9, 17), d.sample_at(9, 17));
+    // Refusals name the field.
+    let refused = |text: &str| {
+        let d: Dispersion = ron::from_str(text).unwrap();
+        d.validate().unwrap_err().to_string()
+    };
+    let e = refused(
+        "(distribution: Gaussian(sigma: [0.02], correlation: [[1.0]], bound: 0.1), params: [m_kg, i_z_kg_m2])",
+    );
+    assert!(
+        e.contains("Gaussian.sigma") && e.contains("one entry per listed parameter"),
+        "{e}"
+    );
+    let e = refused(
+        "(distribution: Gaussian(sigma: [0.02, 0.01], correlation: [[1.0, 0.5], [0.4, 1.0]], bound: 0.1), params: [m_kg, i_z_kg_m2])",
+    );
+    assert!(
+        e.contains("Gaussian.correlation[0][1]") && e.contains("symmetric"),
+        "{e}"
+    );
+    let e = refused(
+        "(distribution: Gaussian(sigma: [0.02, 0.01], correlation: [[1.0, 1.0], [1.0, 1.0]], bound: 0.1), params: [m_kg, i_z_kg_m2])",
+    );
+    assert!(e.contains("positive definite"), "{e}");
+    let e = refused(
+        "(distribution: Gaussian(sigma: [0.02, -0.01], correlation: [[1.0, 0.0], [0.0, 1.0]], bound: 0.1), params: [m_kg, i_z_kg_m2])",
+    );
+    assert!(e.contains("Gaussian.sigma[1]"), "{e}");
+    let e = refused(
+        "(distribution: Gaussian(sigma: [0.02, 0.01], correlation: [[1.0, 0.0], [0.0, 1.0]], bound: 1.5), params: [m_kg, i_z_kg_m2])",
+    );
+    assert!(e.contains("Gaussian.bound"), "{e}");
+}
