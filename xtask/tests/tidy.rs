@@ -119,12 +119,14 @@ fn dependencies_point_one_way() {
                 "plots",
             ][..],
         ),
-        // Real flights: logs, and scenarios' airships replayed on them.
+        // Real flights: logs, scenarios' airships replayed on them, and the
+        // dispersion a fit leaves.
         (
             "identification",
             &[
                 "airship-model",
                 "actuators",
+                "disturbances",
                 "closed-loop",
                 "sim-runner",
                 "plots",
@@ -202,8 +204,11 @@ fn dependencies_point_one_way() {
     );
 }
 
+/// faer is for statistics over many samples or many residuals, never a
+/// step's 6x6 work: the batch's sensitivities and the identification's
+/// covariances and condition numbers.
 #[test]
-fn faer_serves_only_the_batch_statistics() {
+fn faer_serves_only_the_statistics() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     for entry in std::fs::read_dir(root.join("crates")).unwrap() {
         let dir = entry.unwrap().path();
@@ -212,8 +217,8 @@ fn faer_serves_only_the_batch_statistics() {
         let uses_faer = manifest.lines().any(|l| l.trim_start().starts_with("faer"));
         assert_eq!(
             uses_faer,
-            name == "montecarlo",
-            "`{name}`: faer belongs to montecarlo only"
+            name == "montecarlo" || name == "identification",
+            "`{name}`: faer belongs to montecarlo and identification only"
         );
     }
 }

@@ -24,7 +24,7 @@ use crate::FlightLog;
 pub const HORIZONS_S: [f64; 3] = [1.0, 5.0, 10.0];
 
 /// How to replay and measure.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct DriftConfig {
     /// RK4 steps between two logged rows (1: the log's own step).
     pub substeps: u32,

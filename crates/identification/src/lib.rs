@@ -1,8 +1,8 @@
 //! # identification
 //!
-//! Meets a real airship (SPEC 10): flight logs read and checked, and a
+//! Meets a real airship (SPEC 10): flight logs read and checked, a
 //! scenario's airship replayed on them to measure how far it drifts from
-//! what flew.
+//! what flew, and its parameters fitted to them.
 //!
 //! - [`FlightLog`]: the toolkit's log format (CSV, optionally gzipped, or
 //!   Parquet; docs in [`flight_log`]), refused with its file, row and
@@ -14,6 +14,14 @@
 //!   each logged row applies.
 //! - [`validate`] (with [`validation`]): several models on the same flights,
 //!   side by side, as `validate.json`, `validate.csv` and figures.
+//! - [`identify`]: a scenario's parameters fitted to logs (SPEC 10.2-10.3),
+//!   named as a scenario writes them ([`fit_params`]): equation error on
+//!   the regressor with a Savitzky-Golay smoother ([`equation_error`],
+//!   [`smoother`]), then output error on replayed windows
+//!   ([`output_error`]), with the cluster-robust covariance and what the
+//!   logs cannot determine ([`estimate`]); written by
+//!   [`write_identification`] as `identify.json`, `identify.csv` and
+//!   `identified.ron` with the fit's dispersion.
 //!
 //! ```no_run
 //! use identification::{DriftConfig, Model, rgblimp};
@@ -26,9 +34,15 @@
 //! ```
 
 pub mod drift;
+pub mod equation_error;
 mod error;
+pub mod estimate;
+pub mod fit_params;
 pub mod flight_log;
+mod identify;
+pub mod output_error;
 pub mod rgblimp;
+pub mod smoother;
 pub mod validation;
 
 use std::path::{Path, PathBuf};
@@ -40,6 +54,10 @@ use sim_runner::Scenario;
 pub use drift::{DriftConfig, DriftSummary, FlightDrift};
 pub use error::IdentifyError;
 pub use flight_log::{FlightLog, Inputs};
+pub use identify::{
+    Correlations, EquationErrorReport, IDENTIFY_CSV_COLUMNS, Identification, IdentifyConfig,
+    ParamEstimate, identify, identify_csv, identify_table, write_identification,
+};
 
 /// A scenario's airship and actuators: what a log is replayed on.
 #[derive(Clone, Debug)]

@@ -131,3 +131,75 @@ fn rgblimp_header() -> String {
         .unwrap();
     format!("{}\n", text.lines().next().unwrap())
 }
+
+/// A small identification on one thrust pair (flights 21-23 fit, 24
+/// tests), pinned: the buoyancy, the drag and lift at zero incidence and
+/// the yaw rate moment, by equation error then 3 s output-error windows.
+/// The fit lowers the held-out drift of the published model and its
+/// numbers do not move unnoticed.
+#[test]
+fn a_small_rgblimp_identification_is_pinned() {
+    use identification::output_error::OutputErrorConfig;
+    use identification::{IdentifyConfig, identify};
+    let path = root().join("scenarios/rgblimp.ron");
+    let base = sim_runner::Scenario::load(&path).unwrap();
+    let read = |n: u32| rgblimp::read(&flight(n)).unwrap().log;
+    let train = [read(21), read(22), read(23)];
+    let test = [read(24)];
+    let mut cfg = IdentifyConfig::new(vec![
+        "buoyancy_ratio=0.9..1.0,aero.drag[0],aero.lift[0],aero.rate_moment_n_m_s[2]".into(),
+    ]);
+    cfg.output_error = Some(OutputErrorConfig {
+        stages_s: vec![3.0],
+        max_iterations: 6,
+        ..OutputErrorConfig::default()
+    });
+    let id = identify(&base, &path, &train, &test, &cfg).unwrap();
+    let got: Vec<(String, f64, Option<f64>)> = id
+        .parameters
+        .iter()
+        .map(|p| (p.name.clone(), p.value, p.std))
+        .collect();
+    eprintln!("{got:?}");
+    // The lift at zero incidence: its interval held zero, so it is kept
+    // at its published value, undetermined.
+    let pinned = [
+        (0.9568589328859347, Some(0.0005052861040925023)),
+        (0.29685584101654844, Some(0.01834888040723801)),
+        (0.1594, None),
+        (-0.014282782196178302, Some(0.00017972372358944483)),
+    ];
+    for ((name, value, std), (want_v, want_s)) in got.iter().zip(pinned) {
+        assert!(
+            (value - want_v).abs() <= 1e-9 * want_v.abs(),
+            "{name}: {value} vs {want_v}"
+        );
+        match (std, want_s) {
+            (Some(s), Some(w)) => assert!((s - w).abs() <= 1e-6 * w, "{name}: std {s} vs {w}"),
+            (None, None) => {}
+            other => panic!("{name}: {other:?}"),
+        }
+    }
+    assert!(matches!(
+        id.parameters[2].undetermined,
+        Some(identification::estimate::Undetermined::TooUncertain { .. })
+    ));
+    let (published, identified) = (&id.validation[0].summary, &id.validation[1].summary);
+    eprintln!("{published:?}\n{identified:?}");
+    assert!(identified.prediction[0].position_m < published.prediction[0].position_m);
+    assert!(identified.mean_position_m < published.mean_position_m);
+    assert!(
+        (identified.mean_position_m - 0.8001665755537304).abs() < 1e-9,
+        "{identified:?}"
+    );
+    // identified.ron carries the Gaussian dispersion of the buoyancy ratio.
+    let d = id
+        .dispersion
+        .as_ref()
+        .expect("buoyancy_ratio is dispersible");
+    assert_eq!(d.params, [airship_model::ParamId::BuoyancyRatio]);
+    assert_eq!(
+        id.not_dispersed,
+        ["aero.drag[0]", "aero.rate_moment_n_m_s[2]"]
+    );
+}

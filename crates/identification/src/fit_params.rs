@@ -1,0 +1,382 @@
+//! The parameters a fit may move, named as a scenario writes them
+//! (`m_kg`, `buoyancy_ratio`, `damping.linear[2]`, `aero.drag[1]`), with
+//! their physical bounds.
+//!
+//! A fit is asked for by names or groups, each optionally with its own
+//! bounds: `masses,added_masses,buoyancy_ratio=0.9..1.0,aero`. Groups:
+//! `masses` (`m_kg`), `added_masses` (`m_u_kg` .. `i_r_kg_m2`),
+//! `inertias` (the three principal ones and the three products),
+//! `buoyancy` (`buoyancy_ratio` and the centre of buoyancy), `cg` (the CG's
+//! offset from the body origin), `damping` (the twelve coefficients) and
+//! `aero` (every coefficient of the base's loads).
+
+use airship_model::AirshipParams;
+
+use crate::IdentifyError;
+
+/// Where a parameter lives in [`AirshipParams`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Slot {
+    /// An index into [`FIELDS`].
+    Field(usize),
+    Aero(usize),
+}
+
+/// One fitted parameter: its name, where it lives, and its bounds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitParam {
+    /// Its name as a scenario writes it (`m_kg`, `aero.drag[1]`).
+    pub name: String,
+    slot: Slot,
+    /// Lower bound (may be `-inf`).
+    pub lo: f64,
+    /// Upper bound (may be `+inf`).
+    pub hi: f64,
+}
+
+/// How a field may range physically: what [`AirshipParams::validate`]
+/// accepts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Sign {
+    /// `> 0`: the fit keeps it at or above a thousandth of its base value.
+    Positive,
+    /// `>= 0`.
+    NonNegative,
+    /// Any finite value.
+    Free,
+}
+
+type Field = (&'static str, fn(&mut AirshipParams) -> &mut f64, Sign);
+
+/// Every scalar field of the airship a fit may move.
+const FIELDS: [Field; 32] = [
+    ("m_kg", |p| &mut p.m_kg, Sign::Positive),
+    ("m_u_kg", |p| &mut p.m_u_kg, Sign::NonNegative),
+    ("m_v_kg", |p| &mut p.m_v_kg, Sign::NonNegative),
+    ("m_w_kg", |p| &mut p.m_w_kg, Sign::NonNegative),
+    ("i_p_kg_m2", |p| &mut p.i_p_kg_m2, Sign::NonNegative),
+    ("i_q_kg_m2", |p| &mut p.i_q_kg_m2, Sign::NonNegative),
+    ("i_r_kg_m2", |p| &mut p.i_r_kg_m2, Sign::NonNegative),
+    ("i_x_kg_m2", |p| &mut p.i_x_kg_m2, Sign::Positive),
+    ("i_y_kg_m2", |p| &mut p.i_y_kg_m2, Sign::Positive),
+    ("i_z_kg_m2", |p| &mut p.i_z_kg_m2, Sign::Positive),
+    ("i_xy_kg_m2", |p| &mut p.i_xy_kg_m2, Sign::Free),
+    ("i_xz_kg_m2", |p| &mut p.i_xz_kg_m2, Sign::Free),
+    ("i_yz_kg_m2", |p| &mut p.i_yz_kg_m2, Sign::Free),
+    (
+        "buoyancy_ratio",
+        |p| &mut p.buoyancy_ratio,
+        Sign::NonNegative,
+    ),
+    ("x_c_m", |p| &mut p.x_c_m, Sign::Free),
+    ("y_c_m", |p| &mut p.y_c_m, Sign::Free),
+    ("z_c_m", |p| &mut p.z_c_m, Sign::Free),
+    ("x_g_m", |p| &mut p.x_g_m, Sign::Free),
+    ("y_g_m", |p| &mut p.y_g_m, Sign::Free),
+    ("z_g_m", |p| &mut p.z_g_m, Sign::Free),
+    (
+        "damping.linear[0]",
+        |p| &mut p.damping.linear[0],
+        Sign::NonNegative,
+    ),
+    (
+        "damping.linear[1]",
+        |p| &mut p.damping.linear[1],
+        Sign::NonNegative,
+    ),
+    (
+        "damping.linear[2]",
+        |p| &mut p.damping.linear[2],
+        Sign::NonNegative,
+    ),
+    (
+        "damping.linear[3]",
+        |p| &mut p.damping.linear[3],
+        Sign::NonNegative,
+    ),
+    (
+        "damping.linear[4]",
+        |p| &mut p.damping.linear[4],
+        Sign::NonNegative,
+    ),
+    (
+        "damping.linear[5]",
+        |p| &mut p.damping.linear[5],
+        Sign::NonNegative,
+    ),
+    (
+        "damping.quadratic[0]",
+        |p| &mut p.damping.quadratic[0],
+        Sign::NonNegative,
+    ),
+    (
+        "damping.quadratic[1]",
+        |p| &mut p.damping.quadratic[1],
+        Sign::NonNegative,
+    ),
+    (
+        "damping.quadratic[2]",
+        |p| &mut p.damping.quadratic[2],
+        Sign::NonNegative,
+    ),
+    (
+        "damping.quadratic[3]",
+        |p| &mut p.damping.quadratic[3],
+        Sign::NonNegative,
+    ),
+    (
+        "damping.quadratic[4]",
+        |p| &mut p.damping.quadratic[4],
+        Sign::NonNegative,
+    ),
+    (
+        "damping.quadratic[5]",
+        |p| &mut p.damping.quadratic[5],
+        Sign::NonNegative,
+    ),
+];
+
+/// The groups a fit may name, and their members (by the fields' names;
+/// `aero` is every coefficient of the base's loads).
+pub const GROUPS: [(&str, &[&str]); 7] = [
+    ("masses", &["m_kg"]),
+    (
+        "added_masses",
+        &[
+            "m_u_kg",
+            "m_v_kg",
+            "m_w_kg",
+            "i_p_kg_m2",
+            "i_q_kg_m2",
+            "i_r_kg_m2",
+        ],
+    ),
+    (
+        "inertias",
+        &[
+            "i_x_kg_m2",
+            "i_y_kg_m2",
+            "i_z_kg_m2",
+            "i_xy_kg_m2",
+            "i_xz_kg_m2",
+            "i_yz_kg_m2",
+        ],
+    ),
+    ("buoyancy", &["buoyancy_ratio", "x_c_m", "y_c_m", "z_c_m"]),
+    ("cg", &["x_g_m", "y_g_m", "z_g_m"]),
+    (
+        "damping",
+        &[
+            "damping.linear[0]",
+            "damping.linear[1]",
+            "damping.linear[2]",
+            "damping.linear[3]",
+            "damping.linear[4]",
+            "damping.linear[5]",
+            "damping.quadratic[0]",
+            "damping.quadratic[1]",
+            "damping.quadratic[2]",
+            "damping.quadratic[3]",
+            "damping.quadratic[4]",
+            "damping.quadratic[5]",
+        ],
+    ),
+    ("aero", &[]),
+];
+
+impl FitParam {
+    /// Its value in `p`.
+    pub fn get(&self, p: &AirshipParams) -> f64 {
+        match self.slot {
+            Slot::Field(i) => {
+                let mut c = *p;
+                *(FIELDS[i].1)(&mut c)
+            }
+            Slot::Aero(j) => p.aero.as_ref().map_or(f64::NAN, |a| a.coefficients()[j]),
+        }
+    }
+
+    /// Sets its value in `p` (not validated).
+    pub fn set(&self, p: &mut AirshipParams, value: f64) {
+        match self.slot {
+            Slot::Field(i) => *(FIELDS[i].1)(p) = value,
+            Slot::Aero(j) => {
+                if let Some(a) = p.aero.as_mut() {
+                    let mut c = a.coefficients();
+                    c[j] = value;
+                    a.set_coefficients(&c);
+                }
+            }
+        }
+    }
+
+    /// The aerodynamic coefficient's index in [`airship_model::AeroLoads::coefficients`]'
+    /// order, if it is one.
+    pub fn aero_index(&self) -> Option<usize> {
+        match self.slot {
+            Slot::Aero(j) => Some(j),
+            Slot::Field(_) => None,
+        }
+    }
+
+    /// `value` within the bounds.
+    pub fn clamp(&self, value: f64) -> f64 {
+        value.max(self.lo).min(self.hi)
+    }
+}
+
+/// The parameters of `params`, with every value set from `values` (in
+/// `fit`'s order).
+pub fn with_values(base: &AirshipParams, fit: &[FitParam], values: &[f64]) -> AirshipParams {
+    let mut p = *base;
+    for (f, &v) in fit.iter().zip(values) {
+        f.set(&mut p, v);
+    }
+    p
+}
+
+/// The values of `fit` in `params`.
+pub fn values(params: &AirshipParams, fit: &[FitParam]) -> Vec<f64> {
+    fit.iter().map(|f| f.get(params)).collect()
+}
+
+fn bad(spec: &str, reason: impl Into<String>) -> IdentifyError {
+    IdentifyError::InvalidArgument {
+        arg: "--fit",
+        value: spec.to_string(),
+        reason: reason.into(),
+    }
+}
+
+/// `lo..hi` with either end optional (`0.9..`, `..1`, `0.9..1.0`).
+fn parse_bounds(spec: &str, text: &str) -> Result<(f64, f64), IdentifyError> {
+    let Some((a, b)) = text.split_once("..") else {
+        return Err(bad(spec, format!("bounds `{text}`: write them lo..hi")));
+    };
+    let num = |s: &str, default: f64| -> Result<f64, IdentifyError> {
+        let s = s.trim();
+        if s.is_empty() {
+            return Ok(default);
+        }
+        match s.parse::<f64>() {
+            Ok(v) if !v.is_nan() => Ok(v),
+            _ => Err(bad(spec, format!("bound `{s}` is not a number"))),
+        }
+    };
+    let (lo, hi) = (num(a, f64::NEG_INFINITY)?, num(b, f64::INFINITY)?);
+    if lo > hi {
+        return Err(bad(
+            spec,
+            format!("lower bound {lo} is above upper bound {hi}"),
+        ));
+    }
+    Ok((lo, hi))
+}
+
+/// The parameters named by `specs` (comma-separated names or groups, each
+/// with optional `=lo..hi` bounds that narrow the physical ones), in the
+/// order named, each once. A name the base cannot carry (an aerodynamic
+/// coefficient when the base has no loads), an unknown name, a parameter
+/// named twice and a base value outside its bounds are refused.
+pub fn resolve(specs: &[String], base: &AirshipParams) -> Result<Vec<FitParam>, IdentifyError> {
+    let aero_names = base
+        .aero
+        .as_ref()
+        .map(|a| a.coefficient_names())
+        .unwrap_or_default();
+    let mut out: Vec<FitParam> = Vec::new();
+    for spec in specs.iter().flat_map(|s| s.split(',')) {
+        let spec = spec.trim();
+        if spec.is_empty() {
+            continue;
+        }
+        let (name, bounds) = match spec.split_once('=') {
+            Some((n, b)) => (n.trim(), Some(parse_bounds(spec, b)?)),
+            None => (spec, None),
+        };
+        let members: Vec<String> = match GROUPS.iter().find(|(g, _)| *g == name) {
+            Some(("aero", _)) => {
+                if aero_names.is_empty() {
+                    return Err(bad(
+                        spec,
+                        "the base airship has no aerodynamic loads (`aero`)",
+                    ));
+                }
+                aero_names.clone()
+            }
+            Some((_, m)) => m.iter().map(|s| s.to_string()).collect(),
+            None => vec![name.to_string()],
+        };
+        for member in members {
+            let (slot, sign) = if let Some(i) = FIELDS.iter().position(|f| f.0 == member) {
+                (Slot::Field(i), FIELDS[i].2)
+            } else if let Some(j) = aero_names.iter().position(|n| *n == member) {
+                (Slot::Aero(j), Sign::Free)
+            } else if member.starts_with("aero.") {
+                return Err(bad(
+                    spec,
+                    if aero_names.is_empty() {
+                        "the base airship has no aerodynamic loads (`aero`)".to_string()
+                    } else {
+                        format!(
+                            "`{member}` is not a coefficient of the base's loads ({})",
+                            aero_names.join(", ")
+                        )
+                    },
+                ));
+            } else {
+                let groups: Vec<&str> = GROUPS.iter().map(|g| g.0).collect();
+                return Err(bad(
+                    spec,
+                    format!(
+                        "`{member}` is not a parameter; names: {}; groups: {}",
+                        FIELDS.iter().map(|f| f.0).collect::<Vec<_>>().join(", "),
+                        groups.join(", ")
+                    ),
+                ));
+            };
+            if out.iter().any(|p| p.name == member) {
+                return Err(bad(spec, format!("`{member}` is named twice")));
+            }
+            let mut p = FitParam {
+                name: member.clone(),
+                slot,
+                lo: f64::NEG_INFINITY,
+                hi: f64::INFINITY,
+            };
+            let value = p.get(base);
+            p.lo = match sign {
+                Sign::Positive => 1e-3 * value,
+                Sign::NonNegative => 0.0,
+                Sign::Free => f64::NEG_INFINITY,
+            };
+            if let Some((lo, hi)) = bounds {
+                p.lo = p.lo.max(lo);
+                p.hi = hi;
+            }
+            if p.lo > p.hi {
+                return Err(bad(
+                    spec,
+                    format!(
+                        "`{member}` must stay >= {} physically, above the upper bound {}",
+                        p.lo, p.hi
+                    ),
+                ));
+            }
+            if !(value >= p.lo && value <= p.hi) {
+                return Err(bad(
+                    spec,
+                    format!(
+                        "`{member}`'s base value {value} is outside its bounds [{}, {}]",
+                        p.lo, p.hi
+                    ),
+                ));
+            }
+            out.push(p);
+        }
+    }
+    if out.is_empty() {
+        return Err(bad(&specs.join(","), "names no parameter"));
+    }
+    Ok(out)
+}

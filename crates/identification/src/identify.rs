@@ -1,0 +1,679 @@
+//! The identification (SPEC 10): equation error, then output error from
+//! the better of the base and that estimate, then validation of the base
+//! and the identified airship side by side on held-out flights.
+
+use std::path::{Path, PathBuf};
+
+use airship_model::{Airship, AirshipParams, ParamId, Vec6};
+use disturbances::{Dispersion, Distribution};
+use serde::Serialize;
+use sim_runner::Scenario;
+
+use crate::equation_error::{self, EquationErrorConfig, EquationErrorFit, Rows};
+use crate::estimate::{EXCITED, Normal, Spread, Undetermined, Z95, effects, spread, weakest};
+use crate::fit_params::{FitParam, resolve, values, with_values};
+use crate::output_error::{self, Flight, OutputErrorConfig, Problem, Stage};
+use crate::{DriftConfig, FlightLog, IdentifyError, Model, ModelDrift, Validation, validate};
+
+/// What to fit, and how.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct IdentifyConfig {
+    /// The parameters and groups to fit, with optional bounds
+    /// ([`crate::fit_params`]).
+    pub fit: Vec<String>,
+    /// The equation-error stage.
+    pub equation_error: EquationErrorConfig,
+    /// The output-error stages; `None` stops at the equation error.
+    pub output_error: Option<OutputErrorConfig>,
+    /// How the held-out flights are replayed.
+    pub validation: DriftConfig,
+}
+
+impl IdentifyConfig {
+    /// Every default, fitting `fit`.
+    pub fn new(fit: Vec<String>) -> Self {
+        IdentifyConfig {
+            fit,
+            equation_error: EquationErrorConfig::default(),
+            output_error: Some(OutputErrorConfig::default()),
+            validation: DriftConfig::default(),
+        }
+    }
+}
+
+/// One parameter's outcome.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ParamEstimate {
+    /// Its name as a scenario writes it.
+    pub name: String,
+    /// The base scenario's value.
+    pub base: f64,
+    /// The identified value (the base value where undetermined).
+    pub value: f64,
+    /// Its standard deviation (`null` where undetermined).
+    pub std: Option<f64>,
+    /// Its 95 % interval, `value ± 1.96 std`.
+    pub ci95: Option<[f64; 2]>,
+    /// `lower` or `upper` when it ends at a bound.
+    pub at_bound: Option<&'static str>,
+    /// Its bounds (`null` for an infinite end).
+    pub bounds: [Option<f64>; 2],
+    /// Why the logs cannot determine it, if they cannot: it then keeps its
+    /// base value.
+    pub undetermined: Option<Undetermined>,
+    /// Whether its 95 % interval holds zero although it was kept (the
+    /// equation error's own intervals, when output error is skipped, or a
+    /// parameter at a bound).
+    pub poorly_determined: bool,
+    /// The equation error's estimate (`null` where it was undetermined).
+    pub equation_error: Option<f64>,
+}
+
+/// The correlations of the determined parameters.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Correlations {
+    /// The parameters, in the matrix's order.
+    pub names: Vec<String>,
+    /// `matrix[i][j]`, the correlation of `names[i]` and `names[j]`.
+    pub matrix: Vec<Vec<f64>>,
+    /// Their covariance, in their own units.
+    pub covariance: Vec<Vec<f64>>,
+}
+
+/// The equation error's account.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EquationErrorReport {
+    /// Regression rows.
+    pub rows: usize,
+    /// Gauss-Newton iterations.
+    pub iterations: usize,
+    /// Residual RMS per axis at the base, N and N·m.
+    pub base_rms: Vec6,
+    /// Residual RMS per axis at the fit, N and N·m.
+    pub rms: Vec6,
+    /// Condition number of its normalised regressor.
+    pub condition: f64,
+}
+
+/// What [`identify`] gives.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Identification {
+    /// The base scenario file.
+    pub base: String,
+    /// The training logs.
+    pub train: Vec<String>,
+    /// The held-out logs.
+    pub test: Vec<String>,
+    /// How it was fitted.
+    pub config: IdentifyConfig,
+    /// Each parameter, in the order named.
+    pub parameters: Vec<ParamEstimate>,
+    /// The final stage's correlations.
+    pub correlations: Correlations,
+    /// Condition number of the final stage's normalised Jacobian.
+    pub condition: f64,
+    /// The equation error's account.
+    pub equation_error: EquationErrorReport,
+    /// Where the output error started: `base` or `equation_error`.
+    pub output_error_start: Option<&'static str>,
+    /// The output-error stages.
+    pub output_error: Vec<Stage>,
+    /// The dispersion the fit leaves, written into `identified.ron`:
+    /// correlated normal relative errors of the determined parameters a
+    /// dispersion can carry (`null` if none).
+    pub dispersion: Option<Dispersion>,
+    /// The determined parameters a dispersion cannot carry (it perturbs
+    /// the masses, inertias, centre of buoyancy and buoyancy ratio only).
+    pub not_dispersed: Vec<String>,
+    /// The base and the identified airship on the held-out flights.
+    pub validation: Vec<ModelDrift>,
+    /// The identified airship.
+    #[serde(skip)]
+    pub airship: AirshipParams,
+    /// The base scenario with the identified airship.
+    #[serde(skip)]
+    pub scenario: Scenario,
+}
+
+fn label(logs: &[FlightLog]) -> Vec<String> {
+    logs.iter().map(|l| l.path.display().to_string()).collect()
+}
+
+/// The spread of a subset of a problem's parameters, from its normal
+/// equations (their rows and columns).
+fn sub_spread(nrm: &Normal, keep: &[usize]) -> Spread {
+    let n = nrm.len();
+    let mut sub = Normal::zeros(keep.len());
+    for (a, &i) in keep.iter().enumerate() {
+        sub.g[a] = nrm.g[i];
+        for (b, &j) in keep.iter().enumerate() {
+            sub.h[a * keep.len() + b] = nrm.h[i * n + j];
+        }
+    }
+    sub.cost = nrm.cost;
+    sub.residuals = nrm.residuals;
+    sub.clusters = nrm
+        .clusters
+        .iter()
+        .map(|g| keep.iter().map(|&i| g[i]).collect())
+        .collect();
+    spread(&sub)
+}
+
+/// Every output-error stage from `p`, then the spread at the end: the
+/// last stage's normal equations (the objective it minimised), clustered
+/// every [`output_error::CLUSTER_S`] along each window.
+fn stages_from(
+    base: &AirshipParams,
+    fit: &[FitParam],
+    flights: &[Flight],
+    oe: &OutputErrorConfig,
+    mut p: Vec<f64>,
+    stages: &mut Vec<Stage>,
+) -> (Vec<f64>, (Normal, Spread)) {
+    for &w in &oe.stages_s {
+        let problem = Problem::new(*base, fit, flights, w, oe);
+        let (next, stage) = output_error::minimise(&problem, &p, oe.max_iterations, w);
+        p = next;
+        stages.push(stage);
+    }
+    let last = *oe.stages_s.last().expect("at least one stage");
+    let problem = Problem::new(*base, fit, flights, last, oe);
+    let nrm = problem
+        .evaluate(&p, true)
+        .unwrap_or_else(|| Normal::zeros(fit.len()));
+    let sp = spread(&nrm);
+    (p, (nrm, sp))
+}
+
+/// Identifies `cfg.fit` of `base`'s airship from `train`, and validates
+/// the base and the identified airship on `test` (see the module docs).
+pub fn identify(
+    base: &Scenario,
+    base_path: &Path,
+    train: &[FlightLog],
+    test: &[FlightLog],
+    cfg: &IdentifyConfig,
+) -> Result<Identification, IdentifyError> {
+    if train.is_empty() {
+        return Err(IdentifyError::InvalidArgument {
+            arg: "--train",
+            value: String::new(),
+            reason: "needs at least one log".into(),
+        });
+    }
+    if !cfg.equation_error.smoother.is_valid() {
+        return Err(IdentifyError::InvalidArgument {
+            arg: "--smoother",
+            value: format!("{:?}", cfg.equation_error.smoother),
+            reason: "needs 1 <= order <= 4 and order below the window's length".into(),
+        });
+    }
+    if !(cfg.equation_error.cluster_s.is_finite() && cfg.equation_error.cluster_s > 0.0) {
+        return Err(IdentifyError::InvalidArgument {
+            arg: "cluster_s",
+            value: cfg.equation_error.cluster_s.to_string(),
+            reason: "must be finite and > 0 s".into(),
+        });
+    }
+    if let Some(oe) = &cfg.output_error {
+        if let Some(w) = oe.stages_s.iter().find(|w| w.is_nan() || **w <= 0.0) {
+            return Err(IdentifyError::InvalidArgument {
+                arg: "--windows-s",
+                value: w.to_string(),
+                reason: "each window must be > 0 s (inf: whole segments)".into(),
+            });
+        }
+        if oe.stride == 0 || oe.substeps == 0 {
+            return Err(IdentifyError::InvalidArgument {
+                arg: "--stride",
+                value: format!("stride {}, substeps {}", oe.stride, oe.substeps),
+                reason: "both must be at least 1".into(),
+            });
+        }
+        if !(oe.attitude_weight_m_per_rad.is_finite() && oe.attitude_weight_m_per_rad >= 0.0) {
+            return Err(IdentifyError::InvalidArgument {
+                arg: "--attitude-weight",
+                value: oe.attitude_weight_m_per_rad.to_string(),
+                reason: "must be finite and >= 0 m/rad".into(),
+            });
+        }
+    }
+    let model = Model::new(base, base_path)?;
+    let base_params = *model.airship().params();
+    let fit = resolve(&cfg.fit, &base_params)?;
+    let taus: Vec<Vec<Vec6>> = train
+        .iter()
+        .map(|l| model.wrenches(l))
+        .collect::<Result<_, _>>()?;
+
+    // Equation error.
+    let pairs: Vec<(&FlightLog, &[Vec6])> = train
+        .iter()
+        .zip(&taus)
+        .map(|(l, t)| (l, t.as_slice()))
+        .collect();
+    let rows = Rows::new(&pairs, &cfg.equation_error);
+    let ee = equation_error::fit(&base_params, &fit, &rows, &cfg.equation_error);
+    let base_values = values(&base_params, &fit);
+
+    // Output error, on the parameters the equation error determined.
+    let mut free = ee.free.clone();
+    let mut undetermined: Vec<(usize, Undetermined)> = ee.undetermined.clone();
+    let mut current = base_values.clone();
+    let mut stages = Vec::new();
+    let mut start = None;
+    let mut final_spread = None;
+    if let Some(oe) = cfg
+        .output_error
+        .as_ref()
+        .filter(|_| free.iter().any(|&f| f))
+    {
+        let flights: Vec<Flight> = train
+            .iter()
+            .zip(&taus)
+            .map(|(l, t)| Flight::new(l, t))
+            .collect();
+        let idx: Vec<usize> = (0..fit.len()).filter(|&i| free[i]).collect();
+        let sub: Vec<FitParam> = idx.iter().map(|&i| fit[i].clone()).collect();
+        let pick = |v: &[f64]| -> Vec<f64> { idx.iter().map(|&i| v[i]).collect() };
+        let first = Problem::new(base_params, &sub, &flights, oe.stages_s[0], oe);
+        let cost = |v: &[f64]| first.evaluate(v, false).map_or(f64::INFINITY, |n| n.cost);
+        let (from_ee, from_base) = (pick(&ee.values), pick(&base_values));
+        let p = if cost(&from_ee) <= cost(&from_base) {
+            start = Some("equation_error");
+            from_ee
+        } else {
+            start = Some("base");
+            from_base
+        };
+        let (mut p, mut sp) = stages_from(&base_params, &sub, &flights, oe, p, &mut stages);
+        // What the replays cannot determine is set aside at its base value
+        // (the spread of the rest recomputed), and the last stage runs once
+        // more on the rest.
+        let mut keep: Vec<usize> = (0..sub.len()).collect();
+        let names: Vec<String> = sub.iter().map(|f| f.name.clone()).collect();
+        let full = sp.0.clone();
+        let sub_base: Vec<f64> = idx.iter().map(|&i| base_values[i]).collect();
+        // Not excited: the replays barely move with it.
+        let effect = effects(&full, &p, &sub_base);
+        for (k, &e) in effect.iter().enumerate() {
+            if e < EXCITED {
+                keep.retain(|&j| j != k);
+                free[idx[k]] = false;
+                undetermined.push((idx[k], Undetermined::NotExcited));
+            }
+        }
+        if keep.len() < sub.len() {
+            sp.1 = sub_spread(&full, &keep);
+        }
+        // Confounded (only a combination is determined), or its interval
+        // holds zero (the data cannot tell its sign), one at a time.
+        loop {
+            let vals: Vec<f64> = keep.iter().map(|&k| p[k]).collect();
+            let at_bound: Vec<bool> = keep
+                .iter()
+                .map(|&k| p[k] <= sub[k].lo || p[k] >= sub[k].hi)
+                .collect();
+            let kept_names: Vec<String> = keep.iter().map(|&k| names[k].clone()).collect();
+            match weakest(&sp.1, &vals, &at_bound, &kept_names, true) {
+                Some((a, why)) => {
+                    let k = keep.remove(a);
+                    free[idx[k]] = false;
+                    undetermined.push((idx[k], why));
+                    sp.1 = sub_spread(&full, &keep);
+                }
+                _ => break,
+            }
+        }
+        let kept_idx: Vec<usize> = keep.iter().map(|&k| idx[k]).collect();
+        if keep.is_empty() {
+            p.clear();
+            sp.1 = spread(&Normal::zeros(0));
+        } else if keep.len() < sub.len() {
+            let mut base2 = base_params;
+            for (k, f) in sub.iter().enumerate() {
+                f.set(
+                    &mut base2,
+                    if keep.contains(&k) {
+                        p[k]
+                    } else {
+                        base_values[idx[k]]
+                    },
+                );
+            }
+            let sub2: Vec<FitParam> = keep.iter().map(|&k| sub[k].clone()).collect();
+            let p2: Vec<f64> = keep.iter().map(|&k| p[k]).collect();
+            // The last stage only: the earlier ones prepared its start,
+            // which the rest still hold.
+            let last = OutputErrorConfig {
+                stages_s: vec![*oe.stages_s.last().expect("at least one stage")],
+                ..oe.clone()
+            };
+            let (next, sp2) = stages_from(&base2, &sub2, &flights, &last, p2, &mut stages);
+            p = next;
+            sp = sp2;
+        }
+        for (k, &i) in kept_idx.iter().enumerate() {
+            current[i] = p[k];
+        }
+        final_spread = Some((kept_idx, sp.1));
+    }
+    let (kept, sp) = match final_spread {
+        Some(v) => v,
+        None => {
+            current = ee.values.clone();
+            (
+                (0..fit.len()).filter(|&i| ee.free[i]).collect(),
+                ee.spread.clone(),
+            )
+        }
+    };
+    let identified = with_values(&base_params, &fit, &current);
+    Airship::new(identified).map_err(|e| IdentifyError::Mismatch {
+        path: base_path.to_path_buf(),
+        reason: format!("the identified airship is invalid: {e}"),
+    })?;
+    let ee_free: Vec<usize> = (0..fit.len()).filter(|&i| ee.free[i]).collect();
+    let parameters = report(
+        &fit,
+        &base_values,
+        &current,
+        &kept,
+        &sp,
+        &undetermined,
+        &ee,
+        &ee_free,
+    );
+    let (dispersion, not_dispersed) = dispersion_of(&fit, &current, &kept, &sp);
+    let mut scenario = base.clone();
+    scenario.airship = identified;
+    if let Some(d) = &dispersion {
+        scenario.dispersion = d.clone();
+    }
+    scenario.name = format!("{}-identified", base.name);
+    scenario.description = format!(
+        "{} identified from {} logs by airship-sim identify",
+        base.name,
+        train.len()
+    );
+    let validation = if test.is_empty() {
+        Vec::new()
+    } else {
+        let mut identified_model = Model::new(&scenario, base_path)?;
+        identified_model.label = scenario.name.clone();
+        identified_model.path = PathBuf::from("identified.ron");
+        validate(&Validation {
+            models: vec![model, identified_model],
+            flights: test.to_vec(),
+            config: cfg.validation,
+        })?
+    };
+    Ok(Identification {
+        base: base_path.display().to_string(),
+        train: label(train),
+        test: label(test),
+        config: cfg.clone(),
+        correlations: Correlations {
+            names: kept.iter().map(|&i| fit[i].name.clone()).collect(),
+            matrix: sp.correlation.clone(),
+            covariance: sp.covariance.clone(),
+        },
+        condition: sp.condition,
+        parameters,
+        equation_error: EquationErrorReport {
+            rows: ee.rows,
+            iterations: ee.iterations,
+            base_rms: ee.base_rms,
+            rms: ee.rms,
+            condition: ee.spread.condition,
+        },
+        output_error_start: start,
+        output_error: stages,
+        dispersion,
+        not_dispersed,
+        validation,
+        airship: identified,
+        scenario,
+    })
+}
+
+/// The correlated Gaussian dispersion of the determined parameters that
+/// are [`ParamId`]s (relative standard deviation `std / |value|`, the
+/// fit's correlations, truncated at four of the largest deviations, at
+/// most 0.9), and the names of the others.
+fn dispersion_of(
+    fit: &[FitParam],
+    value: &[f64],
+    kept: &[usize],
+    sp: &Spread,
+) -> (Option<Dispersion>, Vec<String>) {
+    let mut ids = Vec::new();
+    let mut at = Vec::new();
+    let mut not = Vec::new();
+    for (k, &i) in kept.iter().enumerate() {
+        let id = ParamId::ALL.iter().find(|id| id.name() == fit[i].name);
+        match id {
+            Some(&id) if value[i] != 0.0 && sp.std[k].is_finite() && sp.std[k] > 0.0 => {
+                ids.push(id);
+                at.push(k);
+            }
+            _ => not.push(fit[i].name.clone()),
+        }
+    }
+    if ids.is_empty() {
+        return (None, not);
+    }
+    let sigma: Vec<f64> = at
+        .iter()
+        .map(|&k| sp.std[k] / value[kept[k]].abs())
+        .collect();
+    let correlation: Vec<Vec<f64>> = at
+        .iter()
+        .map(|&a| {
+            at.iter()
+                .map(|&b| if a == b { 1.0 } else { sp.correlation[a][b] })
+                .collect()
+        })
+        .collect();
+    // Symmetric to the bit, as the dispersion checks.
+    let n = at.len();
+    let correlation: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| {
+                    if i <= j {
+                        correlation[i][j]
+                    } else {
+                        correlation[j][i]
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let bound = (4.0 * sigma.iter().copied().fold(0.0, f64::max)).min(0.9);
+    let d = Dispersion {
+        distribution: Distribution::Gaussian {
+            sigma,
+            correlation,
+            bound,
+        },
+        params: ids,
+    };
+    match d.validate() {
+        Ok(()) => (Some(d), not),
+        Err(_) => {
+            not.extend(d.params.iter().map(|p| p.name().to_string()));
+            (None, not)
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn report(
+    fit: &[FitParam],
+    base: &[f64],
+    value: &[f64],
+    kept: &[usize],
+    sp: &Spread,
+    undetermined: &[(usize, Undetermined)],
+    ee: &EquationErrorFit,
+    ee_free: &[usize],
+) -> Vec<ParamEstimate> {
+    let finite = |x: f64| x.is_finite().then_some(x);
+    fit.iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let k = kept.iter().position(|&j| j == i);
+            let std = k.and_then(|k| finite(sp.std[k]));
+            let v = value[i];
+            let tol = 1e-9 * v.abs().max(1e-12);
+            ParamEstimate {
+                name: f.name.clone(),
+                base: base[i],
+                value: v,
+                std,
+                ci95: std.map(|s| [v - Z95 * s, v + Z95 * s]),
+                at_bound: if k.is_some() && (v - f.lo).abs() <= tol {
+                    Some("lower")
+                } else if k.is_some() && (v - f.hi).abs() <= tol {
+                    Some("upper")
+                } else {
+                    None
+                },
+                bounds: [finite(f.lo), finite(f.hi)],
+                undetermined: undetermined.iter().find(|u| u.0 == i).map(|u| u.1.clone()),
+                poorly_determined: std.is_some_and(|s| Z95 * s > v.abs()),
+                equation_error: ee_free.contains(&i).then(|| ee.values[i]),
+            }
+        })
+        .collect()
+}
+
+/// The columns of `identify.csv`, a row per parameter.
+pub const IDENTIFY_CSV_COLUMNS: [&str; 12] = [
+    "name",
+    "base",
+    "value",
+    "std",
+    "ci95_lo",
+    "ci95_hi",
+    "lower_bound",
+    "upper_bound",
+    "at_bound",
+    "undetermined",
+    "poorly_determined",
+    "equation_error",
+];
+
+/// `identify.csv`: a row per parameter, empty cells where a value does
+/// not exist (pandas reads them as NaN).
+pub fn identify_csv(id: &Identification) -> String {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(IDENTIFY_CSV_COLUMNS).expect("in memory");
+    let num = |x: Option<f64>| x.map(|v| format!("{v:e}")).unwrap_or_default();
+    for p in &id.parameters {
+        w.write_record([
+            p.name.clone(),
+            format!("{:e}", p.base),
+            format!("{:e}", p.value),
+            num(p.std),
+            num(p.ci95.map(|c| c[0])),
+            num(p.ci95.map(|c| c[1])),
+            num(p.bounds[0]),
+            num(p.bounds[1]),
+            p.at_bound.unwrap_or_default().to_string(),
+            match &p.undetermined {
+                None => String::new(),
+                Some(Undetermined::NotExcited) => "not_excited".into(),
+                Some(Undetermined::Confounded { .. }) => "confounded".into(),
+                Some(Undetermined::TooUncertain { .. }) => "too_uncertain".into(),
+            },
+            p.poorly_determined.to_string(),
+            num(p.equation_error),
+        ])
+        .expect("in memory");
+    }
+    String::from_utf8(w.into_inner().expect("in memory")).expect("UTF-8")
+}
+
+/// The table `airship-sim identify` prints: each parameter, then the
+/// validation.
+pub fn identify_table(id: &Identification) -> String {
+    let mut out = format!(
+        "{:<28} {:>12} {:>12} {:>12}  note\n",
+        "parameter", "base", "identified", "95% +-"
+    );
+    for p in &id.parameters {
+        let note = match (&p.undetermined, p.at_bound, p.poorly_determined) {
+            (Some(Undetermined::NotExcited), _, _) => "undetermined: not excited, kept".to_string(),
+            (Some(Undetermined::Confounded { with }), _, _) => {
+                format!("undetermined: confounded with {}, kept", with.join(", "))
+            }
+            (Some(Undetermined::TooUncertain { .. }), _, _) => {
+                "undetermined: its interval holds zero, kept".to_string()
+            }
+            (None, Some(b), _) => format!("at its {b} bound"),
+            (None, None, true) => "poorly determined".to_string(),
+            _ => String::new(),
+        };
+        out.push_str(&format!(
+            "{:<28} {:>12.5e} {:>12.5e} {:>12}  {note}\n",
+            p.name,
+            p.base,
+            p.value,
+            p.std
+                .map(|s| format!("{:.2e}", Z95 * s))
+                .unwrap_or_else(|| "-".into()),
+        ));
+    }
+    if !id.validation.is_empty() {
+        out.push('\n');
+        out.push_str(&crate::validation::validate_table(&id.validation));
+    }
+    out
+}
+
+/// Writes `identify.json`, `identify.csv`, `identified.ron` and the
+/// validation's files (`validate.json`, `validate.csv`, with `figures` its
+/// two figures) into `out`, each whole or not at all.
+pub fn write_identification(
+    id: &Identification,
+    test: &[FlightLog],
+    out: &Path,
+    figures: bool,
+) -> Result<Vec<PathBuf>, IdentifyError> {
+    std::fs::create_dir_all(out).map_err(|e| IdentifyError::Output {
+        path: out.to_path_buf(),
+        source: Box::new(e),
+    })?;
+    let json = out.join("identify.json");
+    let text = serde_json::to_string_pretty(id).expect("plain data serialises");
+    sim_runner::output::write_atomic(&json, text.as_bytes())?;
+    let csv = out.join("identify.csv");
+    sim_runner::output::write_atomic(&csv, identify_csv(id).as_bytes())?;
+    let ron = out.join("identified.ron");
+    let header = format!(
+        "// {} with its airship identified by airship-sim identify from:\n{}// See identify.json beside this file for every estimate's interval.\n",
+        id.base,
+        id.train
+            .iter()
+            .map(|t| format!("//   {t}\n"))
+            .collect::<String>()
+    );
+    sim_runner::output::write_atomic(
+        &ron,
+        format!("{header}{}\n", id.scenario.to_ron()).as_bytes(),
+    )?;
+    let mut written = vec![json, csv, ron];
+    if !id.validation.is_empty() {
+        written.extend(crate::validation::write_validation(
+            &id.validation,
+            test,
+            &id.config.validation,
+            out,
+            figures,
+        )?);
+    }
+    Ok(written)
+}

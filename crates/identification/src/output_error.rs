@@ -1,0 +1,467 @@
+//! Output error (SPEC 10.3): the parameters that make the replayed flights
+//! match the logged ones, since the equation error is biased by noisy
+//! derivatives.
+//!
+//! Each stage cuts every segment of every log into windows of a given
+//! length (the last stage usually whole segments), replays each window
+//! from its logged state with its logged wrenches (RK4, as validation
+//! does), and minimises the squared position error plus the attitude error
+//! (the vector part of `R_logged^T R_replayed`, weighted in metres per
+//! radian) at every `stride`-th row. argmin's trust-region method with
+//! Steihaug's conjugate-gradient step minimises it, on the Gauss-Newton
+//! model (gradient `2 J^T r`, Hessian `2 J^T J`, `J` by forward differences
+//! of the replays, windows in parallel and summed in a fixed order, so the
+//! result does not depend on the thread count). Bounds are kept by
+//! clamping: a parameter held at a bound has no gradient.
+
+use std::sync::Mutex;
+
+use airship_model::{Airship, AirshipParams, Kinematics, State, Vec6};
+use argmin::core::{CostFunction, Error, Executor, Gradient, Hessian};
+use argmin::solver::trustregion::{Steihaug, TrustRegion};
+use closed_loop::replay;
+use rayon::prelude::*;
+
+use crate::estimate::Normal;
+use crate::fit_params::{FitParam, with_values};
+use crate::{FlightLog, drift};
+
+/// How the output error is set up.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct OutputErrorConfig {
+    /// The window length of each stage, s (`inf`: whole segments).
+    pub stages_s: Vec<f64>,
+    /// Every how many logged rows a window's error is sampled.
+    pub stride: usize,
+    /// How many metres of position error one radian of attitude error
+    /// counts as.
+    pub attitude_weight_m_per_rad: f64,
+    /// RK4 steps between two logged rows.
+    pub substeps: u32,
+    /// Trust-region iterations at most, per stage.
+    pub max_iterations: u64,
+}
+
+impl Default for OutputErrorConfig {
+    /// 3 s windows then whole segments, sampled at 10 Hz of a 60 Hz log,
+    /// 0.3 m per radian (a metre-long blimp's ends), 20 iterations a stage.
+    fn default() -> Self {
+        OutputErrorConfig {
+            stages_s: vec![3.0, f64::INFINITY],
+            stride: 6,
+            attitude_weight_m_per_rad: 0.3,
+            substeps: 1,
+            max_iterations: 20,
+        }
+    }
+}
+
+/// The length of a cluster of residuals for the covariance, s.
+pub const CLUSTER_S: f64 = 3.0;
+
+/// The error a sample counts, per component, when the replay stopped
+/// before it (left the envelope): a metre.
+const STOPPED: f64 = 1.0;
+
+/// One flight ready for replay.
+pub struct Flight<'a> {
+    log: &'a FlightLog,
+    nu: Vec<Vec6>,
+    tau: &'a [Vec6],
+}
+
+impl<'a> Flight<'a> {
+    /// A log and its body wrenches.
+    pub fn new(log: &'a FlightLog, tau: &'a [Vec6]) -> Self {
+        Flight {
+            nu: drift::velocities(log),
+            log,
+            tau,
+        }
+    }
+}
+
+/// A window: rows `start..=end` of flight `flight`.
+#[derive(Clone, Copy, Debug)]
+struct Window {
+    flight: usize,
+    start: usize,
+    end: usize,
+}
+
+fn windows(flights: &[Flight], length_s: f64, stride: usize) -> Vec<Window> {
+    let mut out = Vec::new();
+    for (f, fl) in flights.iter().enumerate() {
+        let t = &fl.log.t_s;
+        for seg in &fl.log.segments {
+            let mut start = seg.start;
+            while start + stride < seg.end {
+                let end = if length_s.is_finite() {
+                    let stop = t[start] + length_s;
+                    let k = t[start..seg.end].partition_point(|&x| x < stop - 1e-9);
+                    (start + k).min(seg.end - 1)
+                } else {
+                    seg.end - 1
+                };
+                if end >= start + stride {
+                    out.push(Window {
+                        flight: f,
+                        start,
+                        end,
+                    });
+                }
+                start = end;
+            }
+        }
+    }
+    out
+}
+
+/// The residuals of one window on `airship`.
+fn residuals(
+    airship: &Airship,
+    fl: &Flight,
+    w: &Window,
+    cfg: &OutputErrorConfig,
+    out: &mut Vec<f64>,
+) {
+    out.clear();
+    let x0 = State {
+        eta: fl.log.eta[w.start],
+        nu: fl.nu[w.start],
+    };
+    let r = replay(
+        airship,
+        &x0,
+        &fl.log.t_s[w.start..=w.end],
+        &fl.tau[w.start..=w.end],
+        cfg.substeps,
+    );
+    let mut k = cfg.stride;
+    while w.start + k <= w.end {
+        let logged = &fl.log.eta[w.start + k];
+        match r.states.get(k) {
+            Some(s) => {
+                for i in 0..3 {
+                    out.push(s.eta[i] - logged[i]);
+                }
+                let a = attitude_vee(logged, &s.eta);
+                out.extend(a.map(|x| x * cfg.attitude_weight_m_per_rad));
+            }
+            None => out.extend([STOPPED; 6]),
+        }
+        k += cfg.stride;
+    }
+}
+
+/// The vector part of `R_a^T R_b` (the rotation from `a` to `b`, small
+/// angles: its axis times the sine of its angle), rad.
+fn attitude_vee(a: &Vec6, b: &Vec6) -> [f64; 3] {
+    let (Ok(ka), Ok(kb)) = (Kinematics::new(a), Kinematics::new(b)) else {
+        return [STOPPED; 3];
+    };
+    let m = ka.r.transpose().mul_mat(&kb.r).0;
+    [
+        0.5 * (m[2][1] - m[1][2]),
+        0.5 * (m[0][2] - m[2][0]),
+        0.5 * (m[1][0] - m[0][1]),
+    ]
+}
+
+/// The replays of every window at a parameter point.
+pub struct Problem<'a> {
+    base: AirshipParams,
+    fit: &'a [FitParam],
+    flights: &'a [Flight<'a>],
+    windows: Vec<Window>,
+    cfg: &'a OutputErrorConfig,
+}
+
+impl<'a> Problem<'a> {
+    /// The windows of length `length_s` over `flights`.
+    pub fn new(
+        base: AirshipParams,
+        fit: &'a [FitParam],
+        flights: &'a [Flight<'a>],
+        length_s: f64,
+        cfg: &'a OutputErrorConfig,
+    ) -> Self {
+        Problem {
+            windows: windows(flights, length_s, cfg.stride.max(1)),
+            base,
+            fit,
+            flights,
+            cfg,
+        }
+    }
+
+    /// The number of windows.
+    pub fn windows(&self) -> usize {
+        self.windows.len()
+    }
+
+    /// The squared error and, with `jacobian`, the normal equations (one
+    /// cluster per window) at `p`. `None` when `p` is not a valid airship.
+    pub fn evaluate(&self, p: &[f64], jacobian: bool) -> Option<Normal> {
+        let airship = Airship::new(with_values(&self.base, self.fit, p)).ok()?;
+        let n = self.fit.len();
+        // The perturbed airships: forward differences, backward at an
+        // upper bound; a step that is not a valid airship gives no column.
+        let perturbed: Vec<Option<(Airship, f64)>> = if jacobian {
+            (0..n)
+                .map(|j| {
+                    let f = &self.fit[j];
+                    let mag = p[j].abs().max(f.get(&self.base).abs());
+                    let mut h = if mag > 0.0 { 1e-6 * mag } else { 1e-9 };
+                    if p[j] + h > f.hi {
+                        h = -h;
+                    }
+                    let mut q = p.to_vec();
+                    q[j] += h;
+                    Airship::new(with_values(&self.base, self.fit, &q))
+                        .ok()
+                        .map(|a| (a, h))
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let parts: Vec<Normal> = self
+            .windows
+            .par_iter()
+            .map(|w| {
+                let fl = &self.flights[w.flight];
+                let mut r0 = Vec::new();
+                residuals(&airship, fl, w, self.cfg, &mut r0);
+                let m = r0.len();
+                let mut out = Normal::zeros(if jacobian { n } else { 0 });
+                if !jacobian {
+                    out.cost = r0.iter().map(|x| x * x).sum();
+                    out.residuals = m;
+                    return out;
+                }
+                let mut jac = vec![0.0; m * n];
+                let mut rj = Vec::new();
+                for (j, pert) in perturbed.iter().enumerate() {
+                    let Some((a, h)) = pert else { continue };
+                    residuals(a, fl, w, self.cfg, &mut rj);
+                    for k in 0..m {
+                        jac[k * n + j] = (rj[k] - r0[k]) / h;
+                    }
+                }
+                // One cluster per CLUSTER_S of the window (a window's
+                // error is correlated along it; a whole flight is many
+                // clusters, so that the sandwich has enough of them).
+                let t = &fl.log.t_s;
+                let mut first = 0;
+                while first < m {
+                    let sample = |i: usize| w.start + (i / 6 + 1) * self.cfg.stride;
+                    let t0 = t[sample(first)];
+                    let mut last = first;
+                    while last < m && t[sample(last)] < t0 + CLUSTER_S - 1e-9 {
+                        last += 6;
+                    }
+                    out.add_cluster(&r0[first..last], &jac[first * n..last * n]);
+                    first = last;
+                }
+                out
+            })
+            .collect();
+        let mut total = Normal::zeros(if jacobian { n } else { 0 });
+        for part in parts {
+            total.merge(part);
+        }
+        Some(total)
+    }
+}
+
+/// The argmin problem: the parameters as `p = clamp(p0 + scale z)`.
+struct Scaled<'a, 'b> {
+    problem: &'b Problem<'a>,
+    p0: Vec<f64>,
+    scale: Vec<f64>,
+    cache: Mutex<Option<(Vec<u64>, Option<Normal>)>>,
+}
+
+/// The cost of a point that is not a valid airship.
+const INVALID: f64 = 1e30;
+
+impl Scaled<'_, '_> {
+    fn point(&self, z: &[f64]) -> (Vec<f64>, Vec<bool>) {
+        let mut free = Vec::with_capacity(z.len());
+        let p = self
+            .p0
+            .iter()
+            .zip(&self.scale)
+            .zip(z)
+            .zip(self.problem.fit)
+            .map(|(((p0, s), z), f)| {
+                let v = p0 + s * z;
+                free.push(v >= f.lo && v <= f.hi);
+                f.clamp(v)
+            })
+            .collect();
+        (p, free)
+    }
+
+    fn with_jacobian(&self, z: &[f64]) -> Option<Normal> {
+        let key: Vec<u64> = z.iter().map(|x| x.to_bits()).collect();
+        let mut cache = self.cache.lock().expect("the cache is not poisoned");
+        if let Some((k, v)) = cache.as_ref()
+            && *k == key
+        {
+            return v.clone();
+        }
+        let (p, _) = self.point(z);
+        let v = self.problem.evaluate(&p, true);
+        *cache = Some((key, v.clone()));
+        v
+    }
+}
+
+impl CostFunction for Scaled<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, z: &Self::Param) -> Result<f64, Error> {
+        let key: Vec<u64> = z.iter().map(|x| x.to_bits()).collect();
+        if let Some((k, v)) = self.cache.lock().expect("not poisoned").as_ref()
+            && *k == key
+        {
+            return Ok(v.as_ref().map_or(INVALID, |n| n.cost));
+        }
+        let (p, _) = self.point(z);
+        Ok(self.problem.evaluate(&p, false).map_or(INVALID, |n| n.cost))
+    }
+}
+
+impl Gradient for Scaled<'_, '_> {
+    type Param = Vec<f64>;
+    type Gradient = Vec<f64>;
+
+    fn gradient(&self, z: &Self::Param) -> Result<Vec<f64>, Error> {
+        let (_, free) = self.point(z);
+        let n = z.len();
+        Ok(match self.with_jacobian(z) {
+            Some(nrm) => (0..n)
+                .map(|i| {
+                    if free[i] {
+                        2.0 * self.scale[i] * nrm.g[i]
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+            None => vec![0.0; n],
+        })
+    }
+}
+
+impl Hessian for Scaled<'_, '_> {
+    type Param = Vec<f64>;
+    type Hessian = Vec<Vec<f64>>;
+
+    fn hessian(&self, z: &Self::Param) -> Result<Vec<Vec<f64>>, Error> {
+        let (_, free) = self.point(z);
+        let n = z.len();
+        let nrm = self.with_jacobian(z);
+        Ok((0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| match &nrm {
+                        Some(nrm) if free[i] && free[j] => {
+                            2.0 * self.scale[i] * self.scale[j] * nrm.h[i * n + j]
+                        }
+                        _ => 0.0,
+                    })
+                    .collect()
+            })
+            .collect())
+    }
+}
+
+/// One stage's outcome.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Stage {
+    /// Its window length, s (`null` in JSON: whole segments).
+    pub window_s: Option<f64>,
+    /// The windows.
+    pub windows: usize,
+    /// The RMS sampled error at the start, m.
+    pub rms_start_m: f64,
+    /// The RMS at the end, m.
+    pub rms_end_m: f64,
+    /// Trust-region iterations.
+    pub iterations: u64,
+}
+
+/// Minimises the output error of `problem` from `p0`; returns the best
+/// point and the stage's account.
+pub fn minimise(
+    problem: &Problem,
+    p0: &[f64],
+    max_iterations: u64,
+    window_s: f64,
+) -> (Vec<f64>, Stage) {
+    let n = p0.len();
+    let start = problem.evaluate(p0, true);
+    let rms = |nrm: &Option<Normal>| {
+        nrm.as_ref().map_or(f64::INFINITY, |n| {
+            (n.cost / n.residuals.max(1) as f64).sqrt()
+        })
+    };
+    let rms_start_m = rms(&start);
+    let mut stage = Stage {
+        window_s: window_s.is_finite().then_some(window_s),
+        windows: problem.windows(),
+        rms_start_m,
+        rms_end_m: rms_start_m,
+        iterations: 0,
+    };
+    let Some(nrm) = start else {
+        return (p0.to_vec(), stage);
+    };
+    // z in units where a unit step changes the residual by about its norm.
+    let scale: Vec<f64> = (0..n)
+        .map(|i| {
+            let h = nrm.h[i * n + i];
+            if h > 0.0 {
+                nrm.cost.sqrt() / h.sqrt()
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let scaled = Scaled {
+        problem,
+        p0: p0.to_vec(),
+        scale,
+        cache: Mutex::new(None),
+    };
+    *scaled.cache.lock().expect("fresh") = Some((vec![0.0f64.to_bits(); n], Some(nrm)));
+    // Conjugate gradients end in n steps in exact arithmetic; a flat
+    // direction (a clamped parameter) must not keep them going.
+    let solver = TrustRegion::new(Steihaug::new().with_max_iters(2 * n as u64))
+        .with_radius(0.1)
+        .and_then(|t| t.with_max_radius(10.0))
+        .expect("the radii are positive");
+    let result = Executor::new(scaled, solver)
+        .configure(|st| st.param(vec![0.0; n]).max_iters(max_iterations))
+        .run();
+    let Ok(mut result) = result else {
+        return (p0.to_vec(), stage);
+    };
+    let z = result
+        .state
+        .take_best_param()
+        .unwrap_or_else(|| vec![0.0; n]);
+    stage.iterations = result.state.iter;
+    let scaled = result.problem.problem.expect("the problem is returned");
+    let (p, _) = scaled.point(&z);
+    stage.rms_end_m = rms(&problem.evaluate(&p, false));
+    if stage.rms_end_m > stage.rms_start_m {
+        stage.rms_end_m = stage.rms_start_m;
+        return (p0.to_vec(), stage);
+    }
+    (p, stage)
+}
