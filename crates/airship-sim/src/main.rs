@@ -11,8 +11,13 @@ use clap::{Args, Parser, Subcommand};
 use feasibility::{
     FeasibilityError, FeasibilityOptions, feasibility, feasibility_table, write_feasibility,
 };
+use identification::output_error::OutputErrorConfig;
+use identification::smoother::SavitzkyGolay;
 use identification::validation::{validate_table, write_validation};
-use identification::{DriftConfig, IdentifyError, Model, Validation, rgblimp};
+use identification::{
+    DriftConfig, IdentifyConfig, IdentifyError, Model, Validation, identify_table, rgblimp,
+    write_identification,
+};
 use sim_runner::{Limits, Scenario, WriteOptions, output, run_and_write};
 
 #[derive(Parser)]
@@ -124,6 +129,54 @@ enum Command {
         #[arg(long)]
         no_plots: bool,
     },
+    /// Identify a scenario's airship from logged flights (SPEC 10): equation error on the
+    /// regressor, then output error on replays, with intervals, correlations and what the logs
+    /// cannot determine; then the base and the identified airship replayed side by side on the
+    /// held-out logs. Writes identify.json, identify.csv, identified.ron and the validation's
+    /// files.
+    Identify {
+        /// The base scenario (RON): the structure, the thruster layout and every parameter not
+        /// fitted.
+        scenario: PathBuf,
+        /// The training logs (the toolkit's CSV or Parquet format, or RGBlimp files).
+        #[arg(long, required = true, num_args = 1..)]
+        train: Vec<PathBuf>,
+        /// The held-out logs the result is validated on.
+        #[arg(long, num_args = 1..)]
+        test: Vec<PathBuf>,
+        /// What to fit: names as a scenario writes them (m_kg, buoyancy_ratio, aero.drag[1]) or
+        /// groups (masses, added_masses, inertias, buoyancy, cg, damping, aero), comma-separated,
+        /// each with optional bounds `=lo..hi`.
+        #[arg(long, required = true, num_args = 1.., value_delimiter = ',')]
+        fit: Vec<String>,
+        /// Output folder (created if missing; its identify.* and validate.* replaced).
+        #[arg(long, short)]
+        out: PathBuf,
+        /// Stop at the equation error (seconds, not minutes; biased by noisy derivatives).
+        #[arg(long)]
+        equation_error_only: bool,
+        /// The output error's window lengths, one stage each, s (`inf`: whole segments).
+        #[arg(long, value_name = "S", num_args = 1.., value_delimiter = ',', default_values_t = [3.0, f64::INFINITY])]
+        windows_s: Vec<f64>,
+        /// Trust-region iterations at most per output-error stage.
+        #[arg(long, value_name = "N", default_value_t = 20)]
+        max_iterations: u64,
+        /// Metres of position error one radian of attitude error counts as in the output error.
+        #[arg(long, value_name = "M", default_value_t = 0.3)]
+        attitude_weight_m_per_rad: f64,
+        /// Every how many logged rows the output error samples a replay.
+        #[arg(long, value_name = "N", default_value_t = 6)]
+        stride: usize,
+        /// Rows either side of the centre in the Savitzky-Golay smoother.
+        #[arg(long, value_name = "N", default_value_t = 7)]
+        half_window: usize,
+        /// Degree of the Savitzky-Golay smoother's local polynomial.
+        #[arg(long, value_name = "N", default_value_t = 3)]
+        smoother_order: usize,
+        /// Skip the figures.
+        #[arg(long)]
+        no_plots: bool,
+    },
     /// Validate a scenario file without running it.
     Check {
         /// The scenario file (RON).
@@ -194,6 +247,51 @@ fn validate(
     }
 }
 
+fn identify(
+    scenario: &Path,
+    train: &[PathBuf],
+    test: &[PathBuf],
+    out: &Path,
+    cfg: &IdentifyConfig,
+    figures: bool,
+) -> ExitCode {
+    let bad = |e: &IdentifyError| fail(e, e.is_bad_input());
+    let base = match Scenario::load(scenario) {
+        Ok(s) => s,
+        Err(e) => return bad(&e.into()),
+    };
+    let read = |paths: &[PathBuf]| {
+        paths
+            .iter()
+            .map(|p| rgblimp::read_any(p))
+            .collect::<Result<Vec<_>, _>>()
+    };
+    let (train, test) = match (read(train), read(test)) {
+        (Ok(a), Ok(b)) => (a, b),
+        (Err(e), _) | (_, Err(e)) => return bad(&e),
+    };
+    let started = std::time::Instant::now();
+    let id = match identification::identify(&base, scenario, &train, &test, cfg) {
+        Ok(id) => id,
+        Err(e) => return bad(&e),
+    };
+    let wall = started.elapsed().as_secs_f64();
+    match write_identification(&id, &test, out, figures) {
+        Ok(files) => {
+            print!("{}", identify_table(&id));
+            println!(
+                "{} parameters from {} logs in {wall:.1} s; wrote {} files under {}",
+                id.parameters.len(),
+                train.len(),
+                files.len(),
+                out.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => bad(&e),
+    }
+}
+
 fn failed(e: &FeasibilityError) -> ExitCode {
     fail(e, e.is_bad_input())
 }
@@ -227,6 +325,35 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
+        Command::Identify {
+            scenario,
+            train,
+            test,
+            fit,
+            out,
+            equation_error_only,
+            windows_s,
+            max_iterations,
+            attitude_weight_m_per_rad,
+            stride,
+            half_window,
+            smoother_order,
+            no_plots,
+        } => {
+            let mut cfg = IdentifyConfig::new(fit);
+            cfg.equation_error.smoother = SavitzkyGolay {
+                half_window,
+                order: smoother_order,
+            };
+            cfg.output_error = (!equation_error_only).then(|| OutputErrorConfig {
+                stages_s: windows_s,
+                stride,
+                attitude_weight_m_per_rad,
+                max_iterations,
+                ..OutputErrorConfig::default()
+            });
+            identify(&scenario, &train, &test, &out, &cfg, !no_plots)
+        }
         Command::Validate {
             scenarios,
             logs,

@@ -150,3 +150,96 @@ fn a_bad_log_is_refused_with_its_row_and_column_and_nothing_is_written() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--restart-every"), "{}", stderr(&o));
 }
+
+/// `airship-sim identify` as a user runs it: two training flights, one
+/// held out, a few parameters; every output written, the identified
+/// scenario flown by its law, and a bad `--fit` refused with nothing
+/// written.
+#[test]
+fn identify_fits_writes_and_the_identified_scenario_flies() {
+    let dir = temp_dir("identify");
+    let out = dir.join("out");
+    let o = airship_sim(&[
+        "identify",
+        "scenarios/rgblimp.ron",
+        "--train",
+        &flight(21),
+        &flight(22),
+        "--test",
+        &flight(24),
+        "--fit",
+        "buoyancy_ratio=0.9..1.0,aero.drag[0],aero.lift[0],aero.rate_moment_n_m_s[2]",
+        "--windows-s",
+        "3",
+        "--max-iterations",
+        "4",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("buoyancy_ratio") && stdout.contains("rgblimp-identified"),
+        "{stdout}"
+    );
+    assert_eq!(
+        tree(&out),
+        [
+            "identified.ron",
+            "identify.csv",
+            "identify.json",
+            "validate-growth.png",
+            "validate-growth.svg",
+            "validate-tracks.png",
+            "validate-tracks.svg",
+            "validate.csv",
+            "validate.json",
+        ]
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("identify.json")).unwrap()).unwrap();
+    let params = json["parameters"].as_array().unwrap();
+    assert_eq!(params.len(), 4);
+    assert_eq!(params[0]["name"], "buoyancy_ratio");
+    assert_eq!(params[0]["bounds"], serde_json::json!([0.9, 1.0]));
+    assert_eq!(json["validation"].as_array().unwrap().len(), 2);
+    assert!(!json["output_error"].as_array().unwrap().is_empty());
+    // identified.ron carries the identified values, and flies.
+    let ron_text = std::fs::read_to_string(out.join("identified.ron")).unwrap();
+    let beta = params[0]["value"].as_f64().unwrap();
+    assert!(
+        ron_text.contains(&format!("buoyancy_ratio: {beta}")),
+        "{ron_text}"
+    );
+    let run = dir.join("run");
+    let o = airship_sim(&[
+        "run",
+        s(&out.join("identified.ron")),
+        "--out",
+        s(&run),
+        "--no-plots",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(run.join("summary.json").exists(), "{:?}", tree(&run));
+    // A parameter that does not exist: exit 2, the argument named, nothing
+    // written.
+    let bad = dir.join("bad");
+    let o = airship_sim(&[
+        "identify",
+        "scenarios/rgblimp.ron",
+        "--train",
+        &flight(21),
+        "--fit",
+        "m_kgg",
+        "--out",
+        s(&bad),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--fit m_kgg") && stderr(&o).contains("not a parameter"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!bad.exists());
+}
