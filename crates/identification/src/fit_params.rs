@@ -137,7 +137,8 @@ const FIELDS: [Field; 32] = [
 ];
 
 /// The groups a fit may name, and their members (by the fields' names;
-/// `aero` is every coefficient of the base's loads).
+/// `damping` is every `damping.*` field, `aero` every coefficient of the
+/// base's loads).
 pub const GROUPS: [(&str, &[&str]); 7] = [
     ("masses", &["m_kg"]),
     (
@@ -164,23 +165,7 @@ pub const GROUPS: [(&str, &[&str]); 7] = [
     ),
     ("buoyancy", &["buoyancy_ratio", "x_c_m", "y_c_m", "z_c_m"]),
     ("cg", &["x_g_m", "y_g_m", "z_g_m"]),
-    (
-        "damping",
-        &[
-            "damping.linear[0]",
-            "damping.linear[1]",
-            "damping.linear[2]",
-            "damping.linear[3]",
-            "damping.linear[4]",
-            "damping.linear[5]",
-            "damping.quadratic[0]",
-            "damping.quadratic[1]",
-            "damping.quadratic[2]",
-            "damping.quadratic[3]",
-            "damping.quadratic[4]",
-            "damping.quadratic[5]",
-        ],
-    ),
+    ("damping", &[]),
     ("aero", &[]),
 ];
 
@@ -304,6 +289,11 @@ pub fn resolve(specs: &[String], base: &AirshipParams) -> Result<Vec<FitParam>, 
                 }
                 aero_names.clone()
             }
+            Some(("damping", _)) => FIELDS
+                .iter()
+                .filter(|f| f.0.starts_with("damping."))
+                .map(|f| f.0.to_string())
+                .collect(),
             Some((_, m)) => m.iter().map(|s| s.to_string()).collect(),
             None => vec![name.to_string()],
         };

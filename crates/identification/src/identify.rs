@@ -643,10 +643,7 @@ pub fn write_identification(
     out: &Path,
     figures: bool,
 ) -> Result<Vec<PathBuf>, IdentifyError> {
-    std::fs::create_dir_all(out).map_err(|e| IdentifyError::Output {
-        path: out.to_path_buf(),
-        source: Box::new(e),
-    })?;
+    crate::validation::create_dir(out)?;
     let json = out.join("identify.json");
     let text = serde_json::to_string_pretty(id).expect("plain data serialises");
     sim_runner::output::write_atomic(&json, text.as_bytes())?;

@@ -140,6 +140,14 @@ pub fn validate_table(models: &[ModelDrift]) -> String {
     out
 }
 
+/// Creates the output folder `out` if missing.
+pub(crate) fn create_dir(out: &Path) -> Result<(), IdentifyError> {
+    std::fs::create_dir_all(out).map_err(|e| IdentifyError::Output {
+        path: out.to_path_buf(),
+        source: Box::new(e),
+    })
+}
+
 /// Writes `validate.json`, `validate.csv` and (with `figures`) the two
 /// figures into `out`, each file whole or not at all.
 pub fn write_validation(
@@ -149,10 +157,7 @@ pub fn write_validation(
     out: &Path,
     figures: bool,
 ) -> Result<Vec<PathBuf>, IdentifyError> {
-    std::fs::create_dir_all(out).map_err(|e| IdentifyError::Output {
-        path: out.to_path_buf(),
-        source: Box::new(e),
-    })?;
+    create_dir(out)?;
     let report = Report {
         flights: flights.iter().map(|f| f.name.as_str()).collect(),
         substeps: config.substeps,

@@ -357,4 +357,8 @@ fn fit_names_are_checked() {
     assert_eq!(ok.len(), 7);
     assert_eq!((ok[6].lo, ok[6].hi), (10.0, 30.0));
     assert_eq!(ok[0].lo, 0.0, "an added mass is >= 0");
+    let damping = resolve(&["damping".to_string()], &base).unwrap();
+    assert_eq!(damping.len(), 12);
+    assert_eq!(damping[0].name, "damping.linear[0]");
+    assert_eq!(damping[11].name, "damping.quadratic[5]");
 }
