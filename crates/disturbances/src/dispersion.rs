@@ -42,9 +42,10 @@ pub enum Distribution {
     /// with standard deviations `sigma` (one per listed parameter, > 0)
     /// and correlation matrix `correlation` (symmetric, unit diagonal,
     /// positive definite), truncated to `|d_i| <= bound` (`bound` in
-    /// (0, 1)) by redrawing the whole vector: what `airship-sim identify`
-    /// writes from a fit's covariance. Drawn as `d = L z`, `L` the
-    /// Cholesky factor of the covariance and `z` standard normals in the
+    /// (0, 1), at least twice every sigma, so that a redraw of the whole
+    /// vector is rare): what `airship-sim identify` writes from a fit's
+    /// covariance. Drawn as `d_i = sigma_i (L z)_i`, `L` the Cholesky
+    /// factor of the correlation and `z` standard normals in the
     /// parameters' order.
     Gaussian {
         /// Standard deviation of each listed parameter's relative error.
@@ -141,6 +142,16 @@ impl Distribution {
                         row.len() as f64,
                         "must have one entry per sigma",
                     )?;
+                }
+                for (i, &s) in sigma.iter().enumerate() {
+                    check(
+                        bound >= 2.0 * s,
+                        || format!("Gaussian.sigma[{i}]"),
+                        s,
+                        "must be at most half the bound (a truncation nearer would redraw without end)",
+                    )?;
+                }
+                for (i, row) in correlation.iter().enumerate() {
                     for (j, &r) in row.iter().enumerate() {
                         let want = if i == j {
                             r == 1.0
@@ -194,18 +205,14 @@ impl Distribution {
                 correlation,
                 bound,
             } => {
-                let cov: Vec<Vec<f64>> = (0..n)
-                    .map(|i| {
-                        (0..n)
-                            .map(|j| sigma[i] * sigma[j] * correlation[i][j])
-                            .collect()
-                    })
-                    .collect();
-                let l = cholesky(&cov).expect("a valid Gaussian's covariance is positive definite");
+                // The correlation's factor (what validation checked), scaled
+                // row by row: d_i = sigma_i (L_R z)_i.
+                let l = cholesky(correlation)
+                    .expect("a valid Gaussian's correlation is positive definite");
                 loop {
                     let z: Vec<f64> = (0..n).map(|_| StandardNormal.sample(rng)).collect();
                     let d: Vec<f64> = (0..n)
-                        .map(|i| (0..=i).map(|k| l[i][k] * z[k]).sum())
+                        .map(|i| sigma[i] * (0..=i).map(|k| l[i][k] * z[k]).sum::<f64>())
                         .collect();
                     if d.iter().all(|x: &f64| x.abs() <= *bound) {
                         return d;

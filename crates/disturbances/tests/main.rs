@@ -1344,16 +1344,21 @@ fn gaussian_dispersion_draws_its_covariance() {
         }
     }
     assert!(draws.iter().all(|x| x.iter().all(|v| v.abs() <= 0.3)));
-    // A bound at 1.2 sigma of i_z truncates: every draw within it.
+    // A bound at 2 sigma of i_z truncates: every draw within it.
     let tight: Dispersion = ron::from_str(
-        "(distribution: Gaussian(sigma: [0.02, 0.05], correlation: [[1.0, -0.6], [-0.6, 1.0]], bound: 0.06), params: [m_kg, i_z_kg_m2])",
+        "(distribution: Gaussian(sigma: [0.02, 0.05], correlation: [[1.0, -0.6], [-0.6, 1.0]], bound: 0.1), params: [m_kg, i_z_kg_m2])",
     )
     .unwrap();
+    tight.validate().unwrap();
     assert!((0..2000).all(|k| {
         let p = tight.sample_at(1, k);
-        (p.get(ParamId::IZ) - 1.0).abs() <= 0.06 && (p.get(ParamId::M) - 1.0).abs() <= 0.06
+        (p.get(ParamId::IZ) - 1.0).abs() <= 0.1 && (p.get(ParamId::M) - 1.0).abs() <= 0.1
     }));
-    assert_eq!(d.sample_at(9, 17), d.sample_at(9, 17));
+    assert_eq!(
+        d.sample_at(9, 17),
+        d.sample(&mut disturbances::sample_rng(9, 17)),
+        "a pure function of (seed, sample)"
+    );
     // Refusals name the field.
     let refused = |text: &str| {
         let d: Dispersion = ron::from_str(text).unwrap();

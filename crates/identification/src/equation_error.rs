@@ -17,7 +17,9 @@
 
 use airship_model::{Airship, AirshipParams, Kinematics, Regressor, THETA_LEN, Vec3, Vec6, theta};
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT};
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+};
 
 use crate::estimate::{Normal, Spread, Undetermined, spread, weakest};
 use crate::fit_params::{FitParam, values, with_values};
@@ -70,7 +72,26 @@ impl Rows {
         let mut clusters = 0;
         for (log, tau) in flights {
             let nu = drift::velocities(log);
-            for seg in &log.segments {
+            // Each run of rows with finite velocities (an estimated
+            // velocity is NaN at a singular attitude) is smoothed alone,
+            // so that no NaN spreads into its neighbours.
+            let runs = log.segments.iter().flat_map(|seg| {
+                let mut runs = Vec::new();
+                let mut start = seg.start;
+                for k in seg.clone() {
+                    if nu[k].iter().any(|x| !x.is_finite()) {
+                        if k > start {
+                            runs.push(start..k);
+                        }
+                        start = k + 1;
+                    }
+                }
+                if seg.end > start {
+                    runs.push(start..seg.end);
+                }
+                runs
+            });
+            for seg in runs {
                 let t = &log.t_s[seg.clone()];
                 let (nu_s, nu_dot) = cfg.smoother.smooth(t, &nu[seg.clone()]);
                 let t0 = t[0];
@@ -301,10 +322,14 @@ pub fn bounded_step(nrm: &Normal, p: &[f64], fit: &[FitParam]) -> Vec<f64> {
         .max_iter(200)
         .build()
         .expect("the settings are valid");
+    // A step the solver did not finish is no step.
     let z = match DefaultSolver::new(&pm, &q, &a, &b, &cones, settings) {
         Ok(mut solver) => {
             solver.solve();
-            solver.solution.x.clone()
+            match solver.solution.status {
+                SolverStatus::Solved | SolverStatus::AlmostSolved => solver.solution.x.clone(),
+                _ => vec![0.0; n],
+            }
         }
         Err(_) => vec![0.0; n],
     };
@@ -330,7 +355,12 @@ fn gauss_newton(
         let nrm = normal(s, base, fit, &p, w2);
         let d = bounded_step(&nrm, &p, fit);
         // A step that leaves the physical airship (a mass matrix that is
-        // not positive definite) is halved until it does not.
+        // not positive definite) or raises the cost (the model is
+        // multilinear, not linear) is halved until it does neither.
+        let cost_of = |v: &[f64]| -> f64 {
+            let th = regression_vector(&with_values(base, fit, v));
+            axis_costs(s, &th).iter().zip(w2).map(|(c, w)| c * w).sum()
+        };
         let mut frac = 1.0;
         let next = loop {
             let next: Vec<f64> = fit
@@ -338,7 +368,9 @@ fn gauss_newton(
                 .enumerate()
                 .map(|(i, f)| f.clamp(p[i] + frac * d[i]))
                 .collect();
-            if Airship::new(with_values(base, fit, &next)).is_ok() || frac < 1e-6 {
+            if (Airship::new(with_values(base, fit, &next)).is_ok() && cost_of(&next) <= nrm.cost)
+                || frac < 1e-6
+            {
                 break next;
             }
             frac *= 0.5;

@@ -204,14 +204,17 @@ pub fn identify(
     }
     if !cfg.equation_error.smoother.is_valid() {
         return Err(IdentifyError::InvalidArgument {
-            arg: "--smoother",
-            value: format!("{:?}", cfg.equation_error.smoother),
+            arg: "--half-window/--smoother-order",
+            value: format!(
+                "{}/{}",
+                cfg.equation_error.smoother.half_window, cfg.equation_error.smoother.order
+            ),
             reason: "needs 1 <= order <= 4 and order below the window's length".into(),
         });
     }
     if !(cfg.equation_error.cluster_s.is_finite() && cfg.equation_error.cluster_s > 0.0) {
         return Err(IdentifyError::InvalidArgument {
-            arg: "cluster_s",
+            arg: "equation_error.cluster_s",
             value: cfg.equation_error.cluster_s.to_string(),
             reason: "must be finite and > 0 s".into(),
         });
@@ -224,16 +227,30 @@ pub fn identify(
                 reason: "each window must be > 0 s (inf: whole segments)".into(),
             });
         }
-        if oe.stride == 0 || oe.substeps == 0 {
+        if oe.stages_s.is_empty() {
+            return Err(IdentifyError::InvalidArgument {
+                arg: "--windows-s",
+                value: String::new(),
+                reason: "needs at least one stage (or --equation-error-only)".into(),
+            });
+        }
+        if oe.stride == 0 {
             return Err(IdentifyError::InvalidArgument {
                 arg: "--stride",
-                value: format!("stride {}, substeps {}", oe.stride, oe.substeps),
-                reason: "both must be at least 1".into(),
+                value: "0".into(),
+                reason: "must be at least 1".into(),
+            });
+        }
+        if oe.substeps == 0 {
+            return Err(IdentifyError::InvalidArgument {
+                arg: "output_error.substeps",
+                value: "0".into(),
+                reason: "must be at least 1".into(),
             });
         }
         if !(oe.attitude_weight_m_per_rad.is_finite() && oe.attitude_weight_m_per_rad >= 0.0) {
             return Err(IdentifyError::InvalidArgument {
-                arg: "--attitude-weight",
+                arg: "--attitude-weight-m-per-rad",
                 value: oe.attitude_weight_m_per_rad.to_string(),
                 reason: "must be finite and >= 0 m/rad".into(),
             });
@@ -438,11 +455,17 @@ pub fn identify(
     })
 }
 
+/// The largest relative standard deviation a dispersion carries: beyond
+/// it a relative error of the value means little (a value near zero) and
+/// the truncation would redraw without end.
+const MAX_DISPERSED_SIGMA: f64 = 0.225;
+
 /// The correlated Gaussian dispersion of the determined parameters that
-/// are [`ParamId`]s (relative standard deviation `std / |value|`, the
-/// fit's correlations, truncated at four of the largest deviations, at
-/// most 0.9), and the names of the others.
-fn dispersion_of(
+/// are [`ParamId`]s with a relative standard deviation `std / |value|` at
+/// most [`MAX_DISPERSED_SIGMA`] (the fit's correlations, signed for the
+/// values' signs, truncated at four of the largest deviations, at most
+/// 0.9), and the names of the others.
+pub(crate) fn dispersion_of(
     fit: &[FitParam],
     value: &[f64],
     kept: &[usize],
@@ -454,7 +477,12 @@ fn dispersion_of(
     for (k, &i) in kept.iter().enumerate() {
         let id = ParamId::ALL.iter().find(|id| id.name() == fit[i].name);
         match id {
-            Some(&id) if value[i] != 0.0 && sp.std[k].is_finite() && sp.std[k] > 0.0 => {
+            Some(&id)
+                if value[i] != 0.0
+                    && sp.std[k].is_finite()
+                    && sp.std[k] > 0.0
+                    && sp.std[k] / value[i].abs() <= MAX_DISPERSED_SIGMA =>
+            {
                 ids.push(id);
                 at.push(k);
             }
@@ -472,7 +500,16 @@ fn dispersion_of(
         .iter()
         .map(|&a| {
             at.iter()
-                .map(|&b| if a == b { 1.0 } else { sp.correlation[a][b] })
+                .map(|&b| {
+                    if a == b {
+                        1.0
+                    } else {
+                        // Relative errors are the errors over the values: a
+                        // negative value flips the sign.
+                        let sign = value[kept[a]].signum() * value[kept[b]].signum();
+                        sign * sp.correlation[a][b]
+                    }
+                })
                 .collect()
         })
         .collect();
@@ -673,4 +710,53 @@ pub fn write_identification(
         )?);
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A negative value flips its relative error's correlation; a
+    /// parameter too uncertain for a relative error, or not a dispersion
+    /// parameter, is left out and named.
+    #[test]
+    fn the_dispersion_signs_its_correlations() {
+        let base = AirshipParams::paper();
+        let fit = resolve(
+            &["m_kg,z_c_m,i_z_kg_m2".to_string(), "x_c_m".to_string()],
+            &base,
+        )
+        .unwrap();
+        let value = [10.0, -0.5, 20.0, 1e-4];
+        let std = [0.1, 0.01, 0.2, 0.01];
+        let rho = 0.5;
+        let correlation = (0..4)
+            .map(|i| (0..4).map(|j| if i == j { 1.0 } else { rho }).collect())
+            .collect();
+        let sp = Spread {
+            std: std.to_vec(),
+            correlation,
+            covariance: Vec::new(),
+            condition: 1.0,
+            unexcited: Vec::new(),
+            confounded: Vec::new(),
+        };
+        let (d, not) = dispersion_of(&fit, &value, &[0, 1, 2, 3], &sp);
+        let d = d.unwrap();
+        assert_eq!(d.params, [ParamId::M, ParamId::ZC, ParamId::IZ]);
+        assert_eq!(not, ["x_c_m"], "relative sigma 100: not dispersed");
+        let Distribution::Gaussian {
+            sigma,
+            correlation,
+            bound,
+        } = &d.distribution
+        else {
+            panic!("{d:?}")
+        };
+        assert_eq!(sigma, &[0.01, 0.02, 0.01]);
+        assert_eq!(correlation[0][1], -rho, "m_kg > 0, z_c_m < 0");
+        assert_eq!(correlation[1][2], -rho);
+        assert_eq!(correlation[0][2], rho);
+        assert!((bound - 0.08).abs() < 1e-12);
+    }
 }
