@@ -99,7 +99,9 @@ fn windows(flights: &[Flight], length_s: f64, stride: usize) -> Vec<Window> {
                 let end = if length_s.is_finite() {
                     let stop = t[start] + length_s;
                     let k = t[start..seg.end].partition_point(|&x| x < stop - 1e-9);
-                    (start + k).min(seg.end - 1)
+                    // At least one row on: a window shorter than a row
+                    // still moves.
+                    (start + k).clamp(start + 1, seg.end - 1)
                 } else {
                     seg.end - 1
                 };
