@@ -168,9 +168,10 @@ fn specs(names: &[&str]) -> Vec<String> {
 /// Over many seeds, every determinable parameter falls inside its 95 %
 /// interval about 95 % of the time, and the intervals are narrow enough to
 /// mean something. The fit starts from a base 20 % off the truth. (With
-/// ten times the velocity noise the differentiated velocities bias the
-/// added masses by two standard deviations: errors in the regressors,
-/// which is why the output error follows.)
+/// four times the velocity noise and twice the rate noise the
+/// differentiated velocities bias the added masses by two standard
+/// deviations: errors in the regressors, which is why the output error
+/// follows.)
 #[test]
 fn equation_error_intervals_cover_the_truth() {
     let truth = truth();
