@@ -213,11 +213,7 @@ fn validate(
         Ok(m) => m,
         Err(e) => return bad(&e),
     };
-    let flights = match logs
-        .iter()
-        .map(|p| rgblimp::read_any(p))
-        .collect::<Result<Vec<_>, _>>()
-    {
+    let flights = match read_logs(logs) {
         Ok(f) => f,
         Err(e) => return bad(&e),
     };
@@ -247,6 +243,11 @@ fn validate(
     }
 }
 
+/// Every log, in any format `rgblimp::read_any` tells by its header.
+fn read_logs(paths: &[PathBuf]) -> Result<Vec<identification::FlightLog>, IdentifyError> {
+    paths.iter().map(|p| rgblimp::read_any(p)).collect()
+}
+
 fn identify(
     scenario: &Path,
     train: &[PathBuf],
@@ -260,13 +261,7 @@ fn identify(
         Ok(s) => s,
         Err(e) => return bad(&e.into()),
     };
-    let read = |paths: &[PathBuf]| {
-        paths
-            .iter()
-            .map(|p| rgblimp::read_any(p))
-            .collect::<Result<Vec<_>, _>>()
-    };
-    let (train, test) = match (read(train), read(test)) {
+    let (train, test) = match (read_logs(train), read_logs(test)) {
         (Ok(a), Ok(b)) => (a, b),
         (Err(e), _) | (_, Err(e)) => return bad(&e),
     };

@@ -127,10 +127,7 @@ pub struct Identification {
     pub not_dispersed: Vec<String>,
     /// The base and the identified airship on the held-out flights.
     pub validation: Vec<ModelDrift>,
-    /// The identified airship.
-    #[serde(skip)]
-    pub airship: AirshipParams,
-    /// The base scenario with the identified airship.
+    /// The base scenario with the identified airship (`scenario.airship`).
     #[serde(skip)]
     pub scenario: Scenario,
 }
@@ -391,17 +388,7 @@ pub fn identify(
         path: base_path.to_path_buf(),
         reason: format!("the identified airship is invalid: {e}"),
     })?;
-    let ee_free: Vec<usize> = (0..fit.len()).filter(|&i| ee.free[i]).collect();
-    let parameters = report(
-        &fit,
-        &base_values,
-        &current,
-        &kept,
-        &sp,
-        &undetermined,
-        &ee,
-        &ee_free,
-    );
+    let parameters = report(&fit, &base_values, &current, &kept, &sp, &undetermined, &ee);
     let (dispersion, not_dispersed) = dispersion_of(&fit, &current, &kept, &sp);
     let mut scenario = base.clone();
     scenario.airship = identified;
@@ -450,7 +437,6 @@ pub fn identify(
         dispersion,
         not_dispersed,
         validation,
-        airship: identified,
         scenario,
     })
 }
@@ -555,7 +541,6 @@ fn report(
     sp: &Spread,
     undetermined: &[(usize, Undetermined)],
     ee: &EquationErrorFit,
-    ee_free: &[usize],
 ) -> Vec<ParamEstimate> {
     let finite = |x: f64| x.is_finite().then_some(x);
     fit.iter()
@@ -581,7 +566,7 @@ fn report(
                 bounds: [finite(f.lo), finite(f.hi)],
                 undetermined: undetermined.iter().find(|u| u.0 == i).map(|u| u.1.clone()),
                 poorly_determined: std.is_some_and(|s| Z95 * s > v.abs()),
-                equation_error: ee_free.contains(&i).then(|| ee.values[i]),
+                equation_error: ee.free[i].then(|| ee.values[i]),
             }
         })
         .collect()

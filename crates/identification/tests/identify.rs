@@ -275,7 +275,7 @@ fn an_unexcited_parameter_is_undetermined_not_guessed() {
         "{:?}",
         id.parameters
     );
-    assert_eq!(id.airship, scenario.airship);
+    assert_eq!(id.scenario.airship, scenario.airship);
     assert!(id.dispersion.is_none() && id.correlations.names.is_empty());
 }
 
