@@ -11,7 +11,7 @@ use clap::{Args, Parser, Subcommand};
 use feasibility::{
     FeasibilityError, FeasibilityOptions, feasibility, feasibility_table, write_feasibility,
 };
-use identification::output_error::OutputErrorConfig;
+use identification::output_error::{Optimiser, OutputErrorConfig};
 use identification::smoother::SavitzkyGolay;
 use identification::validation::{validate_table, write_validation};
 use identification::{
@@ -158,9 +158,12 @@ enum Command {
         /// The output error's window lengths, one stage each, s (`inf`: whole segments).
         #[arg(long, value_name = "S", num_args = 1.., value_delimiter = ',', default_values_t = [3.0, f64::INFINITY])]
         windows_s: Vec<f64>,
-        /// Trust-region iterations at most per output-error stage.
+        /// Iterations at most per output-error stage.
         #[arg(long, value_name = "N", default_value_t = 20)]
         max_iterations: u64,
+        /// How each output-error stage is minimised: levenberg-marquardt (bounded steps by clarabel) or trust-region (argmin's, bounds by clamping).
+        #[arg(long, value_name = "METHOD", default_value = "levenberg-marquardt")]
+        optimiser: Optimiser,
         /// Metres of position error one radian of attitude error counts as in the output error.
         #[arg(long, value_name = "M", default_value_t = 0.3)]
         attitude_weight_m_per_rad: f64,
@@ -329,6 +332,7 @@ fn main() -> ExitCode {
             equation_error_only,
             windows_s,
             max_iterations,
+            optimiser,
             attitude_weight_m_per_rad,
             stride,
             half_window,
@@ -345,6 +349,7 @@ fn main() -> ExitCode {
                 stride,
                 attitude_weight_m_per_rad,
                 max_iterations,
+                optimiser,
                 ..OutputErrorConfig::default()
             });
             identify(&scenario, &train, &test, &out, &cfg, !no_plots)

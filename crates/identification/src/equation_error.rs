@@ -333,10 +333,24 @@ pub fn bounded_step(nrm: &Normal, p: &[f64], fit: &[FitParam]) -> Vec<f64> {
         }
         Err(_) => vec![0.0; n],
     };
+    // An interior-point solution stops a hair inside an active bound: a
+    // step that ends within a millionth of a bound ends on it, so that
+    // the parameter is reported at its bound and stays exactly there.
     (0..n)
         .map(|i| {
             let d = z[i] * scale[i];
-            if d.is_finite() { d } else { 0.0 }
+            if !d.is_finite() {
+                return 0.0;
+            }
+            let (v, f) = (p[i] + d, &fit[i]);
+            let near = |b: f64| (v - b).abs() <= 1e-6 * b.abs().max(scale[i]);
+            if f.hi.is_finite() && near(f.hi) {
+                f.hi - p[i]
+            } else if f.lo.is_finite() && near(f.lo) {
+                f.lo - p[i]
+            } else {
+                d
+            }
         })
         .collect()
 }
@@ -462,12 +476,10 @@ pub fn fit(
         nrm.clusters = clusters(base, &sub, &p, rows, &w2);
         let sp = spread(&nrm);
         let names: Vec<String> = sub.iter().map(|f| f.name.clone()).collect();
-        let at_bound: Vec<bool> = sub
-            .iter()
-            .zip(&p)
-            .map(|(f, &v)| v <= f.lo || v >= f.hi)
-            .collect();
-        match weakest(&sp, &p, &at_bound, &names, false) {
+        // Structural only (no magnitude is judged by its interval here):
+        // the output error judges the statistically weak.
+        let none = vec![false; sub.len()];
+        match weakest(&sp, &p, &none, &none, &names) {
             Some((k, why)) => {
                 free[idx[k]] = false;
                 undetermined.push((idx[k], why));

@@ -13,10 +13,11 @@
 //!
 //! A parameter is **undetermined** by the logs when its column is zero (the
 //! logs do not excite it), when it lies in the null space of `H` (only a
-//! combination with others is determined), or when its 95 % interval
-//! holds zero (the data cannot tell its sign). The
-//! fits then keep it at its base value and fit the rest again
-//! ([`weakest`]).
+//! combination with others is determined), or, for a magnitude (a mass,
+//! an inertia), when its 95 % interval reaches zero (the data do not bound
+//! its size). The fits then keep it at its base value and fit the rest
+//! again ([`weakest`]). A signed parameter whose interval holds zero is
+//! determined, poorly: it keeps its estimate and the report says so.
 
 use faer::{Mat, Side};
 
@@ -227,7 +228,8 @@ pub enum Undetermined {
         /// The others in the same null direction.
         with: Vec<String>,
     },
-    /// Its 95 % interval holds zero.
+    /// A magnitude (a mass, an inertia, a damping) whose 95 % interval
+    /// reaches zero: the data do not bound its size.
     TooUncertain {
         /// The interval's half-width over the estimate's magnitude.
         half_width_over_magnitude: f64,
@@ -253,17 +255,19 @@ pub fn effects(nrm: &Normal, values: &[f64], base: &[f64]) -> Vec<f64> {
 pub const Z95: f64 = 1.959_963_984_540_054;
 
 /// The one parameter to drop first, if any: an unexcited one, then the
-/// most confounded, then (with `too_uncertain`) the one whose 95 %
-/// interval is widest against its value when that interval holds zero
-/// (the data cannot tell its sign; one held at a bound is determined by
-/// it: the data push it there). `names` names the others in a confounded
-/// reason.
+/// most confounded, then, among the `magnitude`s not held at a bound (one
+/// held there is determined by it: the data push it there), the one whose
+/// 95 % interval is widest against its value when that interval reaches
+/// zero (the data do not bound its size). A signed parameter whose
+/// interval holds zero is not dropped: the data determine it, but not its
+/// sign, and its estimate is still the best one (the report flags it
+/// `poorly_determined`). `names` names the others in a confounded reason.
 pub fn weakest(
     s: &Spread,
     values: &[f64],
+    magnitude: &[bool],
     at_bound: &[bool],
     names: &[String],
-    too_uncertain: bool,
 ) -> Option<(usize, Undetermined)> {
     if let Some(&i) = s.unexcited.first() {
         return Some((i, Undetermined::NotExcited));
@@ -281,11 +285,8 @@ pub fn weakest(
             .collect();
         return Some((i, Undetermined::Confounded { with }));
     }
-    if !too_uncertain {
-        return None;
-    }
     let mut worst: Option<(usize, f64)> = None;
-    for i in (0..values.len()).filter(|&i| !at_bound[i]) {
+    for i in (0..values.len()).filter(|&i| magnitude[i] && !at_bound[i]) {
         let ratio = Z95 * s.std[i] / values[i].abs();
         let ratio = if ratio.is_nan() { f64::INFINITY } else { ratio };
         if ratio > 1.0 && worst.is_none_or(|w| ratio > w.1) {

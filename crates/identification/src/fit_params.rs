@@ -170,6 +170,17 @@ pub const GROUPS: [(&str, &[&str]); 7] = [
 ];
 
 impl FitParam {
+    /// Whether it is physically a magnitude (a mass, a principal inertia,
+    /// an added mass, a damping, the buoyancy ratio: never negative)
+    /// rather than a signed quantity (a product of inertia, a centre, a
+    /// load coefficient).
+    pub fn is_magnitude(&self) -> bool {
+        match self.slot {
+            Slot::Field(i) => FIELDS[i].2 != Sign::Free,
+            Slot::Aero(_) => false,
+        }
+    }
+
     /// Its value in `p`.
     pub fn get(&self, p: &AirshipParams) -> f64 {
         match self.slot {

@@ -61,9 +61,9 @@ pub struct ParamEstimate {
     /// Why the logs cannot determine it, if they cannot: it then keeps its
     /// base value.
     pub undetermined: Option<Undetermined>,
-    /// Whether its 95 % interval holds zero although it was kept (the
-    /// equation error's own intervals, when output error is skipped, or a
-    /// parameter at a bound).
+    /// Whether its 95 % interval holds zero: for a signed parameter kept,
+    /// the data determine it but not its sign (it keeps its estimate, the
+    /// best the data give; a reader should not build on it).
     pub poorly_determined: bool,
     /// The equation error's estimate (`null` where it was undetermined).
     pub equation_error: Option<f64>,
@@ -168,9 +168,23 @@ fn stages_from(
     mut p: Vec<f64>,
     stages: &mut Vec<Stage>,
 ) -> (Vec<f64>, (Normal, Spread)) {
-    for &w in &oe.stages_s {
+    let initial = p.clone();
+    for (k, &w) in oe.stages_s.iter().enumerate() {
         let problem = Problem::new(*base, fit, flights, w, oe);
-        let (next, stage) = output_error::minimise(&problem, &p, oe.max_iterations, w);
+        // A stage of short windows can end on a model that replays them
+        // well and longer ones badly (unstable over the longer horizon):
+        // the next stage then starts from the better of that end and the
+        // first stage's start, on its own windows.
+        let restarted = k > 0 && {
+            let cost = |v: &[f64]| problem.evaluate(v, false).map_or(f64::INFINITY, |n| n.cost);
+            cost(&initial) < cost(&p)
+        };
+        if restarted {
+            p = initial.clone();
+        }
+        let (next, mut stage) =
+            output_error::minimise(&problem, &p, oe.optimiser, oe.max_iterations, w);
+        stage.restarted = restarted;
         p = next;
         stages.push(stage);
     }
@@ -181,6 +195,20 @@ fn stages_from(
         .unwrap_or_else(|| Normal::zeros(fit.len()));
     let sp = spread(&nrm);
     (p, (nrm, sp))
+}
+
+/// The point of `fit` on `base` nearest `to` along the line from `from`
+/// (halving from `to`) that is a physical airship. The parameters set
+/// aside back at their base values may leave the mass matrix indefinite
+/// beside the others' estimates (an inertia back, its products not); the
+/// rest then restart as far along as keeps it positive definite, at worst
+/// at `from`.
+fn valid_start(base: &AirshipParams, fit: &[FitParam], from: &[f64], to: &[f64]) -> Vec<f64> {
+    (0..=30)
+        .map(|h| if h == 30 { 0.0 } else { 0.5f64.powi(h) })
+        .map(|t| -> Vec<f64> { from.iter().zip(to).map(|(a, b)| a + t * (b - a)).collect() })
+        .find(|p| Airship::new(with_values(base, fit, p)).is_ok())
+        .unwrap_or_else(|| from.to_vec())
 }
 
 /// Identifies `cfg.fit` of `base`'s airship from `train`, and validates
@@ -321,16 +349,18 @@ pub fn identify(
         if keep.len() < sub.len() {
             sp.1 = sub_spread(&full, &keep);
         }
-        // Confounded (only a combination is determined), or its interval
-        // holds zero (the data cannot tell its sign), one at a time.
+        // Confounded (only a combination is determined), or a magnitude
+        // whose interval reaches zero (the data do not bound its size),
+        // one at a time.
         loop {
             let vals: Vec<f64> = keep.iter().map(|&k| p[k]).collect();
+            let magnitude: Vec<bool> = keep.iter().map(|&k| sub[k].is_magnitude()).collect();
             let at_bound: Vec<bool> = keep
                 .iter()
                 .map(|&k| p[k] <= sub[k].lo || p[k] >= sub[k].hi)
                 .collect();
             let kept_names: Vec<String> = keep.iter().map(|&k| names[k].clone()).collect();
-            match weakest(&sp.1, &vals, &at_bound, &kept_names, true) {
+            match weakest(&sp.1, &vals, &magnitude, &at_bound, &kept_names) {
                 Some((a, why)) => {
                     let k = keep.remove(a);
                     free[idx[k]] = false;
@@ -357,7 +387,9 @@ pub fn identify(
                 );
             }
             let sub2: Vec<FitParam> = keep.iter().map(|&k| sub[k].clone()).collect();
-            let p2: Vec<f64> = keep.iter().map(|&k| p[k]).collect();
+            let from: Vec<f64> = keep.iter().map(|&k| base_values[idx[k]]).collect();
+            let to: Vec<f64> = keep.iter().map(|&k| p[k]).collect();
+            let p2 = valid_start(&base2, &sub2, &from, &to);
             // The last stage only: the earlier ones prepared its start,
             // which the rest still hold.
             let last = OutputErrorConfig {
@@ -633,7 +665,7 @@ pub fn identify_table(id: &Identification) -> String {
                 format!("undetermined: confounded with {}, kept", with.join(", "))
             }
             (Some(Undetermined::TooUncertain { .. }), _, _) => {
-                "undetermined: its interval holds zero, kept".to_string()
+                "undetermined: its interval reaches zero, kept".to_string()
             }
             (None, Some(b), _) => format!("at its {b} bound"),
             (None, None, true) => "poorly determined".to_string(),
@@ -700,6 +732,25 @@ pub fn write_identification(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An inertia set aside at its base value beside a product estimated
+    /// against a larger inertia: the product restarts as far toward its
+    /// estimate as keeps the tensor positive definite.
+    #[test]
+    fn a_restart_keeps_the_airship_physical() {
+        let mut base = AirshipParams::paper();
+        base.i_x_kg_m2 = 1.0;
+        base.i_y_kg_m2 = 1.0;
+        let fit = resolve(&["i_xy_kg_m2".to_string()], &base).unwrap();
+        // Estimated beside an inertia far larger than the base's.
+        assert!(Airship::new(with_values(&base, &fit, &[1e3])).is_err());
+        let p = valid_start(&base, &fit, &[0.0], &[1e3]);
+        assert!(p[0] > 0.0 && p[0] < 1e3, "{p:?}");
+        assert!(Airship::new(with_values(&base, &fit, &p)).is_ok());
+        assert!(Airship::new(with_values(&base, &fit, &[2.0 * p[0]])).is_err());
+        // A valid estimate is kept as it is.
+        assert_eq!(valid_start(&base, &fit, &[0.0], &[0.5]), [0.5]);
+    }
 
     /// A negative value flips its relative error's correlation; a
     /// parameter too uncertain for a relative error, or not a dispersion

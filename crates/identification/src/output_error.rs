@@ -7,12 +7,18 @@
 //! from its logged state with its logged wrenches (RK4, as validation
 //! does), and minimises the squared position error plus the attitude error
 //! (the vector part of `R_logged^T R_replayed`, weighted in metres per
-//! radian) at every `stride`-th row. argmin's trust-region method with
-//! Steihaug's conjugate-gradient step minimises it, on the Gauss-Newton
-//! model (gradient `2 J^T r`, Hessian `2 J^T J`, `J` by forward differences
-//! of the replays, windows in parallel and summed in a fixed order, so the
-//! result does not depend on the thread count). Bounds are kept by
-//! clamping: a parameter held at a bound has no gradient.
+//! radian) at every `stride`-th row, on the Gauss-Newton model (`J` by
+//! forward differences of the replays, windows in parallel and summed in a
+//! fixed order, so the result does not depend on the thread count).
+//!
+//! Two optimisers ([`Optimiser`]): Levenberg-Marquardt whose every step is
+//! the bounded least-squares problem clarabel solves (the default: a
+//! parameter at a bound leaves it when the gradient says so), and argmin's
+//! trust region with Steihaug's step, the bounds kept by clamping (a
+//! clamped parameter has no gradient, so it stays there). The first is
+//! written here because argmin has no bounded least-squares method; it is
+//! tested against the second, and on the RGBlimp it ends lower in as many
+//! iterations (docs/identification.md).
 
 use std::sync::Mutex;
 
@@ -38,13 +44,43 @@ pub struct OutputErrorConfig {
     pub attitude_weight_m_per_rad: f64,
     /// RK4 steps between two logged rows.
     pub substeps: u32,
-    /// Trust-region iterations at most, per stage.
+    /// Iterations at most, per stage.
     pub max_iterations: u64,
+    /// The method that minimises each stage.
+    pub optimiser: Optimiser,
+}
+
+/// How a stage is minimised.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Optimiser {
+    /// Levenberg-Marquardt, each step a bounded least-squares problem
+    /// solved by clarabel ([`levenberg_marquardt`]).
+    #[default]
+    LevenbergMarquardt,
+    /// argmin's trust region with Steihaug's conjugate-gradient step, the
+    /// bounds kept by clamping ([`trust_region`]).
+    TrustRegion,
+}
+
+impl std::str::FromStr for Optimiser {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "levenberg-marquardt" => Ok(Optimiser::LevenbergMarquardt),
+            "trust-region" => Ok(Optimiser::TrustRegion),
+            _ => Err(format!(
+                "`{s}` is not an optimiser (levenberg-marquardt, trust-region)"
+            )),
+        }
+    }
 }
 
 impl Default for OutputErrorConfig {
     /// 3 s windows then whole segments, sampled at 10 Hz of a 60 Hz log,
-    /// 0.3 m per radian (a metre-long blimp's ends), 20 iterations a stage.
+    /// 0.3 m per radian (a metre-long blimp's ends), 20
+    /// Levenberg-Marquardt iterations a stage.
     fn default() -> Self {
         OutputErrorConfig {
             stages_s: vec![3.0, f64::INFINITY],
@@ -52,6 +88,7 @@ impl Default for OutputErrorConfig {
             attitude_weight_m_per_rad: 0.3,
             substeps: 1,
             max_iterations: 20,
+            optimiser: Optimiser::LevenbergMarquardt,
         }
     }
 }
@@ -395,11 +432,30 @@ pub struct Stage {
     pub rms_end_m: f64,
     /// Trust-region iterations.
     pub iterations: u64,
+    /// Whether it started from the first stage's start rather than the
+    /// previous stage's end (which replayed its windows worse).
+    pub restarted: bool,
 }
 
-/// Minimises the output error of `problem` from `p0`; returns the best
-/// point and the stage's account.
+/// Minimises the output error of `problem` from `p0` by `optimiser`;
+/// returns the best point and the stage's account.
 pub fn minimise(
+    problem: &Problem,
+    p0: &[f64],
+    optimiser: Optimiser,
+    max_iterations: u64,
+    window_s: f64,
+) -> (Vec<f64>, Stage) {
+    match optimiser {
+        Optimiser::LevenbergMarquardt => levenberg_marquardt(problem, p0, max_iterations, window_s),
+        Optimiser::TrustRegion => trust_region(problem, p0, max_iterations, window_s),
+    }
+}
+
+/// Minimises the output error of `problem` from `p0` by argmin's trust
+/// region (Steihaug's step) in scaled coordinates, the bounds kept by
+/// clamping; returns `p0` if it ends worse.
+pub fn trust_region(
     problem: &Problem,
     p0: &[f64],
     max_iterations: u64,
@@ -419,6 +475,7 @@ pub fn minimise(
         rms_start_m,
         rms_end_m: rms_start_m,
         iterations: 0,
+        restarted: false,
     };
     let Some(nrm) = start else {
         return (p0.to_vec(), stage);
@@ -465,5 +522,73 @@ pub fn minimise(
         stage.rms_end_m = stage.rms_start_m;
         return (p0.to_vec(), stage);
     }
+    (p, stage)
+}
+
+/// Minimises the output error of `problem` from `p0` by Levenberg-Marquardt
+/// within the bounds: each step is the bounded least-squares problem
+/// `min |J d + r|^2 + lambda |D d|^2, lo <= p + d <= hi` (`D^2` the
+/// diagonal of `J^T J`, Marquardt's scaling) solved by clarabel, so that a
+/// parameter at a bound still moves back in when its gradient says so
+/// (where clamping a trust-region step freezes it). A step that does not
+/// lower the cost raises `lambda`; one that does lowers it.
+pub fn levenberg_marquardt(
+    problem: &Problem,
+    p0: &[f64],
+    max_iterations: u64,
+    window_s: f64,
+) -> (Vec<f64>, Stage) {
+    let n = p0.len();
+    let rms = |nrm: &Normal| (nrm.cost / nrm.residuals.max(1) as f64).sqrt();
+    let mut stage = Stage {
+        window_s: window_s.is_finite().then_some(window_s),
+        windows: problem.windows(),
+        rms_start_m: f64::INFINITY,
+        rms_end_m: f64::INFINITY,
+        iterations: 0,
+        restarted: false,
+    };
+    let Some(mut nrm) = problem.evaluate(p0, true) else {
+        return (p0.to_vec(), stage);
+    };
+    stage.rms_start_m = rms(&nrm);
+    let mut p = p0.to_vec();
+    let mut lambda = 1e-3;
+    while stage.iterations < max_iterations && lambda < 1e10 {
+        stage.iterations += 1;
+        let mut damped = nrm.clone();
+        for i in 0..n {
+            damped.h[i * n + i] *= 1.0 + lambda;
+        }
+        let d = crate::equation_error::bounded_step(&damped, &p, problem.fit);
+        let q: Vec<f64> = problem
+            .fit
+            .iter()
+            .enumerate()
+            .map(|(i, f)| f.clamp(p[i] + d[i]))
+            .collect();
+        if q == p {
+            break;
+        }
+        let cost = problem
+            .evaluate(&q, false)
+            .map_or(f64::INFINITY, |c| c.cost);
+        if cost < nrm.cost {
+            let Some(next) = problem.evaluate(&q, true) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let gain = (nrm.cost - cost) / nrm.cost;
+            p = q;
+            nrm = next;
+            lambda = (lambda / 3.0).max(1e-9);
+            if gain < 1e-7 {
+                break;
+            }
+        } else {
+            lambda *= 10.0;
+        }
+    }
+    stage.rms_end_m = rms(&nrm);
     (p, stage)
 }

@@ -8,7 +8,7 @@ use airship_model::{Airship, AirshipParams, State, Vec6};
 use identification::equation_error::{self, EquationErrorConfig, Rows};
 use identification::estimate::Z95;
 use identification::fit_params::resolve;
-use identification::output_error::{Flight, OutputErrorConfig, Problem, minimise};
+use identification::output_error::{Flight, Optimiser, OutputErrorConfig, Problem, minimise};
 use identification::smoother::SavitzkyGolay;
 use identification::{FlightLog, IdentifyConfig, IdentifyError, Inputs, identify};
 use proptest::prelude::*;
@@ -138,6 +138,39 @@ fn simulated_log(airship: &Airship, gain: Vec6, seed: u64) -> FlightLog {
     }
     FlightLog::from_columns(
         format!("synthetic-{seed}.csv").as_ref(),
+        times,
+        eta,
+        Some(nu),
+        Inputs::Wrench(inputs),
+    )
+    .expect("a valid log")
+}
+
+/// A noise-free 30 s log at 50 Hz of `airship` under the multisine
+/// wrench held over each row, integrated as a replay integrates it (RK4 at
+/// the row's step): the truth replays it exactly, so it is the output
+/// error's minimum.
+fn simulated_log_clean(airship: &Airship, gain: Vec6) -> FlightLog {
+    let (dt, n) = (0.02, 1500);
+    let freq = [0.055, 0.085, 0.115, 0.145, 0.185, 0.215];
+    let tau = |t: f64| -> Vec6 {
+        std::array::from_fn(|i| gain[i] * (std::f64::consts::TAU * freq[i] * t).sin())
+    };
+    let mut x = State {
+        eta: [0.0, 0.0, -20.0, 0.0, 0.0, 0.0],
+        nu: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    };
+    let (mut times, mut eta, mut nu, mut inputs) = (vec![], vec![], vec![], vec![]);
+    for k in 0..n {
+        let t = k as f64 * dt;
+        times.push(t);
+        eta.push(x.eta);
+        nu.push(x.nu);
+        inputs.push(tau(t));
+        x = closed_loop::rk4_step(airship, &x, &tau(t), dt).expect("stays in the envelope");
+    }
+    FlightLog::from_columns(
+        "synthetic-clean.csv".as_ref(),
         times,
         eta,
         Some(nu),
@@ -283,11 +316,17 @@ fn paper() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.ron")
 }
 
-/// The output error's normal equations, and a few trust-region steps from
-/// a wrong start, are bit-identical on one thread and on four, and bring
-/// the parameters back toward the truth.
+/// The output error's normal equations, and a few steps of either
+/// optimiser from a wrong start, are bit-identical on one thread and on
+/// four, and bring the parameters back toward the truth.
 #[test]
 fn output_error_is_deterministic_and_converges() {
+    for optimiser in [Optimiser::LevenbergMarquardt, Optimiser::TrustRegion] {
+        deterministic_and_converges(optimiser);
+    }
+}
+
+fn deterministic_and_converges(optimiser: Optimiser) {
     let truth = truth();
     let airship = Airship::new(truth).unwrap();
     let log = simulated_log(&airship, [20.0, 20.0, 20.0, 6.0, 30.0, 30.0], 3);
@@ -312,7 +351,7 @@ fn output_error_is_deterministic_and_converges() {
                 let problem = Problem::new(base, &fit, &flights, 3.0, &cfg);
                 let p0 = [base.m_u_kg, base.i_z_kg_m2];
                 let nrm = problem.evaluate(&p0, true).unwrap();
-                let (p, stage) = minimise(&problem, &p0, 8, 3.0);
+                let (p, stage) = minimise(&problem, &p0, optimiser, 8, 3.0);
                 (nrm, p, stage)
             })
     };
@@ -323,7 +362,10 @@ fn output_error_is_deterministic_and_converges() {
         b.1.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
     );
     let (p, stage) = (a.1, a.2);
-    assert!(stage.rms_end_m < 0.5 * stage.rms_start_m, "{stage:?}");
+    assert!(
+        stage.rms_end_m < 0.5 * stage.rms_start_m,
+        "{optimiser:?}: {stage:?}"
+    );
     assert!(
         (p[0] - truth.m_u_kg).abs() < 0.25 * (base.m_u_kg - truth.m_u_kg).abs(),
         "{p:?}"
@@ -332,6 +374,82 @@ fn output_error_is_deterministic_and_converges() {
         (p[1] - truth.i_z_kg_m2).abs() < 0.1 * (base.i_z_kg_m2 - truth.i_z_kg_m2).abs(),
         "{p:?}"
     );
+}
+
+/// Levenberg-Marquardt, hand-written on clarabel's bounded steps, is
+/// tested against argmin's trust region: on a noise-free log both end at
+/// the truth. A bound below the truth holds it at that bound exactly, and
+/// a parameter started at its lower bound with the truth above leaves it.
+#[test]
+fn levenberg_marquardt_agrees_with_argmin_and_keeps_its_bounds() {
+    let truth = truth();
+    let airship = Airship::new(truth).unwrap();
+    let log = simulated_log_clean(&airship, [20.0, 20.0, 20.0, 6.0, 30.0, 30.0]);
+    let Inputs::Wrench(tau) = &log.inputs else {
+        unreachable!()
+    };
+    let flights = [Flight::new(&log, tau)];
+    let mut base = truth;
+    base.m_u_kg *= 1.3;
+    base.i_z_kg_m2 *= 0.7;
+    let cfg = OutputErrorConfig {
+        stride: 2,
+        ..OutputErrorConfig::default()
+    };
+    let fit = resolve(&specs(&["m_u_kg", "i_z_kg_m2"]), &base).unwrap();
+    let problem = Problem::new(base, &fit, &flights, 3.0, &cfg);
+    let p0 = [base.m_u_kg, base.i_z_kg_m2];
+    let (lm, lm_stage) = minimise(&problem, &p0, Optimiser::LevenbergMarquardt, 40, 3.0);
+    let (tr, tr_stage) = minimise(&problem, &p0, Optimiser::TrustRegion, 40, 3.0);
+    let want = [truth.m_u_kg, truth.i_z_kg_m2];
+    for (p, stage) in [(&lm, &lm_stage), (&tr, &tr_stage)] {
+        for (got, want) in p.iter().zip(want) {
+            assert!(
+                (got - want).abs() < 1e-4 * want,
+                "{p:?} vs truth: {stage:?}"
+            );
+        }
+    }
+    // The mass held below the truth by its bound: it ends on the bound,
+    // and the inertia still at the truth's neighbourhood.
+    let cap = 0.9 * truth.m_u_kg;
+    let fit = resolve(
+        &specs(&[&format!("m_u_kg=0..{cap}"), "i_z_kg_m2"]),
+        &AirshipParams {
+            m_u_kg: 0.8 * truth.m_u_kg,
+            ..base
+        },
+    )
+    .unwrap();
+    let problem = Problem::new(base, &fit, &flights, 3.0, &cfg);
+    let (p, _) = minimise(
+        &problem,
+        &[0.8 * truth.m_u_kg, base.i_z_kg_m2],
+        Optimiser::LevenbergMarquardt,
+        40,
+        3.0,
+    );
+    assert_eq!(p[0], cap, "{p:?}");
+    assert!(
+        (p[1] - truth.i_z_kg_m2).abs() < 0.1 * truth.i_z_kg_m2,
+        "{p:?}"
+    );
+    // Started on its lower bound, with the truth above: it moves in.
+    let lo = 0.8 * truth.m_u_kg;
+    let fit = resolve(
+        &specs(&[&format!("m_u_kg={lo}..1e6"), "i_z_kg_m2"]),
+        &AirshipParams { m_u_kg: lo, ..base },
+    )
+    .unwrap();
+    let problem = Problem::new(base, &fit, &flights, 3.0, &cfg);
+    let (p, _) = minimise(
+        &problem,
+        &[lo, base.i_z_kg_m2],
+        Optimiser::LevenbergMarquardt,
+        40,
+        3.0,
+    );
+    assert!((p[0] - truth.m_u_kg).abs() < 1e-4 * truth.m_u_kg, "{p:?}");
 }
 
 /// Names, groups and bounds: the unknown, the doubled, the malformed and

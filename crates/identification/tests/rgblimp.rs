@@ -161,13 +161,13 @@ fn a_small_rgblimp_identification_is_pinned() {
         .map(|p| (p.name.clone(), p.value, p.std))
         .collect();
     eprintln!("{got:?}");
-    // The lift at zero incidence: its interval held zero, so it is kept
-    // at its published value, undetermined.
+    // The lift at zero incidence is poorly determined: its interval holds
+    // zero, and it keeps its estimate.
     let pinned = [
-        (0.9568589328859347, Some(0.0005052861040925023)),
-        (0.29685584101654844, Some(0.01834888040723801)),
-        (0.1594, None),
-        (-0.014282782196178302, Some(0.00017972372358944483)),
+        (0.9582829144876159, Some(0.003846156331649375)),
+        (0.28196092817551155, Some(0.03996636908590881)),
+        (0.10442382833840867, Some(0.15421000676189425)),
+        (-0.014282562550464692, Some(0.00017732384645534612)),
     ];
     for ((name, value, std), (want_v, want_s)) in got.iter().zip(pinned) {
         assert!(
@@ -180,16 +180,18 @@ fn a_small_rgblimp_identification_is_pinned() {
             other => panic!("{name}: {other:?}"),
         }
     }
-    assert!(matches!(
-        id.parameters[2].undetermined,
-        Some(identification::estimate::Undetermined::TooUncertain { .. })
-    ));
+    // The lift at zero incidence: determined, but not its sign.
+    let lift = &id.parameters[2];
+    assert!(
+        lift.undetermined.is_none() && lift.poorly_determined,
+        "{lift:?}"
+    );
     let (published, identified) = (&id.validation[0].summary, &id.validation[1].summary);
     eprintln!("{published:?}\n{identified:?}");
     assert!(identified.prediction[0].position_m < published.prediction[0].position_m);
     assert!(identified.mean_position_m < published.mean_position_m);
     assert!(
-        (identified.mean_position_m - 0.8001665755537304).abs() < 1e-9,
+        (identified.mean_position_m - 0.798164956744073).abs() < 1e-9,
         "{identified:?}"
     );
     // identified.ron carries the Gaussian dispersion of the buoyancy ratio.
@@ -200,6 +202,6 @@ fn a_small_rgblimp_identification_is_pinned() {
     assert_eq!(d.params, [airship_model::ParamId::BuoyancyRatio]);
     assert_eq!(
         id.not_dispersed,
-        ["aero.drag[0]", "aero.rate_moment_n_m_s[2]"]
+        ["aero.drag[0]", "aero.lift[0]", "aero.rate_moment_n_m_s[2]"]
     );
 }
