@@ -3,7 +3,7 @@
 The Rust toolkit (``airship-smc``) behind a thin door: load or build a
 scenario, fly its controllers, run Monte Carlo batches over the parameter
 dispersion, check the feasibility of a specified time, tune gains over the
-dispersion. Results are dicts,
+dispersion, identify an airship from logged flights. Results are dicts,
 numpy arrays and (with pandas installed) DataFrames, bit for bit the numbers
 of the ``airship-sim`` and ``cargo xtask montecarlo`` command lines.
 
@@ -16,8 +16,9 @@ of the ``airship-sim`` and ``cargo xtask montecarlo`` command lines.
     >>> batch.samples.groupby("label")["convergence_time_s"].median()
 
 Errors raise :class:`ScenarioError` (the scenario), :class:`MonteCarloError`
-(the batch) or :class:`TuneError` (the tuning), with the command line's message and
-the field, file, line and column as attributes.
+(the batch), :class:`TuneError` (the tuning) or :class:`IdentifyError` (the
+identification), with the command line's message and the field, file, line
+and column (a log's row and column) as attributes.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ import numpy as np
 from ._native import (
     CODE_VERSION,
     TRACE_COLUMNS,
+    IdentifyError,
     MonteCarloError,
     Scenario,
     ScenarioError,
@@ -42,6 +44,8 @@ from . import _native
 __all__ = [
     "CODE_VERSION",
     "TRACE_COLUMNS",
+    "IdentifyError",
+    "IdentifyResult",
     "MonteCarloError",
     "MonteCarloResult",
     "RunResult",
@@ -50,6 +54,7 @@ __all__ = [
     "TuneError",
     "TuneResult",
     "feasibility",
+    "identify",
     "load_scenario",
     "montecarlo",
     "run",
@@ -335,3 +340,99 @@ def tune(
     tuned_ron = [f for f in files if f.endswith("tuned.ron")]
     tuned = load_scenario(tuned_ron[0]) if tuned_ron else None
     return TuneResult(report, tuned, files)
+
+
+@dataclass(frozen=True)
+class IdentifyResult:
+    """An identification: ``report`` is ``identify.json`` (every estimate
+    with its interval, bounds and why it is undetermined if it is; the
+    correlations; each stage's account; the validation table; the
+    dispersion); ``identified`` the base scenario with the identified
+    airship and the fit's dispersion (``identified.ron``); ``files`` what
+    was written under ``out`` (empty without one)."""
+
+    report: Dict[str, Any] = field(repr=False)
+    identified: Scenario
+    files: Sequence[str]
+
+    def parameters(self) -> Any:
+        """A row per parameter (``identify.csv``'s columns), as a pandas
+        DataFrame when pandas is installed, else a list of dicts."""
+        rows = [
+            {
+                "name": p["name"],
+                "base": p["base"],
+                "value": p["value"],
+                "std": p["std"],
+                "ci95_lo": None if p["ci95"] is None else p["ci95"][0],
+                "ci95_hi": None if p["ci95"] is None else p["ci95"][1],
+                "at_bound": p["at_bound"],
+                "undetermined": None
+                if p["undetermined"] is None
+                else (
+                    p["undetermined"]
+                    if isinstance(p["undetermined"], str)
+                    else next(iter(p["undetermined"]))
+                ),
+                "poorly_determined": p["poorly_determined"],
+            }
+            for p in self.report["parameters"]
+        ]
+        try:
+            import pandas as pd
+        except ImportError:
+            return rows
+        return pd.DataFrame(rows)
+
+
+def identify(
+    scenario: ScenarioLike,
+    train: Sequence[Union[str, "PathLike[str]"]],
+    *,
+    fit: Union[str, Sequence[str]],
+    test: Sequence[Union[str, "PathLike[str]"]] = (),
+    out: Optional[Union[str, "PathLike[str]"]] = None,
+    windows_s: Optional[Sequence[float]] = None,
+    max_iterations: int = 20,
+    optimiser: str = "levenberg-marquardt",
+    attitude_weight_m_per_rad: float = 0.3,
+    stride: int = 6,
+    half_window: int = 7,
+    smoother_order: int = 3,
+    equation_error_only: bool = False,
+    plots: bool = True,
+) -> IdentifyResult:
+    """Identifies the scenario's airship from logged flights (SPEC 10), as
+    ``airship-sim identify`` does with the same arguments
+    (docs/identification.md): equation error, then output error over
+    ``windows_s`` (default 3 s then whole segments, ``float("inf")``), and,
+    with ``test`` logs, the base and the identified airship replayed side
+    by side on them.
+
+    ``train`` and ``test`` are log files (the toolkit's CSV or Parquet
+    format, or the RGBlimp's); ``fit`` names the parameters and groups as
+    ``--fit`` does (``"masses,buoyancy_ratio,aero"`` or a list, each with
+    optional ``=lo..hi`` bounds). With ``out``, writes ``identify.json``,
+    ``identify.csv``, ``identified.ron`` and the validation's files there.
+    The GIL is released while it fits.
+    """
+    s = _scenario(scenario)
+    report, identified, files = _native.identify(
+        s,
+        [str(p) for p in train],
+        # Split at commas as the command line's `--fit` is, so that the
+        # report's config is the CLI's.
+        fit=[part for f in ([fit] if isinstance(fit, str) else fit) for part in str(f).split(",") if part],
+        test=[str(p) for p in test],
+        out=None if out is None else str(out),
+        windows_s=None if windows_s is None else [float(w) for w in windows_s],
+        max_iterations=max_iterations,
+        optimiser=optimiser,
+        attitude_weight_m_per_rad=attitude_weight_m_per_rad,
+        stride=stride,
+        half_window=half_window,
+        smoother_order=smoother_order,
+        equation_error_only=equation_error_only,
+        plots=plots,
+    )
+    return IdentifyResult(report, identified, files)

@@ -40,6 +40,19 @@ class TuneError(ValueError):
     line: Optional[int]
     col: Optional[int]
 
+class IdentifyError(ValueError):
+    """An identification that cannot run: a log refused, a bad ``fit`` or
+    argument, logs that do not match the scenario."""
+
+    field: Optional[str]
+    """The argument at fault (``fit``, ``windows_s``), if one is."""
+    path: Optional[str]
+    """The log or file at fault, if one is."""
+    row: Optional[int]
+    """The log's row (the header is row 1), if one is named."""
+    column: Optional[str]
+    """The log's column, if one is named."""
+
 class Scenario:
     """A validated scenario (immutable)."""
 
@@ -112,3 +125,23 @@ def tune(
     progress: bool = False,
 ) -> Tuple[Dict[str, Any], List[str]]:
     """``tune.json`` as a dict, and the files written under ``out``."""
+
+def identify(
+    scenario: Scenario,
+    train: List[str],
+    *,
+    fit: List[str],
+    test: List[str] = ...,
+    out: Optional[str] = None,
+    windows_s: Optional[List[float]] = None,
+    max_iterations: int = 20,
+    optimiser: str = "levenberg-marquardt",
+    attitude_weight_m_per_rad: float = 0.3,
+    stride: int = 6,
+    half_window: int = 7,
+    smoother_order: int = 3,
+    equation_error_only: bool = False,
+    plots: bool = True,
+) -> Tuple[Dict[str, Any], Scenario, List[str]]:
+    """``identify.json`` as a dict, the identified scenario, and the files
+    written under ``out``."""

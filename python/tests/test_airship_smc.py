@@ -458,3 +458,59 @@ def test_bad_tuning_arguments_name_the_argument(tmp_path):
     with pytest.raises(smc.TuneError) as e:
         smc.tune(PAPER, tmp_path / "t", **{**TUNE_ARGS, "jobs": 0})
     assert e.value.field == "jobs" and str(e.value).startswith("jobs = 0:")
+
+
+# --- identification ----------------------------------------------------
+
+RGBLIMP = ROOT / "scenarios" / "rgblimp.ron"
+FLIGHTS = ROOT / "data" / "rgblimp"
+IDENTIFY_ARGS = dict(fit="buoyancy_ratio=0.9..1.0,aero.drag[0]", windows_s=[3.0], max_iterations=4)
+
+
+def test_an_identification_is_the_clis_bit_for_bit(tmp_path):
+    cli = _binary("AIRSHIP_SIM", "airship-sim")
+    train = [FLIGHTS / "data_21.csv.gz", FLIGHTS / "data_22.csv.gz"]
+    test = [FLIGHTS / "data_24.csv.gz"]
+    cli_out, py_out = tmp_path / "cli", tmp_path / "py"
+    subprocess.run(
+        [cli, "identify", RGBLIMP, "--train", *train, "--test", *test,
+         "--fit", IDENTIFY_ARGS["fit"], "--windows-s", "3", "--max-iterations", "4",
+         "--no-plots", "--out", cli_out],
+        check=True,
+        capture_output=True,
+    )
+    result = smc.identify(smc.load_scenario(RGBLIMP), train, test=test, out=py_out, plots=False, **IDENTIFY_ARGS)
+    assert _nan_to_none(result.report) == json.loads((cli_out / "identify.json").read_text())
+    assert result.identified.to_ron() == smc.load_scenario(cli_out / "identified.ron").to_ron()
+    assert sorted(Path(f).name for f in result.files) == sorted(p.name for p in cli_out.iterdir())
+    table = result.parameters()
+    assert list(table["name"]) == ["buoyancy_ratio", "aero.drag[0]"]
+    assert result.report["validation"][1]["summary"]["flights"] == 1
+    # Without `out` nothing is written and the same estimates come back.
+    quiet = smc.identify(RGBLIMP, train, **IDENTIFY_ARGS)
+    assert quiet.files == [] and quiet.report["parameters"] == result.report["parameters"]
+    # The identified scenario flies.
+    runs = smc.run(smc.with_changes(result.identified, {"sim": {"t_end_s": 2.0}}))
+    assert all(r.summary["outcome"] == "completed" for r in runs.values())
+
+
+def test_bad_identification_input_names_the_argument_and_the_cell(tmp_path):
+    train = [FLIGHTS / "data_21.csv.gz"]
+    with pytest.raises(smc.IdentifyError) as e:
+        smc.identify(RGBLIMP, train, fit="m_kgg")
+    assert e.value.field == "fit" and "m_kgg" in str(e.value)
+    with pytest.raises(smc.IdentifyError) as e:
+        smc.identify(RGBLIMP, train, fit="m_kg", optimiser="nope")
+    assert e.value.field == "optimiser"
+    with pytest.raises(smc.IdentifyError) as e:
+        smc.identify(RGBLIMP, train, fit="m_kg", windows_s=[0.0])
+    assert e.value.field == "windows_s"
+    bad = tmp_path / "bad.csv"
+    bad.write_text(
+        "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,thrust_left_n,thrust_right_n\n"
+        "0,0,0,-1,0,0,0,0.01,0.01\n"
+        "0.1,0,0,-1,0,nan,0,0.01,0.01\n"
+    )
+    with pytest.raises(smc.IdentifyError) as e:
+        smc.identify(RGBLIMP, [bad], fit="m_kg")
+    assert (e.value.path, e.value.row, e.value.column) == (str(bad), 3, "pitch_rad")

@@ -148,8 +148,8 @@ fn dependencies_point_one_way() {
                 "plots",
             ][..],
         ),
-        // The Python door: over the runner and the batch engine, depended
-        // on by nothing.
+        // The Python door: over the runner, the batch engine, the tuning
+        // and the identification, depended on by nothing.
         (
             "py",
             &[
@@ -158,6 +158,7 @@ fn dependencies_point_one_way() {
                 "montecarlo",
                 "feasibility",
                 "tuning",
+                "identification",
             ][..],
         ),
         (

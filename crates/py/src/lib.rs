@@ -7,12 +7,14 @@
 //! Carlo batch is [`montecarlo::run_samples`] over the samples, summarised
 //! by [`montecarlo::BatchAcc`] into the `summary.json` of
 //! `cargo xtask montecarlo`, with the columns of its `samples.csv`;
-//! [`sim_runner::feasibility`] and [`tuning::tune`] are called as their
-//! command lines call them. Computation runs with the GIL released. The Python package
+//! [`sim_runner::feasibility`], [`tuning::tune`] and
+//! [`identification::identify`] are called as their command lines call
+//! them. Computation runs with the GIL released. The Python package
 //! (`python/airship_smc`) wraps these functions in typed results and
 //! pandas frames.
 //!
-//! Errors raise `ScenarioError`, `MonteCarloError` or `TuneError` (all `ValueError`s)
+//! Errors raise `ScenarioError`, `MonteCarloError`, `TuneError` or
+//! `IdentifyError` (all `ValueError`s)
 //! with the CLI's message and, as attributes, the field path and, for a
 //! file, its path, line and column.
 
@@ -45,6 +47,12 @@ create_exception!(
     TuneErrorPy,
     PyValueError,
     "A tuning that cannot run (a bad argument or `tuning:` section, an output folder holding another tuning): the CLI's message, with `field`, `path`, `line` and `col` attributes (None where they do not apply)."
+);
+create_exception!(
+    _native,
+    IdentifyErrorPy,
+    PyValueError,
+    "An identification that cannot run (a log refused, a bad `fit` or argument, logs that do not match the scenario): the CLI's message, with `field`, `path`, `row` and `column` attributes (None where they do not apply)."
 );
 create_exception!(
     _native,
@@ -707,6 +715,143 @@ fn tune_py<'py>(
     Ok((to_py(py, &run.report)?, files))
 }
 
+/// An `IdentifyError` exception (a scenario error keeps its class).
+fn identify_err(e: identification::IdentifyError) -> PyErr {
+    use identification::IdentifyError as E;
+    let (message, field, path, row, column) = match e {
+        E::Scenario(source) => return scenario_err(&source),
+        E::InvalidArgument { arg, value, reason } => {
+            // The CLI's `--fit`, `--windows-s`... are the arguments of
+            // the same names here.
+            let arg = arg
+                .split('/')
+                .next()
+                .unwrap_or(arg)
+                .trim_start_matches("--")
+                .replace('-', "_");
+            (
+                format!("{arg} = {value}: {reason}"),
+                Some(arg),
+                None,
+                None,
+                None,
+            )
+        }
+        E::Log {
+            ref path,
+            row,
+            ref column,
+            ..
+        } => (
+            e.to_string(),
+            None,
+            Some(path.display().to_string()),
+            row,
+            column.clone(),
+        ),
+        E::Io { ref path, .. } | E::Mismatch { ref path, .. } | E::Output { ref path, .. } => {
+            let path = Some(path.display().to_string());
+            (e.to_string(), None, path, None, None)
+        }
+        other => (other.to_string(), None, None, None, None),
+    };
+    let err = IdentifyErrorPy::new_err(message);
+    Python::attach(|py| {
+        let v = err.value(py);
+        let _ = v.setattr("field", field);
+        let _ = v.setattr("path", path);
+        let _ = v.setattr("row", row);
+        let _ = v.setattr("column", column);
+    });
+    err
+}
+
+/// Identifies the scenario's airship from logged flights (SPEC 10), as
+/// `airship-sim identify` does with the same arguments: equation error,
+/// output error over `windows_s` (`inf`: whole segments), and, with
+/// `test` logs, the base and the identified airship replayed side by side
+/// on them. With `out`, writes `identify.json`, `identify.csv`,
+/// `identified.ron` and the validation's files there. Returns `(report,
+/// identified, files)`: `identify.json` as a dict, the identified
+/// scenario, the files written. The GIL is released while it fits.
+#[pyfunction]
+#[pyo3(name = "identify", signature = (
+    scenario, train, *, fit, test = Vec::new(), out = None, windows_s = None,
+    max_iterations = 20, optimiser = "levenberg-marquardt", attitude_weight_m_per_rad = 0.3,
+    stride = 6, half_window = 7, smoother_order = 3, equation_error_only = false, plots = true,
+))]
+#[allow(clippy::too_many_arguments)]
+fn identify_py<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    train: Vec<PathBuf>,
+    fit: Vec<String>,
+    test: Vec<PathBuf>,
+    out: Option<PathBuf>,
+    windows_s: Option<Vec<f64>>,
+    max_iterations: u64,
+    optimiser: &str,
+    attitude_weight_m_per_rad: f64,
+    stride: usize,
+    half_window: usize,
+    smoother_order: usize,
+    equation_error_only: bool,
+    plots: bool,
+) -> PyResult<(Bound<'py, PyAny>, PyScenario, Vec<String>)> {
+    use identification::output_error::{Optimiser, OutputErrorConfig};
+    use identification::{IdentifyConfig, IdentifyError, rgblimp, smoother::SavitzkyGolay};
+    let optimiser: Optimiser = optimiser.parse().map_err(|reason: String| {
+        identify_err(IdentifyError::InvalidArgument {
+            arg: "optimiser",
+            value: optimiser.to_string(),
+            reason,
+        })
+    })?;
+    let mut cfg = IdentifyConfig::new(fit);
+    cfg.equation_error.smoother = SavitzkyGolay {
+        half_window,
+        order: smoother_order,
+    };
+    cfg.output_error = (!equation_error_only).then(|| {
+        let default = OutputErrorConfig::default();
+        OutputErrorConfig {
+            stages_s: windows_s.unwrap_or(default.stages_s.clone()),
+            stride,
+            attitude_weight_m_per_rad,
+            max_iterations,
+            optimiser,
+            ..default
+        }
+    });
+    let inner = Arc::clone(&scenario.inner);
+    let path = inner
+        .path
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("<python>"));
+    let (id, files) = py
+        .detach(|| {
+            let read = |logs: &[PathBuf]| -> Result<Vec<_>, IdentifyError> {
+                logs.iter().map(|p| rgblimp::read_any(p)).collect()
+            };
+            let (train, test) = (read(&train)?, read(&test)?);
+            let id = identification::identify(&inner.scenario, &path, &train, &test, &cfg)?;
+            let files = match &out {
+                Some(out) => identification::write_identification(&id, &test, out, plots)?,
+                None => Vec::new(),
+            };
+            Ok::<_, IdentifyError>((id, files))
+        })
+        .map_err(identify_err)?;
+    let identified_path = files
+        .iter()
+        .find(|f| f.ends_with("identified.ron"))
+        .cloned();
+    let report = to_py(py, &id)?;
+    let identified = PyScenario::new(id.scenario, identified_path, None);
+    let files = files.iter().map(|f| f.display().to_string()).collect();
+    Ok((report, identified, files))
+}
+
 /// The module.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -715,7 +860,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(montecarlo_py, m)?)?;
     m.add_function(wrap_pyfunction!(feasibility_py, m)?)?;
     m.add_function(wrap_pyfunction!(tune_py, m)?)?;
+    m.add_function(wrap_pyfunction!(identify_py, m)?)?;
     m.add("TuneError", m.py().get_type::<TuneErrorPy>())?;
+    m.add("IdentifyError", m.py().get_type::<IdentifyErrorPy>())?;
     m.add("ScenarioError", m.py().get_type::<ScenarioErrorPy>())?;
     m.add("MonteCarloError", m.py().get_type::<MonteCarloErrorPy>())?;
     m.add("CODE_VERSION", sim_runner::CODE_VERSION)?;
