@@ -366,6 +366,8 @@ class IdentifyResult:
                 "std": p["std"],
                 "ci95_lo": None if p["ci95"] is None else p["ci95"][0],
                 "ci95_hi": None if p["ci95"] is None else p["ci95"][1],
+                "lower_bound": p["bounds"][0],
+                "upper_bound": p["bounds"][1],
                 "at_bound": p["at_bound"],
                 "undetermined": None
                 if p["undetermined"] is None
@@ -375,6 +377,7 @@ class IdentifyResult:
                     else next(iter(p["undetermined"]))
                 ),
                 "poorly_determined": p["poorly_determined"],
+                "equation_error": p["equation_error"],
             }
             for p in self.report["parameters"]
         ]
@@ -387,10 +390,10 @@ class IdentifyResult:
 
 def identify(
     scenario: ScenarioLike,
-    train: Sequence[Union[str, "PathLike[str]"]],
+    train: Union[str, "PathLike[str]", Sequence[Union[str, "PathLike[str]"]]],
     *,
     fit: Union[str, Sequence[str]],
-    test: Sequence[Union[str, "PathLike[str]"]] = (),
+    test: Union[str, "PathLike[str]", Sequence[Union[str, "PathLike[str]"]]] = (),
     out: Optional[Union[str, "PathLike[str]"]] = None,
     windows_s: Optional[Sequence[float]] = None,
     max_iterations: int = 20,
@@ -417,13 +420,18 @@ def identify(
     The GIL is released while it fits.
     """
     s = _scenario(scenario)
+
+    def paths(logs):
+        # One log may be given alone, as a path.
+        return [str(logs)] if isinstance(logs, (str, PathLike)) else [str(p) for p in logs]
+
     report, identified, files = _native.identify(
         s,
-        [str(p) for p in train],
+        paths(train),
         # Split at commas as the command line's `--fit` is, so that the
         # report's config is the CLI's.
         fit=[part for f in ([fit] if isinstance(fit, str) else fit) for part in str(f).split(",") if part],
-        test=[str(p) for p in test],
+        test=paths(test),
         out=None if out is None else str(out),
         windows_s=None if windows_s is None else [float(w) for w in windows_s],
         max_iterations=max_iterations,

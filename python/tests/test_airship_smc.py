@@ -485,9 +485,13 @@ def test_an_identification_is_the_clis_bit_for_bit(tmp_path):
     assert sorted(Path(f).name for f in result.files) == sorted(p.name for p in cli_out.iterdir())
     table = result.parameters()
     assert list(table["name"]) == ["buoyancy_ratio", "aero.drag[0]"]
+    csv_columns = (cli_out / "identify.csv").read_text().splitlines()[0].split(",")
+    assert list(table.columns) == csv_columns
     assert result.report["validation"][1]["summary"]["flights"] == 1
     # Without `out` nothing is written and the same estimates come back.
     quiet = smc.identify(RGBLIMP, train, **IDENTIFY_ARGS)
+    # One log may be given alone, as a path.
+    assert smc.identify(RGBLIMP, train[0], **IDENTIFY_ARGS).report["train"] == [str(train[0])]
     assert quiet.files == [] and quiet.report["parameters"] == result.report["parameters"]
     # The identified scenario flies.
     runs = smc.run(smc.with_changes(result.identified, {"sim": {"t_end_s": 2.0}}))
@@ -505,6 +509,9 @@ def test_bad_identification_input_names_the_argument_and_the_cell(tmp_path):
     with pytest.raises(smc.IdentifyError) as e:
         smc.identify(RGBLIMP, train, fit="m_kg", windows_s=[0.0])
     assert e.value.field == "windows_s"
+    with pytest.raises(smc.IdentifyError) as e:
+        smc.identify(RGBLIMP, train, fit="m_kg", half_window=2, smoother_order=5)
+    assert e.value.field == "half_window" and str(e.value).startswith("half_window/smoother_order = 2/5:")
     bad = tmp_path / "bad.csv"
     bad.write_text(
         "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,thrust_left_n,thrust_right_n\n"

@@ -266,8 +266,10 @@ fn normal(s: &Sums, base: &AirshipParams, fit: &[FitParam], p: &[f64], w2: &[f64
 }
 
 /// The step `d` minimising `1/2 d^T H d + g^T d` within `lo - p <= d <=
-/// hi - p`, by clarabel, in coordinates scaled by `sqrt(diag H)`.
-pub fn bounded_step(nrm: &Normal, p: &[f64], fit: &[FitParam]) -> Vec<f64> {
+/// hi - p`, by clarabel, in coordinates scaled by `sqrt(diag H)`; `None`
+/// when the solver does not finish (no step is better than an unfinished
+/// one).
+pub fn bounded_step(nrm: &Normal, p: &[f64], fit: &[FitParam]) -> Option<Vec<f64>> {
     let n = nrm.len();
     let scale: Vec<f64> = (0..n)
         .map(|i| {
@@ -322,21 +324,17 @@ pub fn bounded_step(nrm: &Normal, p: &[f64], fit: &[FitParam]) -> Vec<f64> {
         .max_iter(200)
         .build()
         .expect("the settings are valid");
-    // A step the solver did not finish is no step.
-    let z = match DefaultSolver::new(&pm, &q, &a, &b, &cones, settings) {
-        Ok(mut solver) => {
-            solver.solve();
-            match solver.solution.status {
-                SolverStatus::Solved | SolverStatus::AlmostSolved => solver.solution.x.clone(),
-                _ => vec![0.0; n],
-            }
-        }
-        Err(_) => vec![0.0; n],
+    let mut solver = DefaultSolver::new(&pm, &q, &a, &b, &cones, settings).ok()?;
+    solver.solve();
+    let z = match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => solver.solution.x.clone(),
+        _ => return None,
     };
     // An interior-point solution stops a hair inside an active bound: a
-    // step that ends within a millionth of a bound ends on it, so that
-    // the parameter is reported at its bound and stays exactly there.
-    (0..n)
+    // full step that ends within a millionth of a bound (relative to the
+    // bound, or to the parameter's scale near zero) ends on it, so that
+    // the parameter is reported at its bound.
+    let d = (0..n)
         .map(|i| {
             let d = z[i] * scale[i];
             if !d.is_finite() {
@@ -352,7 +350,8 @@ pub fn bounded_step(nrm: &Normal, p: &[f64], fit: &[FitParam]) -> Vec<f64> {
                 d
             }
         })
-        .collect()
+        .collect();
+    Some(d)
 }
 
 /// Bounded Gauss-Newton from `p0`; returns the point and the iterations.
@@ -367,7 +366,10 @@ fn gauss_newton(
     let mut p = p0.to_vec();
     for it in 1..=max_iterations {
         let nrm = normal(s, base, fit, &p, w2);
-        let d = bounded_step(&nrm, &p, fit);
+        // A step the solver did not finish is no step.
+        let Some(d) = bounded_step(&nrm, &p, fit) else {
+            return (p, it);
+        };
         // A step that leaves the physical airship (a mass matrix that is
         // not positive definite) or raises the cost (the model is
         // multilinear, not linear) is halved until it does neither.

@@ -15,9 +15,12 @@
 //! logs do not excite it), when it lies in the null space of `H` (only a
 //! combination with others is determined), or, for a magnitude (a mass,
 //! an inertia), when its 95 % interval reaches zero (the data do not bound
-//! its size). The fits then keep it at its base value and fit the rest
-//! again ([`weakest`]). A signed parameter whose interval holds zero is
-//! determined, poorly: it keeps its estimate and the report says so.
+//! its size; the output error only). The fits then keep it at its base
+//! value and fit the rest again ([`weakest`]). A signed parameter whose
+//! interval holds zero is determined, poorly: it keeps its estimate and
+//! the report says so. (Its uncertainty still widens the intervals of the
+//! magnitudes it is correlated with, so a magnitude can be set aside
+//! beside a signed parameter worse determined than it.)
 
 use faer::{Mat, Side};
 

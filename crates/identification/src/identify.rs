@@ -61,9 +61,12 @@ pub struct ParamEstimate {
     /// Why the logs cannot determine it, if they cannot: it then keeps its
     /// base value.
     pub undetermined: Option<Undetermined>,
-    /// Whether its 95 % interval holds zero: for a signed parameter kept,
-    /// the data determine it but not its sign (it keeps its estimate, the
-    /// best the data give; a reader should not build on it).
+    /// Whether its 95 % interval holds zero although it was kept: a
+    /// signed parameter the data determine but not its sign (it keeps its
+    /// estimate, the best the data give; a reader should not build on
+    /// it), a magnitude held at a bound, or any parameter when the output
+    /// error is skipped (the equation error sets aside only what it cannot
+    /// determine at all).
     pub poorly_determined: bool,
     /// The equation error's estimate (`null` where it was undetermined).
     pub equation_error: Option<f64>,
@@ -197,8 +200,8 @@ fn stages_from(
     (p, (nrm, sp))
 }
 
-/// The point of `fit` on `base` nearest `to` along the line from `from`
-/// (halving from `to`) that is a physical airship. The parameters set
+/// The first point of `fit` on `base` along the line from `from` to `to`,
+/// at `t = 1, 1/2, 1/4, ...` of the way, that is a physical airship. The parameters set
 /// aside back at their base values may leave the mass matrix indefinite
 /// beside the others' estimates (an inertia back, its products not); the
 /// rest then restart as far along as keeps it positive definite, at worst

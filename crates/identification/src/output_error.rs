@@ -430,7 +430,7 @@ pub struct Stage {
     pub rms_start_m: f64,
     /// The RMS at the end, m.
     pub rms_end_m: f64,
-    /// Trust-region iterations.
+    /// Iterations (steps tried, rejected ones included).
     pub iterations: u64,
     /// Whether it started from the first stage's start rather than the
     /// previous stage's end (which replayed its windows worse).
@@ -560,7 +560,12 @@ pub fn levenberg_marquardt(
         for i in 0..n {
             damped.h[i * n + i] *= 1.0 + lambda;
         }
-        let d = crate::equation_error::bounded_step(&damped, &p, problem.fit);
+        // An unfinished QP is a step that failed: more damping
+        // conditions the next one better.
+        let Some(d) = crate::equation_error::bounded_step(&damped, &p, problem.fit) else {
+            lambda *= 10.0;
+            continue;
+        };
         let q: Vec<f64> = problem
             .fit
             .iter()
@@ -581,10 +586,12 @@ pub fn levenberg_marquardt(
             let gain = (nrm.cost - cost) / nrm.cost;
             p = q;
             nrm = next;
-            lambda = (lambda / 3.0).max(1e-9);
-            if gain < 1e-7 {
+            // A small gain under heavy damping is the damping's, not
+            // convergence: only a nearly Gauss-Newton step may end it.
+            if gain < 1e-7 && lambda <= 1e-3 {
                 break;
             }
+            lambda = (lambda / 3.0).max(1e-9);
         } else {
             lambda *= 10.0;
         }

@@ -476,6 +476,17 @@ fn fit_names_are_checked() {
     assert_eq!(ok.len(), 7);
     assert_eq!((ok[6].lo, ok[6].hi), (10.0, 30.0));
     assert_eq!(ok[0].lo, 0.0, "an added mass is >= 0");
+    // Magnitudes (set aside when their interval reaches zero) against
+    // signed quantities (kept, poorly determined).
+    let kinds = resolve(
+        &["m_kg,m_u_kg,i_x_kg_m2,i_xy_kg_m2,x_g_m,z_c_m,damping.linear[0],buoyancy_ratio".into()],
+        &base,
+    )
+    .unwrap();
+    assert_eq!(
+        kinds.iter().map(|f| f.is_magnitude()).collect::<Vec<_>>(),
+        [true, true, true, false, false, false, true, true]
+    );
     let damping = resolve(&["damping".to_string()], &base).unwrap();
     assert_eq!(damping.len(), 12);
     assert_eq!(damping[0].name, "damping.linear[0]");

@@ -722,16 +722,15 @@ fn identify_err(e: identification::IdentifyError) -> PyErr {
         E::Scenario(source) => return scenario_err(&source),
         E::InvalidArgument { arg, value, reason } => {
             // The CLI's `--fit`, `--windows-s`... are the arguments of
-            // the same names here.
-            let arg = arg
+            // the same names here (`--half-window/--smoother-order`: both
+            // named in the message, the first as the field).
+            let names: Vec<String> = arg
                 .split('/')
-                .next()
-                .unwrap_or(arg)
-                .trim_start_matches("--")
-                .replace('-', "_");
+                .map(|a| a.trim_start_matches("--").replace('-', "_"))
+                .collect();
             (
-                format!("{arg} = {value}: {reason}"),
-                Some(arg),
+                format!("{} = {value}: {reason}", names.join("/")),
+                names.into_iter().next(),
                 None,
                 None,
                 None,
