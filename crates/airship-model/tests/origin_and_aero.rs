@@ -238,9 +238,16 @@ proptest! {
     #[test]
     fn energy_is_conserved_off_the_cg(p in coupled_params(), s in state_strategy()) {
         // Free and slow, no damping or loads: the CG 10-40 cm below the
-        // origin keeps the airship upright.
+        // origin and at most 3 cm off its vertical, the buoyancy's centre
+        // on it, keep the airship within 60 degrees of upright (a lean
+        // toward a CG 30 cm aft swung it through the Euler angles'
+        // singularity at 90 degrees of pitch, where RK4 on them is not
+        // accurate: a drift of 2e-4 that is the angles', not the physics').
         let mut p = p;
         p.z_g_m = 0.1 + p.z_g_m.abs() * 0.75;
+        p.x_g_m *= 0.1;
+        p.y_g_m *= 0.1;
+        (p.x_c_m, p.y_c_m) = (0.0, 0.0);
         let a = Airship::new(p).unwrap();
         let mut x = s;
         x.eta[3] *= 0.3;
@@ -254,11 +261,14 @@ proptest! {
         };
         let mut scale = size(&x);
         let mut drift: f64 = 0.0;
+        let mut lean: f64 = 0.0;
         for _ in 0..5_000 {
             x = rk4(&a, &x, 1e-3);
             drift = drift.max((a.energy(&x).unwrap() - e0).abs());
             scale = scale.max(size(&x));
+            lean = lean.max(x.eta[3].abs()).max(x.eta[4].abs());
         }
+        prop_assert!(lean < 60f64.to_radians(), "leaned {lean} rad");
         prop_assert!(drift / scale < 1e-6, "relative drift {}", drift / scale);
     }
 
