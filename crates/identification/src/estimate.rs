@@ -51,6 +51,11 @@ impl Normal {
         }
     }
 
+    /// The root mean square of the residuals.
+    pub fn rms(&self) -> f64 {
+        (self.cost / self.residuals.max(1) as f64).sqrt()
+    }
+
     /// The number of parameters.
     pub fn len(&self) -> usize {
         self.g.len()

@@ -201,11 +201,11 @@ fn stages_from(
 }
 
 /// The first point of `fit` on `base` along the line from `from` to `to`,
-/// at `t = 1, 1/2, 1/4, ...` of the way, that is a physical airship. The parameters set
-/// aside back at their base values may leave the mass matrix indefinite
-/// beside the others' estimates (an inertia back, its products not); the
-/// rest then restart as far along as keeps it positive definite, at worst
-/// at `from`.
+/// at `t = 1, 1/2, 1/4, ...` of the way, that is a physical airship. The
+/// parameters set aside back at their base values may leave the mass
+/// matrix indefinite beside the others' estimates (an inertia back, its
+/// products not); the rest then restart as far along as keeps it positive
+/// definite, at worst at `from`.
 fn valid_start(base: &AirshipParams, fit: &[FitParam], from: &[f64], to: &[f64]) -> Vec<f64> {
     (0..=30)
         .map(|h| if h == 30 { 0.0 } else { 0.5f64.powi(h) })

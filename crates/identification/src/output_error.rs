@@ -437,6 +437,21 @@ pub struct Stage {
     pub restarted: bool,
 }
 
+impl Stage {
+    /// A stage of `problem`'s windows of `window_s`, not yet moved from
+    /// its start's RMS.
+    fn new(problem: &Problem, window_s: f64, rms_start_m: f64) -> Self {
+        Stage {
+            window_s: window_s.is_finite().then_some(window_s),
+            windows: problem.windows(),
+            rms_start_m,
+            rms_end_m: rms_start_m,
+            iterations: 0,
+            restarted: false,
+        }
+    }
+}
+
 /// Minimises the output error of `problem` from `p0` by `optimiser`;
 /// returns the best point and the stage's account.
 pub fn minimise(
@@ -463,20 +478,8 @@ pub fn trust_region(
 ) -> (Vec<f64>, Stage) {
     let n = p0.len();
     let start = problem.evaluate(p0, true);
-    let rms = |nrm: &Option<Normal>| {
-        nrm.as_ref().map_or(f64::INFINITY, |n| {
-            (n.cost / n.residuals.max(1) as f64).sqrt()
-        })
-    };
-    let rms_start_m = rms(&start);
-    let mut stage = Stage {
-        window_s: window_s.is_finite().then_some(window_s),
-        windows: problem.windows(),
-        rms_start_m,
-        rms_end_m: rms_start_m,
-        iterations: 0,
-        restarted: false,
-    };
+    let rms = |nrm: &Option<Normal>| nrm.as_ref().map_or(f64::INFINITY, Normal::rms);
+    let mut stage = Stage::new(problem, window_s, rms(&start));
     let Some(nrm) = start else {
         return (p0.to_vec(), stage);
     };
@@ -539,19 +542,10 @@ pub fn levenberg_marquardt(
     window_s: f64,
 ) -> (Vec<f64>, Stage) {
     let n = p0.len();
-    let rms = |nrm: &Normal| (nrm.cost / nrm.residuals.max(1) as f64).sqrt();
-    let mut stage = Stage {
-        window_s: window_s.is_finite().then_some(window_s),
-        windows: problem.windows(),
-        rms_start_m: f64::INFINITY,
-        rms_end_m: f64::INFINITY,
-        iterations: 0,
-        restarted: false,
-    };
     let Some(mut nrm) = problem.evaluate(p0, true) else {
-        return (p0.to_vec(), stage);
+        return (p0.to_vec(), Stage::new(problem, window_s, f64::INFINITY));
     };
-    stage.rms_start_m = rms(&nrm);
+    let mut stage = Stage::new(problem, window_s, nrm.rms());
     let mut p = p0.to_vec();
     let mut lambda = 1e-3;
     while stage.iterations < max_iterations && lambda < 1e10 {
@@ -596,6 +590,6 @@ pub fn levenberg_marquardt(
             lambda *= 10.0;
         }
     }
-    stage.rms_end_m = rms(&nrm);
+    stage.rms_end_m = nrm.rms();
     (p, stage)
 }
