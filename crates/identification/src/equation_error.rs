@@ -22,9 +22,9 @@ use clarabel::solver::{
 };
 
 use crate::estimate::{Normal, Spread, Undetermined, spread, weakest};
-use crate::fit_params::{FitParam, values, with_values};
+use crate::fit_params::{FitParam, values, with_constants, with_values};
 use crate::smoother::SavitzkyGolay;
-use crate::{FlightLog, drift};
+use crate::{AirshipConstants, FlightLog, drift};
 
 /// How the equation error is set up.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -56,6 +56,8 @@ struct Row {
     nu_dot: Vec6,
     tau: Vec6,
     cluster: usize,
+    /// Its flight's constants: an index into [`Rows::groups`].
+    group: usize,
 }
 
 /// The logs as regression rows: the velocities smoothed and differentiated
@@ -63,14 +65,29 @@ struct Row {
 pub struct Rows {
     rows: Vec<Row>,
     clusters: usize,
+    /// The distinct per-flight constants (one empty set when no flight has
+    /// any): the rows of each group share one regression vector.
+    groups: Vec<AirshipConstants>,
 }
 
 impl Rows {
-    /// Every row of `flights` (each with its body wrenches).
-    pub fn new(flights: &[(&FlightLog, &[Vec6])], cfg: &EquationErrorConfig) -> Rows {
+    /// Every row of `flights` (each with its body wrenches and its
+    /// per-flight constants on the airship).
+    pub fn new(
+        flights: &[(&FlightLog, &[Vec6], &AirshipConstants)],
+        cfg: &EquationErrorConfig,
+    ) -> Rows {
         let mut rows = Vec::new();
         let mut clusters = 0;
-        for (log, tau) in flights {
+        let mut groups: Vec<AirshipConstants> = Vec::new();
+        for (log, tau, constants) in flights {
+            let group = match groups.iter().position(|g| g == *constants) {
+                Some(g) => g,
+                None => {
+                    groups.push((*constants).clone());
+                    groups.len() - 1
+                }
+            };
             let nu = drift::velocities(log);
             // Each run of rows with finite velocities (an estimated
             // velocity is NaN at a singular attitude) is smoothed alone,
@@ -108,11 +125,16 @@ impl Rows {
                         nu_dot: nu_dot[i],
                         tau: tau[k],
                         cluster: c,
+                        group,
                     });
                 }
             }
         }
-        Rows { rows, clusters }
+        Rows {
+            rows,
+            clusters,
+            groups,
+        }
     }
 
     /// The number of rows.
@@ -154,7 +176,16 @@ fn regression_vector(p: &AirshipParams) -> Vec<f64> {
     v
 }
 
-/// The per-axis sums of the data.
+/// The regression vector of each group of rows for the airship `p` (the
+/// fitted values in place, each group's constants over them).
+fn group_vectors(p: &AirshipParams, groups: &[AirshipConstants]) -> Vec<Vec<f64>> {
+    groups
+        .iter()
+        .map(|c| regression_vector(&with_constants(p, c)))
+        .collect()
+}
+
+/// The per-axis sums of the data, one per group of rows.
 struct Sums {
     /// `G_i`, `L x L` row-major, per axis.
     g: [Vec<f64>; 6],
@@ -165,17 +196,21 @@ struct Sums {
     rows: usize,
 }
 
-fn sums(base: &AirshipParams, rows: &Rows) -> Sums {
+fn sums(base: &AirshipParams, rows: &Rows) -> Vec<Sums> {
     let l = regression_vector(base).len();
-    let mut out = Sums {
-        g: std::array::from_fn(|_| vec![0.0; l * l]),
-        b: std::array::from_fn(|_| vec![0.0; l]),
-        s: [0.0; 6],
-        rows: rows.len(),
-    };
+    let mut all: Vec<Sums> = (0..rows.groups.len())
+        .map(|_| Sums {
+            g: std::array::from_fn(|_| vec![0.0; l * l]),
+            b: std::array::from_fn(|_| vec![0.0; l]),
+            s: [0.0; 6],
+            rows: 0,
+        })
+        .collect();
     let mut cols = vec![[0.0; 6]; l];
     for row in &rows.rows {
         phi(base, row, &mut cols);
+        let out = &mut all[row.group];
+        out.rows += 1;
         for i in 0..6 {
             let (g, b) = (&mut out.g[i], &mut out.b[i]);
             for r in 0..l {
@@ -191,12 +226,18 @@ fn sums(base: &AirshipParams, rows: &Rows) -> Sums {
             out.s[i] += row.tau[i] * row.tau[i];
         }
     }
-    out
+    all
 }
 
 /// `d Theta / d p` (`L x n`, row-major), exact: `Theta` is linear in each
 /// parameter alone, so a central difference has no truncation error.
-fn tangent(base: &AirshipParams, fit: &[FitParam], p: &[f64]) -> Vec<f64> {
+fn tangent(
+    base: &AirshipParams,
+    fit: &[FitParam],
+    p: &[f64],
+    group: &AirshipConstants,
+) -> Vec<f64> {
+    let base = &with_constants(base, group);
     let l = regression_vector(base).len();
     let n = fit.len();
     let mut t = vec![0.0; l * n];
@@ -232,11 +273,64 @@ fn axis_costs(s: &Sums, th: &[f64]) -> [f64; 6] {
     })
 }
 
-/// The normal equations in the named parameters at `p` (no clusters).
-fn normal(s: &Sums, base: &AirshipParams, fit: &[FitParam], p: &[f64], w2: &[f64; 6]) -> Normal {
-    let params = with_values(base, fit, p);
+/// The weighted squared residual of every group at the airship `q`.
+fn cost(sums: &[Sums], groups: &[AirshipConstants], q: &AirshipParams, w2: &[f64; 6]) -> f64 {
+    sums.iter()
+        .zip(group_vectors(q, groups))
+        .map(|(s, th)| {
+            axis_costs(s, &th)
+                .iter()
+                .zip(w2)
+                .map(|(c, w)| c * w)
+                .sum::<f64>()
+        })
+        .sum()
+}
+
+/// Per axis, the RMS residual over every row at the airship `q`.
+fn rms(sums: &[Sums], groups: &[AirshipConstants], q: &AirshipParams, rows: usize) -> Vec6 {
+    let mut c = [0.0; 6];
+    for (s, th) in sums.iter().zip(group_vectors(q, groups)) {
+        for (a, b) in c.iter_mut().zip(axis_costs(s, &th)) {
+            *a += b;
+        }
+    }
+    c.map(|c| (c / rows.max(1) as f64).sqrt())
+}
+
+/// The normal equations in the named parameters at `p` (no clusters),
+/// summed over the groups of rows.
+fn normal(
+    sums: &[Sums],
+    groups: &[AirshipConstants],
+    base: &AirshipParams,
+    fit: &[FitParam],
+    p: &[f64],
+    w2: &[f64; 6],
+) -> Normal {
+    let mut out: Option<Normal> = None;
+    for (s, g) in sums.iter().zip(groups) {
+        let part = normal_group(s, g, base, fit, p, w2);
+        match &mut out {
+            Some(o) => o.merge(part),
+            None => out = Some(part),
+        }
+    }
+    out.unwrap_or_else(|| Normal::zeros(fit.len()))
+}
+
+/// [`normal`] on one group of rows.
+fn normal_group(
+    s: &Sums,
+    group: &AirshipConstants,
+    base: &AirshipParams,
+    fit: &[FitParam],
+    p: &[f64],
+    w2: &[f64; 6],
+) -> Normal {
+    let params = with_constants(&with_values(base, fit, p), group);
     let th = regression_vector(&params);
-    let t = tangent(base, fit, p);
+    let t = tangent(base, fit, p, group);
     let (l, n) = (th.len(), fit.len());
     let mut out = Normal::zeros(n);
     // H = sum_i w_i² T^T G_i T and g = sum_i w_i² T^T (G_i Theta - b_i).
@@ -356,7 +450,8 @@ pub fn bounded_step(nrm: &Normal, p: &[f64], fit: &[FitParam]) -> Option<Vec<f64
 
 /// Bounded Gauss-Newton from `p0`; returns the point and the iterations.
 fn gauss_newton(
-    s: &Sums,
+    s: &[Sums],
+    groups: &[AirshipConstants],
     base: &AirshipParams,
     fit: &[FitParam],
     p0: &[f64],
@@ -365,7 +460,7 @@ fn gauss_newton(
 ) -> (Vec<f64>, usize) {
     let mut p = p0.to_vec();
     for it in 1..=max_iterations {
-        let nrm = normal(s, base, fit, &p, w2);
+        let nrm = normal(s, groups, base, fit, &p, w2);
         // A step the solver did not finish is no step.
         let Some(d) = bounded_step(&nrm, &p, fit) else {
             return (p, it);
@@ -373,10 +468,7 @@ fn gauss_newton(
         // A step that leaves the physical airship (a mass matrix that is
         // not positive definite) or raises the cost (the model is
         // multilinear, not linear) is halved until it does neither.
-        let cost_of = |v: &[f64]| -> f64 {
-            let th = regression_vector(&with_values(base, fit, v));
-            axis_costs(s, &th).iter().zip(w2).map(|(c, w)| c * w).sum()
-        };
+        let cost_of = |v: &[f64]| cost(s, groups, &with_values(base, fit, v), w2);
         let mut frac = 1.0;
         let next = loop {
             let next: Vec<f64> = fit
@@ -384,9 +476,10 @@ fn gauss_newton(
                 .enumerate()
                 .map(|(i, f)| f.clamp(p[i] + frac * d[i]))
                 .collect();
-            if (Airship::new(with_values(base, fit, &next)).is_ok() && cost_of(&next) <= nrm.cost)
-                || frac < 1e-6
-            {
+            let valid = groups
+                .iter()
+                .all(|g| Airship::new(with_constants(&with_values(base, fit, &next), g)).is_ok());
+            if (valid && cost_of(&next) <= nrm.cost) || frac < 1e-6 {
                 break next;
             }
             frac *= 0.5;
@@ -439,11 +532,9 @@ pub fn fit(
     cfg: &EquationErrorConfig,
 ) -> EquationErrorFit {
     let s = sums(base, rows);
+    let groups = &rows.groups;
     let base_values = values(base, fit);
-    let n_rows = rows.len().max(1) as f64;
-    let rms_of = |p: &AirshipParams| -> Vec6 {
-        axis_costs(&s, &regression_vector(p)).map(|c| (c / n_rows).sqrt())
-    };
+    let rms_of = |p: &AirshipParams| -> Vec6 { rms(&s, groups, p, rows.len()) };
     let base_rms = rms_of(base);
     let mut free = vec![true; fit.len()];
     let mut undetermined = Vec::new();
@@ -468,13 +559,13 @@ pub fn fit(
         let mut w2 = base_rms.map(|r| if r > 0.0 { 1.0 / (r * r) } else { 1.0 });
         let mut p = start;
         for _ in 0..2 {
-            let (next, it) = gauss_newton(&s, base, &sub, &p, &w2, cfg.max_iterations);
+            let (next, it) = gauss_newton(&s, groups, base, &sub, &p, &w2, cfg.max_iterations);
             iterations += it;
             p = next;
             let rms = rms_of(&with_values(base, &sub, &p));
             w2 = rms.map(|r| if r > 0.0 { 1.0 / (r * r) } else { 1.0 });
         }
-        let mut nrm = normal(&s, base, &sub, &p, &w2);
+        let mut nrm = normal(&s, groups, base, &sub, &p, &w2);
         nrm.clusters = clusters(base, &sub, &p, rows, &w2);
         let sp = spread(&nrm);
         let names: Vec<String> = sub.iter().map(|f| f.name.clone()).collect();
@@ -515,16 +606,22 @@ fn clusters(
     rows: &Rows,
     w2: &[f64; 6],
 ) -> Vec<Vec<f64>> {
-    let params = with_values(base, fit, p);
-    let th = regression_vector(&params);
-    let t = tangent(base, fit, p);
-    let (l, n) = (th.len(), fit.len());
-    // Per cluster, sum_k sum_i w_i² phi_ki r_ki (length L), then T^T times it.
-    let mut acc = vec![vec![0.0; l]; rows.clusters];
+    let ths = group_vectors(&with_values(base, fit, p), &rows.groups);
+    let ts: Vec<Vec<f64>> = rows
+        .groups
+        .iter()
+        .map(|g| tangent(base, fit, p, g))
+        .collect();
+    let (l, n) = (ths[0].len(), fit.len());
+    // Per cluster, sum_k sum_i w_i² phi_ki r_ki (length L), then T^T times it
+    // (a cluster lies within one flight, so within one group).
+    let mut acc = vec![(vec![0.0; l], 0); rows.clusters];
     let mut cols = vec![[0.0; 6]; l];
     for row in &rows.rows {
         phi(base, row, &mut cols);
-        let a = &mut acc[row.cluster];
+        let th = &ths[row.group];
+        acc[row.cluster].1 = row.group;
+        let a = &mut acc[row.cluster].0;
         for i in 0..6 {
             let r: f64 = (0..l).map(|c| cols[c][i] * th[c]).sum::<f64>() - row.tau[i];
             for c in 0..l {
@@ -533,8 +630,9 @@ fn clusters(
         }
     }
     acc.into_iter()
-        .filter(|a| a.iter().any(|x| *x != 0.0))
-        .map(|a| {
+        .filter(|(a, _)| a.iter().any(|x| *x != 0.0))
+        .map(|(a, g)| {
+            let t = &ts[g];
             (0..n)
                 .map(|j| (0..l).map(|r| t[r * n + j] * a[r]).sum())
                 .collect()

@@ -244,6 +244,64 @@ fn bad(spec: &str, reason: impl Into<String>) -> IdentifyError {
     }
 }
 
+/// Where `name` lives and how it may range; the message lists the names
+/// when it is none of them.
+fn lookup(name: &str, aero_names: &[String]) -> Result<(Slot, Sign), String> {
+    if let Some(i) = FIELDS.iter().position(|f| f.0 == name) {
+        Ok((Slot::Field(i), FIELDS[i].2))
+    } else if let Some(j) = aero_names.iter().position(|n| n == name) {
+        Ok((Slot::Aero(j), Sign::Free))
+    } else if name.starts_with("aero.") {
+        Err(if aero_names.is_empty() {
+            "the base airship has no aerodynamic loads (`aero`)".to_string()
+        } else {
+            format!(
+                "`{name}` is not a coefficient of the base's loads ({})",
+                aero_names.join(", ")
+            )
+        })
+    } else {
+        let groups: Vec<&str> = GROUPS.iter().map(|g| g.0).collect();
+        Err(format!(
+            "`{name}` is not a parameter; names: {}; groups: {}",
+            FIELDS.iter().map(|f| f.0).collect::<Vec<_>>().join(", "),
+            groups.join(", ")
+        ))
+    }
+}
+
+/// The one parameter `name` of `base` (no group, no bounds: a per-flight
+/// constant's name), or why it is none.
+pub fn named(name: &str, base: &AirshipParams) -> Result<FitParam, String> {
+    let aero_names = base
+        .aero
+        .as_ref()
+        .map(|a| a.coefficient_names())
+        .unwrap_or_default();
+    let (slot, _) = lookup(name, &aero_names).map_err(|e| {
+        if GROUPS.iter().any(|g| g.0 == name) {
+            format!("`{name}` is a group: a constant names one parameter")
+        } else {
+            e
+        }
+    })?;
+    Ok(FitParam {
+        name: name.to_string(),
+        slot,
+        lo: f64::NEG_INFINITY,
+        hi: f64::INFINITY,
+    })
+}
+
+/// `base` with every constant of `constants` set (a flight's airship).
+pub fn with_constants(base: &AirshipParams, constants: &[(FitParam, f64)]) -> AirshipParams {
+    let mut p = *base;
+    for (f, v) in constants {
+        f.set(&mut p, *v);
+    }
+    p
+}
+
 /// `lo..hi` with either end optional (`0.9..`, `..1`, `0.9..1.0`).
 fn parse_bounds(spec: &str, text: &str) -> Result<(f64, f64), IdentifyError> {
     let Some((a, b)) = text.split_once("..") else {
@@ -309,33 +367,7 @@ pub fn resolve(specs: &[String], base: &AirshipParams) -> Result<Vec<FitParam>, 
             None => vec![name.to_string()],
         };
         for member in members {
-            let (slot, sign) = if let Some(i) = FIELDS.iter().position(|f| f.0 == member) {
-                (Slot::Field(i), FIELDS[i].2)
-            } else if let Some(j) = aero_names.iter().position(|n| *n == member) {
-                (Slot::Aero(j), Sign::Free)
-            } else if member.starts_with("aero.") {
-                return Err(bad(
-                    spec,
-                    if aero_names.is_empty() {
-                        "the base airship has no aerodynamic loads (`aero`)".to_string()
-                    } else {
-                        format!(
-                            "`{member}` is not a coefficient of the base's loads ({})",
-                            aero_names.join(", ")
-                        )
-                    },
-                ));
-            } else {
-                let groups: Vec<&str> = GROUPS.iter().map(|g| g.0).collect();
-                return Err(bad(
-                    spec,
-                    format!(
-                        "`{member}` is not a parameter; names: {}; groups: {}",
-                        FIELDS.iter().map(|f| f.0).collect::<Vec<_>>().join(", "),
-                        groups.join(", ")
-                    ),
-                ));
-            };
+            let (slot, sign) = lookup(&member, &aero_names).map_err(|reason| bad(spec, reason))?;
             if out.iter().any(|p| p.name == member) {
                 return Err(bad(spec, format!("`{member}` is named twice")));
             }

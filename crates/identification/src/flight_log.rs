@@ -18,6 +18,15 @@
 //! step longer than [`GAP_FACTOR`] times the log's median step is a gap:
 //! the log is split there into segments, each replayed on its own. A
 //! segment needs at least two rows.
+//!
+//! **Per-flight constants** (what was known of the airship on that flight
+//! alone: a payload's mass, where a movable gondola was) sit beside the
+//! log in `<name>.constants.csv` ([`constants_path`]), with the header
+//! `name,value` and one row per parameter, named as a scenario writes it
+//! (`m_kg`, `z_g_m`, `i_xz_kg_m2`, `aero.drag[1]`) or as a thruster's
+//! position, `thrusters.<name>.position_m[i]` (`i` = 0, 1, 2). They replace
+//! the base scenario's values for that flight only, wherever it is
+//! replayed or fitted; a fitted parameter cannot be one.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -79,6 +88,35 @@ pub struct FlightLog {
     pub inputs: Inputs,
     /// Row ranges `[start, end)` between gaps, each at least two rows.
     pub segments: Vec<std::ops::Range<usize>>,
+    /// The per-flight constants read beside it (none unless its
+    /// `.constants.csv` exists), in the file's order.
+    pub constants: Vec<Constant>,
+}
+
+/// One per-flight constant: a parameter's value on this flight, and where
+/// it was given (for messages).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Constant {
+    /// The parameter, named as a scenario writes it
+    /// (`z_g_m`, `thrusters.left.position_m[2]`).
+    pub name: String,
+    /// Its value on this flight, in the parameter's unit.
+    pub value: f64,
+    /// The file it came from: the constants file, or the log itself when
+    /// its reader derived the constant from a column (the RGBlimp's
+    /// gondola).
+    pub path: PathBuf,
+    /// Its row there (the header is row 1).
+    pub row: usize,
+    /// The column it is named in (`name` in a constants file).
+    pub column: String,
+}
+
+impl Constant {
+    /// The error `reason` about this constant, at its file, row and column.
+    pub fn error(&self, reason: impl Into<String>) -> IdentifyError {
+        IdentifyError::log(&self.path, Some(self.row), Some(&self.column), reason)
+    }
 }
 
 impl FlightLog {
@@ -96,7 +134,9 @@ impl FlightLog {
     /// `.parquet`).
     pub fn read(path: &Path) -> Result<FlightLog, IdentifyError> {
         let (header, rows) = read_table(path)?;
-        parse(path, &header, &rows)
+        let mut log = parse(path, &header, &rows)?;
+        log.constants = read_constants(path)?;
+        Ok(log)
     }
 
     /// Builds a log from its columns, with the same checks as a file (rows
@@ -176,6 +216,7 @@ impl FlightLog {
             nu,
             inputs,
             segments,
+            constants: Vec::new(),
         })
     }
 
@@ -296,6 +337,83 @@ fn log_name(path: &Path) -> String {
         }
     }
     file
+}
+
+/// Where a log's per-flight constants are looked for: `<name>.constants.csv`
+/// in the log's folder (`data_4.csv.gz` -> `data_4.constants.csv`).
+pub fn constants_path(log: &Path) -> PathBuf {
+    log.with_file_name(format!("{}.constants.csv", log_name(log)))
+}
+
+/// The per-flight constants beside the log at `log` (none when its
+/// [`constants_path`] does not exist). Refused with the row and column: a
+/// header other than `name,value`, an empty or repeated name, a value that
+/// is not a finite number.
+pub fn read_constants(log: &Path) -> Result<Vec<Constant>, IdentifyError> {
+    let path = constants_path(log);
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let text = read_text(&path)?;
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header: Vec<String> = reader
+        .headers()
+        .map_err(|e| IdentifyError::log(&path, Some(1), None, e.to_string()))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    if header != ["name", "value"] {
+        return Err(IdentifyError::log(
+            &path,
+            Some(1),
+            None,
+            format!(
+                "the header is `{}`: a constants file has the header `name,value`",
+                header.join(",")
+            ),
+        ));
+    }
+    let mut out: Vec<Constant> = Vec::new();
+    for (k, rec) in reader.records().enumerate() {
+        let row = k + 2;
+        let rec = rec.map_err(|e| IdentifyError::log(&path, Some(row), None, e.to_string()))?;
+        if rec.len() != 2 {
+            return Err(IdentifyError::log(
+                &path,
+                Some(row),
+                None,
+                format!("{} fields: a constant is `name,value`", rec.len()),
+            ));
+        }
+        let (name, field) = (rec[0].to_string(), &rec[1]);
+        let at = |column: &str, reason: String| {
+            IdentifyError::log(&path, Some(row), Some(column), reason)
+        };
+        if name.is_empty() {
+            return Err(at("name", "the name is empty".into()));
+        }
+        if let Some(first) = out.iter().find(|c| c.name == name) {
+            return Err(at(
+                "name",
+                format!("`{name}` is given twice (first on row {})", first.row),
+            ));
+        }
+        let value = match field.parse::<f64>() {
+            Ok(v) if v.is_finite() => v,
+            _ => return Err(at("value", format!("`{field}` is not a finite number"))),
+        };
+        out.push(Constant {
+            name,
+            value,
+            path: path.clone(),
+            row,
+            column: "name".into(),
+        });
+    }
+    Ok(out)
 }
 
 /// A file's text, gunzipped when its name ends in `.gz`.

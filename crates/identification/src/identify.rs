@@ -13,7 +13,10 @@ use crate::equation_error::{self, EquationErrorConfig, EquationErrorFit, Rows};
 use crate::estimate::{EXCITED, Normal, Spread, Undetermined, Z95, effects, spread, weakest};
 use crate::fit_params::{FitParam, resolve, values, with_values};
 use crate::output_error::{self, Flight, OutputErrorConfig, Problem, Stage};
-use crate::{DriftConfig, FlightLog, IdentifyError, Model, ModelDrift, Validation, validate};
+use crate::{
+    AirshipConstants, DriftConfig, FlightLog, IdentifyError, Model, ModelDrift, Validation,
+    validate,
+};
 
 /// What to fit, and how.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -107,6 +110,10 @@ pub struct Identification {
     pub train: Vec<String>,
     /// The held-out logs.
     pub test: Vec<String>,
+    /// The per-flight constants of the logs that have any, by log path:
+    /// each parameter's value on that flight (absent when none has any).
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub constants: std::collections::BTreeMap<String, std::collections::BTreeMap<String, f64>>,
     /// How it was fitted.
     pub config: IdentifyConfig,
     /// Each parameter, in the order named.
@@ -137,6 +144,22 @@ pub struct Identification {
 
 fn label(logs: &[FlightLog]) -> Vec<String> {
     logs.iter().map(|l| l.path.display().to_string()).collect()
+}
+
+/// The per-flight constants of `logs`, by path, for the report.
+fn constants_of<'a>(
+    logs: impl Iterator<Item = &'a FlightLog>,
+) -> std::collections::BTreeMap<String, std::collections::BTreeMap<String, f64>> {
+    logs.filter(|l| !l.constants.is_empty())
+        .map(|l| {
+            let c = l
+                .constants
+                .iter()
+                .map(|c| (c.name.clone(), c.value))
+                .collect();
+            (l.path.display().to_string(), c)
+        })
+        .collect()
 }
 
 /// The spread of a subset of a problem's parameters, from its normal
@@ -205,12 +228,18 @@ fn stages_from(
 /// parameters set aside back at their base values may leave the mass
 /// matrix indefinite beside the others' estimates (an inertia back, its
 /// products not); the rest then restart as far along as keeps it positive
-/// definite, at worst at `from`.
-fn valid_start(base: &AirshipParams, fit: &[FitParam], from: &[f64], to: &[f64]) -> Vec<f64> {
+/// definite (on every flight, with its constants), at worst at `from`.
+fn valid_start(
+    base: &AirshipParams,
+    fit: &[FitParam],
+    flights: &[Flight],
+    from: &[f64],
+    to: &[f64],
+) -> Vec<f64> {
     (0..=30)
         .map(|h| if h == 30 { 0.0 } else { 0.5f64.powi(h) })
         .map(|t| -> Vec<f64> { from.iter().zip(to).map(|(a, b)| a + t * (b - a)).collect() })
-        .find(|p| Airship::new(with_values(base, fit, p)).is_ok())
+        .find(|p| output_error::airships(base, fit, p, flights).is_some())
         .unwrap_or_else(|| from.to_vec())
 }
 
@@ -287,16 +316,37 @@ pub fn identify(
     let model = Model::new(base, base_path)?;
     let base_params = *model.airship().params();
     let fit = resolve(&cfg.fit, &base_params)?;
-    let taus: Vec<Vec<Vec6>> = train
+    // A fitted parameter is one value for every flight: a flight cannot
+    // know it beforehand.
+    for log in train.iter().chain(test) {
+        if let Some(c) = log
+            .constants
+            .iter()
+            .find(|c| fit.iter().any(|f| f.name == c.name))
+        {
+            return Err(c.error(format!(
+                "`{}` is fitted (--fit), so it cannot also be a per-flight constant",
+                c.name
+            )));
+        }
+    }
+    // Each flight's wrenches through its own layout, and its constants.
+    let (taus, constants): (Vec<Vec<Vec6>>, Vec<AirshipConstants>) = train
         .iter()
-        .map(|l| model.wrenches(l))
-        .collect::<Result<_, _>>()?;
+        .map(|l| {
+            let (m, c) = model.for_log(l)?;
+            Ok((m.wrenches(l)?, c))
+        })
+        .collect::<Result<Vec<_>, IdentifyError>>()?
+        .into_iter()
+        .unzip();
 
     // Equation error.
-    let pairs: Vec<(&FlightLog, &[Vec6])> = train
+    let pairs: Vec<(&FlightLog, &[Vec6], &AirshipConstants)> = train
         .iter()
         .zip(&taus)
-        .map(|(l, t)| (l, t.as_slice()))
+        .zip(&constants)
+        .map(|((l, t), c)| (l, t.as_slice(), c))
         .collect();
     let rows = Rows::new(&pairs, &cfg.equation_error);
     let ee = equation_error::fit(&base_params, &fit, &rows, &cfg.equation_error);
@@ -317,7 +367,8 @@ pub fn identify(
         let flights: Vec<Flight> = train
             .iter()
             .zip(&taus)
-            .map(|(l, t)| Flight::new(l, t))
+            .zip(&constants)
+            .map(|((l, t), c)| Flight::new(l, t).with_constants(c))
             .collect();
         let idx: Vec<usize> = (0..fit.len()).filter(|&i| free[i]).collect();
         let sub: Vec<FitParam> = idx.iter().map(|&i| fit[i].clone()).collect();
@@ -392,7 +443,7 @@ pub fn identify(
             let sub2: Vec<FitParam> = keep.iter().map(|&k| sub[k].clone()).collect();
             let from: Vec<f64> = keep.iter().map(|&k| base_values[idx[k]]).collect();
             let to: Vec<f64> = keep.iter().map(|&k| p[k]).collect();
-            let p2 = valid_start(&base2, &sub2, &from, &to);
+            let p2 = valid_start(&base2, &sub2, &flights, &from, &to);
             // The last stage only: the earlier ones prepared its start,
             // which the rest still hold.
             let last = OutputErrorConfig {
@@ -452,6 +503,7 @@ pub fn identify(
         base: base_path.display().to_string(),
         train: label(train),
         test: label(test),
+        constants: constants_of(train.iter().chain(test)),
         config: cfg.clone(),
         correlations: Correlations {
             names: kept.iter().map(|&i| fit[i].name.clone()).collect(),
@@ -736,6 +788,107 @@ pub fn write_identification(
 mod tests {
     use super::*;
 
+    /// A noise-free surge log of an airship with quadratic surge damping,
+    /// fitted with linear damping only: short windows and whole flights
+    /// then want different values. Started at the whole flight's best
+    /// value, the 0.5 s stage moves away from it, so the whole-flight stage
+    /// restarts from that start and ends where a whole-flight stage alone
+    /// ends; started at the base, nothing restarts.
+    #[test]
+    fn a_stage_restarts_when_the_stage_before_made_its_windows_worse() {
+        use airship_model::State;
+        let mut truth = AirshipParams::paper();
+        truth.damping.quadratic[0] = 4.0;
+        let airship = Airship::new(truth).unwrap();
+        let (dt, n) = (0.05, 600);
+        let tau = |t: f64| -> Vec6 {
+            [
+                40.0 * (0.3 * t).sin() + 20.0 * (0.71 * t).sin(),
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ]
+        };
+        let mut x = State {
+            eta: [0.0, 0.0, -20.0, 0.0, 0.0, 0.0],
+            nu: [2.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        };
+        let (mut t, mut eta, mut nu, mut w) = (vec![], vec![], vec![], vec![]);
+        for k in 0..n {
+            let tk = k as f64 * dt;
+            t.push(tk);
+            eta.push(x.eta);
+            nu.push(x.nu);
+            w.push(tau(tk));
+            x = closed_loop::rk4_step(&airship, &x, &tau(tk), dt).unwrap();
+        }
+        let log = FlightLog::from_columns(
+            "quadratic.csv".as_ref(),
+            t,
+            eta,
+            Some(nu),
+            crate::Inputs::Wrench(w.clone()),
+        )
+        .unwrap();
+        let flights = [Flight::new(&log, &w)];
+        let mut base = truth;
+        base.damping.quadratic[0] = 0.0;
+        let fit = resolve(&["damping.linear[0]".to_string()], &base).unwrap();
+        let oe = OutputErrorConfig {
+            stages_s: vec![0.5, f64::INFINITY],
+            stride: 2,
+            max_iterations: 15,
+            ..OutputErrorConfig::default()
+        };
+        let whole = OutputErrorConfig {
+            stages_s: vec![f64::INFINITY],
+            ..oe.clone()
+        };
+        let p0 = values(&base, &fit);
+        let mut stages = Vec::new();
+        let (best, _) = stages_from(&base, &fit, &flights, &whole, p0.clone(), &mut stages);
+        assert!(
+            best[0] > 1.0,
+            "the whole flight wants surge damping: {best:?}"
+        );
+        let mut stages = Vec::new();
+        let (p, _) = stages_from(&base, &fit, &flights, &oe, best.clone(), &mut stages);
+        let short = Problem::new(base, &fit, &flights, 0.5, &oe);
+        let long = Problem::new(base, &fit, &flights, f64::INFINITY, &oe);
+        assert!(
+            stages[1].restarted,
+            "{stages:?}: the 0.5 s stage ended at a whole-flight cost of {} against {} at its start",
+            long.evaluate(&p, false).unwrap().cost,
+            long.evaluate(&best, false).unwrap().cost
+        );
+        assert!(!stages[0].restarted);
+        // The short windows did want another value.
+        let mut alone = Vec::new();
+        let short_only = OutputErrorConfig {
+            stages_s: vec![0.5],
+            ..oe.clone()
+        };
+        let (q, _) = stages_from(&base, &fit, &flights, &short_only, best.clone(), &mut alone);
+        assert!(
+            short.evaluate(&q, false).unwrap().cost < short.evaluate(&best, false).unwrap().cost
+        );
+        assert!(
+            (q[0] - best[0]).abs() > 1e-3 * best[0].abs(),
+            "{q:?} {best:?}"
+        );
+        // Restarted from the whole flight's best: it stays there.
+        assert!(
+            (p[0] - best[0]).abs() <= 1e-6 * best[0].abs(),
+            "{p:?} {best:?}"
+        );
+        // From the base, the short stage helps the whole flight too.
+        let mut from_base = Vec::new();
+        stages_from(&base, &fit, &flights, &oe, p0, &mut from_base);
+        assert!(!from_base[1].restarted, "{from_base:?}");
+    }
+
     /// An inertia set aside at its base value beside a product estimated
     /// against a larger inertia: the product restarts as far toward its
     /// estimate as keeps the tensor positive definite.
@@ -747,12 +900,12 @@ mod tests {
         let fit = resolve(&["i_xy_kg_m2".to_string()], &base).unwrap();
         // Estimated beside an inertia far larger than the base's.
         assert!(Airship::new(with_values(&base, &fit, &[1e3])).is_err());
-        let p = valid_start(&base, &fit, &[0.0], &[1e3]);
+        let p = valid_start(&base, &fit, &[], &[0.0], &[1e3]);
         assert!(p[0] > 0.0 && p[0] < 1e3, "{p:?}");
         assert!(Airship::new(with_values(&base, &fit, &p)).is_ok());
         assert!(Airship::new(with_values(&base, &fit, &[2.0 * p[0]])).is_err());
         // A valid estimate is kept as it is.
-        assert_eq!(valid_start(&base, &fit, &[0.0], &[0.5]), [0.5]);
+        assert_eq!(valid_start(&base, &fit, &[], &[0.0], &[0.5]), [0.5]);
     }
 
     /// A negative value flips its relative error's correlation; a

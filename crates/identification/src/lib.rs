@@ -7,6 +7,9 @@
 //! - [`FlightLog`]: the toolkit's log format (CSV, optionally gzipped, or
 //!   Parquet; docs in [`flight_log`]), refused with its file, row and
 //!   column when malformed, split at gaps.
+//! - Per-flight constants ([`Constant`], `<name>.constants.csv` beside a
+//!   log): parameters known on one flight alone, applied wherever it is
+//!   replayed or fitted ([`Model::for_log`]).
 //! - [`rgblimp`]: the RGBlimp's published flights, mapped to that format.
 //! - [`drift`]: the validation numbers of SPEC 10.4, from the start and as
 //!   multi-step predictions.
@@ -45,15 +48,16 @@ pub mod rgblimp;
 pub mod smoother;
 pub mod validation;
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
-use actuators::Channels;
+use actuators::{ActuatorConfig, Channels};
 use airship_model::{Airship, Vec6};
 use sim_runner::Scenario;
 
 pub use drift::{DriftConfig, DriftSummary, FlightDrift};
 pub use error::IdentifyError;
-pub use flight_log::{FlightLog, Inputs};
+pub use flight_log::{Constant, FlightLog, Inputs};
 pub use identify::{
     Correlations, EquationErrorReport, IDENTIFY_CSV_COLUMNS, Identification, IdentifyConfig,
     ParamEstimate, identify, identify_csv, identify_table, write_identification,
@@ -68,7 +72,12 @@ pub struct Model {
     pub path: PathBuf,
     airship: Airship,
     channels: Option<Channels>,
+    scenario: Box<Scenario>,
 }
+
+/// A flight's per-flight constants on the airship, resolved: each
+/// parameter and its value on that flight.
+pub type AirshipConstants = Vec<(fit_params::FitParam, f64)>;
 
 impl Model {
     /// The nominal airship and the actuators of a scenario file.
@@ -96,7 +105,48 @@ impl Model {
             path: path.to_path_buf(),
             airship,
             channels,
+            scenario: Box::new(scenario.clone()),
         })
+    }
+
+    /// The model `log` flew: this one with the log's per-flight constants
+    /// ([`flight_log::read_constants`]) in place of the scenario's values,
+    /// and those of them that are the airship's parameters (the rest move
+    /// thrusters). Itself when the log has none. A name the scenario does
+    /// not have, or constants that make the airship invalid, are refused
+    /// at the constants file's row.
+    pub fn for_log(
+        &self,
+        log: &FlightLog,
+    ) -> Result<(Cow<'_, Model>, AirshipConstants), IdentifyError> {
+        if log.constants.is_empty() {
+            return Ok((Cow::Borrowed(self), Vec::new()));
+        }
+        let mut s = (*self.scenario).clone();
+        let mut airship = Vec::new();
+        for c in &log.constants {
+            if let Some(rest) = c.name.strip_prefix("thrusters.") {
+                set_thruster(&mut s.actuators, rest, c)?;
+            } else {
+                let f = fit_params::named(&c.name, &s.airship).map_err(|r| c.error(r))?;
+                f.set(&mut s.airship, c.value);
+                airship.push((f, c.value));
+            }
+        }
+        let mut m = Model::new(&s, &self.path).map_err(|e| {
+            let reason = match e {
+                IdentifyError::Mismatch { reason, .. } => reason,
+                other => other.to_string(),
+            };
+            IdentifyError::log(
+                &log.constants[0].path,
+                None,
+                None,
+                format!("with these constants, {}'s {reason}", self.path.display()),
+            )
+        })?;
+        m.label = self.label.clone();
+        Ok((Cow::Owned(m), airship))
     }
 
     /// The airship.
@@ -160,6 +210,44 @@ impl Model {
     }
 }
 
+/// Sets `thrusters.<rest>` (`<name>.position_m[i]`) to `c`'s value.
+fn set_thruster(
+    actuators: &mut ActuatorConfig,
+    rest: &str,
+    c: &Constant,
+) -> Result<(), IdentifyError> {
+    let ActuatorConfig::Thrusters { thrusters, .. } = actuators else {
+        return Err(c.error(format!(
+            "`{}`: the scenario has no Thrusters layout",
+            c.name
+        )));
+    };
+    let names: Vec<String> = thrusters
+        .iter()
+        .enumerate()
+        .map(|(j, t)| t.name.clone().unwrap_or_else(|| format!("t{j}")))
+        .collect();
+    let axis = rest.rsplit_once(".position_m[").and_then(|(name, tail)| {
+        let i: usize = tail.strip_suffix(']')?.parse().ok()?;
+        (i < 3).then_some((name, i))
+    });
+    let Some((name, i)) = axis else {
+        return Err(c.error(format!(
+            "`{}`: a thruster's constant is thrusters.<name>.position_m[i], i = 0, 1 or 2",
+            c.name
+        )));
+    };
+    let Some(j) = names.iter().position(|n| n == name) else {
+        return Err(c.error(format!(
+            "`{}`: the layout has no thruster `{name}` (it has {})",
+            c.name,
+            names.join(", ")
+        )));
+    };
+    thrusters[j].position_m[i] = c.value;
+    Ok(())
+}
+
 /// What [`validate`] compares: models on flights.
 #[derive(Clone, Debug)]
 pub struct Validation {
@@ -214,6 +302,7 @@ pub fn validate(v: &Validation) -> Result<Vec<ModelDrift>, IdentifyError> {
                 .flights
                 .iter()
                 .map(|log| {
+                    let (m, _) = m.for_log(log)?;
                     let tau = m.wrenches(log)?;
                     Ok(drift::flight_drift(m.airship(), log, &tau, &v.config))
                 })

@@ -29,8 +29,8 @@ use closed_loop::replay;
 use rayon::prelude::*;
 
 use crate::estimate::Normal;
-use crate::fit_params::{FitParam, with_values};
-use crate::{FlightLog, drift};
+use crate::fit_params::{FitParam, with_constants, with_values};
+use crate::{AirshipConstants, FlightLog, drift};
 
 /// How the output error is set up.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -105,6 +105,7 @@ pub struct Flight<'a> {
     log: &'a FlightLog,
     nu: Vec<Vec6>,
     tau: &'a [Vec6],
+    constants: AirshipConstants,
 }
 
 impl<'a> Flight<'a> {
@@ -114,8 +115,38 @@ impl<'a> Flight<'a> {
             nu: drift::velocities(log),
             log,
             tau,
+            constants: Vec::new(),
         }
     }
+
+    /// The flight with its per-flight constants on the airship
+    /// ([`crate::Model::for_log`]): replayed with them over the fit's values.
+    pub fn with_constants(mut self, constants: &AirshipConstants) -> Self {
+        self.constants = constants.clone();
+        self
+    }
+}
+
+/// The airship of each flight at `p` (one shared by every flight without
+/// constants), or `None` when one is not a valid airship.
+pub(crate) fn airships(
+    base: &AirshipParams,
+    fit: &[FitParam],
+    p: &[f64],
+    flights: &[Flight],
+) -> Option<Vec<Airship>> {
+    let shared = with_values(base, fit, p);
+    let plain = Airship::new(shared).ok()?;
+    flights
+        .iter()
+        .map(|f| {
+            if f.constants.is_empty() {
+                Some(plain)
+            } else {
+                Airship::new(with_constants(&shared, &f.constants)).ok()
+            }
+        })
+        .collect()
 }
 
 /// A window: rows `start..=end` of flight `flight`.
@@ -242,11 +273,11 @@ impl<'a> Problem<'a> {
     /// The squared error and, with `jacobian`, the normal equations (one
     /// cluster per window) at `p`. `None` when `p` is not a valid airship.
     pub fn evaluate(&self, p: &[f64], jacobian: bool) -> Option<Normal> {
-        let airship = Airship::new(with_values(&self.base, self.fit, p)).ok()?;
+        let airship = airships(&self.base, self.fit, p, self.flights)?;
         let n = self.fit.len();
         // The perturbed airships: forward differences, backward at an
         // upper bound; a step that is not a valid airship gives no column.
-        let perturbed: Vec<Option<(Airship, f64)>> = if jacobian {
+        let perturbed: Vec<Option<(Vec<Airship>, f64)>> = if jacobian {
             (0..n)
                 .map(|j| {
                     let f = &self.fit[j];
@@ -257,9 +288,7 @@ impl<'a> Problem<'a> {
                     }
                     let mut q = p.to_vec();
                     q[j] += h;
-                    Airship::new(with_values(&self.base, self.fit, &q))
-                        .ok()
-                        .map(|a| (a, h))
+                    airships(&self.base, self.fit, &q, self.flights).map(|a| (a, h))
                 })
                 .collect()
         } else {
@@ -271,7 +300,7 @@ impl<'a> Problem<'a> {
             .map(|w| {
                 let fl = &self.flights[w.flight];
                 let mut r0 = Vec::new();
-                residuals(&airship, fl, w, self.cfg, &mut r0);
+                residuals(&airship[w.flight], fl, w, self.cfg, &mut r0);
                 let m = r0.len();
                 let mut out = Normal::zeros(if jacobian { n } else { 0 });
                 if !jacobian {
@@ -283,7 +312,7 @@ impl<'a> Problem<'a> {
                 let mut rj = Vec::new();
                 for (j, pert) in perturbed.iter().enumerate() {
                     let Some((a, h)) = pert else { continue };
-                    residuals(a, fl, w, self.cfg, &mut rj);
+                    residuals(&a[w.flight], fl, w, self.cfg, &mut rj);
                     for k in 0..m {
                         jac[k * n + j] = (rj[k] - r0[k]) / h;
                     }

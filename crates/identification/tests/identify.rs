@@ -228,7 +228,7 @@ fn equation_error_intervals_cover_the_truth() {
         let Inputs::Wrench(tau) = &log.inputs else {
             unreachable!()
         };
-        let rows = Rows::new(&[(&log, tau.as_slice())], &cfg);
+        let rows = Rows::new(&[(&log, tau.as_slice(), &Vec::new())], &cfg);
         let r = equation_error::fit(&base, &fit, &rows, &cfg);
         assert!(
             r.undetermined.is_empty(),

@@ -96,7 +96,8 @@ fn every_shipped_flight_reads() {
     for pair in [0, 20, 40, 60, 80, 100, 120] {
         for k in 1..=4 {
             let f = rgblimp::read(&flight(pair + k)).unwrap();
-            assert_eq!(f.gondola_m, [0.0747, 0.0006, 0.238]);
+            assert_eq!(f.gondola_m, rgblimp::DEFAULT_GONDOLA_M);
+            assert!(f.log.constants.is_empty(), "{:?}", f.log.constants);
             assert_eq!(f.log.name, format!("data_{}", pair + k));
             assert_eq!(f.log.segments, vec![0..f.log.len()]);
             rows += f.log.len();
@@ -119,6 +120,119 @@ fn a_truncated_rgblimp_file_is_refused_not_a_panic() {
     // And read_any tells it by its header.
     let e = rgblimp::read_any(&p).unwrap_err().to_string();
     assert!(e.contains("0 rows"), "{e}");
+}
+
+/// At its default place the gondola gives exactly the airship and the
+/// propellers `scenarios/rgblimp.ron` writes (its comments derive them by
+/// hand from `parameters.py`).
+#[test]
+fn the_gondola_constants_at_the_default_place_are_the_scenario() {
+    let model = Model::from_scenario(&root().join("scenarios/rgblimp.ron")).unwrap();
+    let p = model.airship().params();
+    let text = std::fs::read_to_string(root().join("scenarios/rgblimp.ron")).unwrap();
+    for (name, value) in rgblimp::gondola_constants(rgblimp::DEFAULT_GONDOLA_M) {
+        let written = match name.as_str() {
+            "thrusters.left.position_m[2]" | "thrusters.right.position_m[2]" => {
+                assert!(text.contains(&format!("0.15, {value})")), "{name} {value}");
+                continue;
+            }
+            n => identification::fit_params::named(n, p).unwrap().get(p),
+        };
+        assert!(
+            (written - value).abs() <= 1e-12 * value.abs().max(1e-3),
+            "{name}: the scenario has {written}, the gondola gives {value}"
+        );
+    }
+}
+
+/// A flight with the gondola moved (rb_x 2 cm forward, rewritten in a
+/// shipped file) carries its gondola's constants, replays on them, and
+/// refuses a fit of what they fix, at the log's gondola column; a
+/// constants file beside it may not set them again.
+#[test]
+fn a_moved_gondola_gives_its_flight_constants() {
+    use std::io::Read;
+    let bytes = std::fs::read(flight(24)).unwrap();
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(&bytes[..])
+        .read_to_string(&mut text)
+        .unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let col = header.split(',').position(|h| h == "rb_series_1").unwrap();
+    let mut out = format!("{header}\n");
+    for line in lines {
+        let mut f: Vec<String> = line.split(',').map(str::to_string).collect();
+        f[col] = "0.0947".into();
+        out.push_str(&f.join(","));
+        out.push('\n');
+    }
+    let dir = std::env::temp_dir().join(format!("rgblimp-gondola-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("data_924.csv");
+    std::fs::write(&p, &out).unwrap();
+    let _ = std::fs::remove_file(identification::flight_log::constants_path(&p));
+    let moved = rgblimp::read_any(&p).unwrap();
+    let expect = rgblimp::gondola_constants([0.0947, 0.0006, 0.238]);
+    let got: Vec<(String, f64)> = moved
+        .constants
+        .iter()
+        .map(|c| (c.name.clone(), c.value))
+        .collect();
+    assert_eq!(got, expect);
+    assert!(
+        moved
+            .constants
+            .iter()
+            .all(|c| c.row == 2 && c.column == "rb_series_1")
+    );
+    let model = Model::from_scenario(&root().join("scenarios/rgblimp.ron")).unwrap();
+    let (m, airship) = model.for_log(&moved).unwrap();
+    assert_eq!(airship.len(), 9);
+    let x_g = m.airship().params().x_g_m;
+    assert!(x_g > model.airship().params().x_g_m + 0.006, "{x_g}");
+    // Replayed on its own gondola, not the default one.
+    let drift = |flights| {
+        validate(&Validation {
+            models: vec![model.clone()],
+            flights,
+            config: DriftConfig::default(),
+        })
+        .unwrap()[0]
+            .summary
+            .mean_position_m
+    };
+    let mut plain = moved.clone();
+    plain.constants.clear();
+    assert_ne!(drift(vec![moved.clone()]), drift(vec![plain]));
+    // What the gondola fixes cannot be fitted on this flight.
+    let scenario = sim_runner::Scenario::load(&root().join("scenarios/rgblimp.ron")).unwrap();
+    let mut cfg = identification::IdentifyConfig::new(vec!["cg".into()]);
+    cfg.output_error = None;
+    let e = identification::identify(
+        &scenario,
+        &root().join("scenarios/rgblimp.ron"),
+        &[moved],
+        &[],
+        &cfg,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("data_924.csv, row 2, column `rb_series_1`") && e.contains("x_g_m"),
+        "{e}"
+    );
+    // Nor be given again beside it.
+    std::fs::write(
+        identification::flight_log::constants_path(&p),
+        "name,value\nm_kg,0.16\nz_g_m,0.09\n",
+    )
+    .unwrap();
+    let e = rgblimp::read_any(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("data_924.constants.csv, row 3") && e.contains("gondola"),
+        "{e}"
+    );
 }
 
 /// The header line of an RGBlimp file.
