@@ -243,6 +243,17 @@ fn valid_start(
         .unwrap_or_else(|| from.to_vec())
 }
 
+/// The better start of `problem` of the base values `from` and the
+/// estimates, and whether it is the base.
+fn rerun_start(problem: &Problem, from: Vec<f64>, estimates: Vec<f64>) -> (Vec<f64>, bool) {
+    let cost = |v: &[f64]| problem.evaluate(v, false).map_or(f64::INFINITY, |n| n.cost);
+    if cost(&from) < cost(&estimates) {
+        (from, true)
+    } else {
+        (estimates, false)
+    }
+}
+
 /// Identifies `cfg.fit` of `base`'s airship from `train`, and validates
 /// the base and the identified airship on `test` (see the module docs).
 pub fn identify(
@@ -446,11 +457,22 @@ pub fn identify(
             let p2 = valid_start(&base2, &sub2, &flights, &from, &to);
             // The last stage only: the earlier ones prepared its start,
             // which the rest still hold.
+            let last_s = *oe.stages_s.last().expect("at least one stage");
             let last = OutputErrorConfig {
-                stages_s: vec![*oe.stages_s.last().expect("at least one stage")],
+                stages_s: vec![last_s],
                 ..oe.clone()
             };
+            // The estimates compensated for what is now set aside, and
+            // beside the base values they can replay far worse than the
+            // base does (a damping set back to zero under masses that
+            // needed it: a replay that blows up). The rerun then starts
+            // from the base, whichever replays its windows better.
+            let rerun = Problem::new(base2, &sub2, &flights, last_s, &last);
+            let (p2, from_base) = rerun_start(&rerun, from, p2);
             let (next, sp2) = stages_from(&base2, &sub2, &flights, &last, p2, &mut stages);
+            if let Some(s) = stages.last_mut() {
+                s.restarted |= from_base;
+            }
             p = next;
             sp = sp2;
         }
@@ -788,30 +810,15 @@ pub fn write_identification(
 mod tests {
     use super::*;
 
-    /// A noise-free surge log of an airship with quadratic surge damping,
-    /// fitted with linear damping only: short windows and whole flights
-    /// then want different values. Started at the whole flight's best
-    /// value, the 0.5 s stage moves away from it, so the whole-flight stage
-    /// restarts from that start and ends where a whole-flight stage alone
-    /// ends; started at the base, nothing restarts.
-    #[test]
-    fn a_stage_restarts_when_the_stage_before_made_its_windows_worse() {
-        use airship_model::State;
-        let mut truth = AirshipParams::paper();
-        truth.damping.quadratic[0] = 4.0;
+    /// A noise-free 30 s surge log of `truth` at 20 Hz, and its wrenches.
+    fn surge_log(truth: AirshipParams) -> (FlightLog, Vec<Vec6>) {
         let airship = Airship::new(truth).unwrap();
         let (dt, n) = (0.05, 600);
         let tau = |t: f64| -> Vec6 {
-            [
-                40.0 * (0.3 * t).sin() + 20.0 * (0.71 * t).sin(),
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-            ]
+            let surge = 40.0 * (0.3 * t).sin() + 20.0 * (0.71 * t).sin();
+            [surge, 0.0, 0.0, 0.0, 0.0, 0.0]
         };
-        let mut x = State {
+        let mut x = airship_model::State {
             eta: [0.0, 0.0, -20.0, 0.0, 0.0, 0.0],
             nu: [2.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         };
@@ -825,13 +832,51 @@ mod tests {
             x = closed_loop::rk4_step(&airship, &x, &tau(tk), dt).unwrap();
         }
         let log = FlightLog::from_columns(
-            "quadratic.csv".as_ref(),
+            "surge.csv".as_ref(),
             t,
             eta,
             Some(nu),
             crate::Inputs::Wrench(w.clone()),
         )
         .unwrap();
+        (log, w)
+    }
+
+    /// The rerun after a set-aside starts from the base when the estimates
+    /// replay worse (here a surge damping far negative, whose replay grows
+    /// without bound), and from the estimates when they replay better.
+    #[test]
+    fn the_rerun_starts_from_the_base_when_the_estimates_blow_up() {
+        let mut truth = AirshipParams::paper();
+        truth.damping.linear[0] = 5.0;
+        let (log, w) = surge_log(truth);
+        let flights = [Flight::new(&log, &w)];
+        let mut base = truth;
+        base.damping.linear[0] = 1.0;
+        let fit = resolve(&["damping.linear[0]".to_string()], &base).unwrap();
+        let oe = OutputErrorConfig::default();
+        let problem = Problem::new(base, &fit, &flights, f64::INFINITY, &oe);
+        assert_eq!(
+            rerun_start(&problem, vec![1.0], vec![-60.0]),
+            (vec![1.0], true)
+        );
+        assert_eq!(
+            rerun_start(&problem, vec![1.0], vec![5.0]),
+            (vec![5.0], false)
+        );
+    }
+
+    /// A noise-free surge log of an airship with quadratic surge damping,
+    /// fitted with linear damping only: short windows and whole flights
+    /// then want different values. Started at the whole flight's best
+    /// value, the 0.5 s stage moves away from it, so the whole-flight stage
+    /// restarts from that start and ends where a whole-flight stage alone
+    /// ends; started at the base, nothing restarts.
+    #[test]
+    fn a_stage_restarts_when_the_stage_before_made_its_windows_worse() {
+        let mut truth = AirshipParams::paper();
+        truth.damping.quadratic[0] = 4.0;
+        let (log, w) = surge_log(truth);
         let flights = [Flight::new(&log, &w)];
         let mut base = truth;
         base.damping.quadratic[0] = 0.0;

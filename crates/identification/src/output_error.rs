@@ -462,7 +462,9 @@ pub struct Stage {
     /// Iterations (steps tried, rejected ones included).
     pub iterations: u64,
     /// Whether it started from the first stage's start rather than the
-    /// previous stage's end (which replayed its windows worse).
+    /// previous stage's end, which replayed its windows worse (for the
+    /// rerun after parameters are set aside: from the base rather than
+    /// the estimates).
     pub restarted: bool,
 }
 
