@@ -79,13 +79,14 @@ impl std::str::FromStr for Optimiser {
 
 impl Default for OutputErrorConfig {
     /// 3 s windows then whole segments, sampled at 10 Hz of a 60 Hz log,
-    /// 0.3 m per radian (a metre-long blimp's ends), 20
-    /// Levenberg-Marquardt iterations a stage.
+    /// 1 m per radian (SPEC 10.3's default; on the RGBlimp it replays
+    /// held-out flights better than 0.3 or 3), 20 Levenberg-Marquardt
+    /// iterations a stage.
     fn default() -> Self {
         OutputErrorConfig {
             stages_s: vec![3.0, f64::INFINITY],
             stride: 6,
-            attitude_weight_m_per_rad: 0.3,
+            attitude_weight_m_per_rad: 1.0,
             substeps: 1,
             max_iterations: 20,
             optimiser: Optimiser::LevenbergMarquardt,
