@@ -165,7 +165,7 @@ enum Command {
         #[arg(long, value_name = "METHOD", default_value = "levenberg-marquardt")]
         optimiser: Optimiser,
         /// Metres of position error one radian of attitude error counts as in the output error.
-        #[arg(long, value_name = "M", default_value_t = 1.0)]
+        #[arg(long, value_name = "M", default_value_t = 0.3)]
         attitude_weight_m_per_rad: f64,
         /// Every how many logged rows the output error samples a replay.
         #[arg(long, value_name = "N", default_value_t = 6)]

@@ -76,7 +76,7 @@ pub use flight::{Flight, Sample, fly_one, fly_samples};
 pub use lockstep::{ISA_ENV, Isa};
 pub use metrics::{Metrics, MetricsConfig};
 pub use observer::{ActuatorView, ObserveWith, Observer, StepView};
-pub use open_loop::{Replayed, replay, rk4_step};
+pub use open_loop::{InSteadyAir, Replayed, replay, rk4_step};
 pub use outcome::{Outcome, Refusal, RunSummary};
 pub use reference::{
     AxisHeading, Heading, Helix, MIN_TANGENT_SPEED_M_S, PathReference, ReferenceConfig,

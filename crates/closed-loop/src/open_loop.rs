@@ -3,7 +3,7 @@
 //! No law, no reference: the loop core owns it because it owns the
 //! integrator.
 
-use airship_model::{Kinematics, ModelError, Plant, State, Vec6};
+use airship_model::{Air, Kinematics, ModelError, Plant, State, Vec3, Vec6};
 
 use crate::fixed_step::rk4_combine;
 
@@ -22,6 +22,32 @@ pub fn rk4_step<P: Plant>(plant: &P, x: &State, tau: &Vec6, h: f64) -> Result<St
     let k3 = f(&x.add_scaled(0.5 * h, &k2))?;
     let k4 = f(&x.add_scaled(h, &k3))?;
     Ok(rk4_combine(x, h, &k1, &k2, &k3, &k4))
+}
+
+/// A plant in air moving at a steady velocity: its
+/// [`Plant::derivative_in_air`] as its still-air derivative, so that a
+/// replay (or any integrator) flies it in that wind. Still air (a zero
+/// velocity) is the plant's own derivative, bit for bit.
+#[derive(Clone, Copy, Debug)]
+pub struct InSteadyAir<'a, P> {
+    /// The plant.
+    pub plant: &'a P,
+    /// The air's velocity, m/s, earth frame `[north, east, down]`.
+    pub wind_m_s: [f64; 3],
+}
+
+impl<P: Plant> Plant for InSteadyAir<'_, P> {
+    #[inline(always)]
+    fn derivative(&self, state: &State, kin: &Kinematics, tau: &Vec6) -> State {
+        if self.wind_m_s == [0.0; 3] {
+            return self.plant.derivative(state, kin, tau);
+        }
+        let air = Air {
+            velocity_m_s: Vec3(self.wind_m_s),
+            acceleration_m_s2: Vec3([0.0; 3]),
+        };
+        self.plant.derivative_in_air(state, kin, tau, &air)
+    }
 }
 
 /// A replayed flight: the state at every time of the log that was reached.

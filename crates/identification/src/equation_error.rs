@@ -521,6 +521,31 @@ pub struct EquationErrorFit {
     pub rows: usize,
 }
 
+impl EquationErrorFit {
+    /// The fit of a subset `idx` of a longer list of parameters, as a fit
+    /// of that list: the others (a wind's components, which the equation
+    /// error does not see) at their `base_values`, not free, undetermined
+    /// by nothing here (their spread is not the equation error's).
+    pub fn expanded(self, idx: &[usize], base_values: &[f64]) -> EquationErrorFit {
+        let mut values = base_values.to_vec();
+        let mut free = vec![false; base_values.len()];
+        for (k, &i) in idx.iter().enumerate() {
+            values[i] = self.values[k];
+            free[i] = self.free[k];
+        }
+        EquationErrorFit {
+            values,
+            free,
+            undetermined: self
+                .undetermined
+                .into_iter()
+                .map(|(k, why)| (idx[k], why))
+                .collect(),
+            ..self
+        }
+    }
+}
+
 /// The equation-error fit of `fit` from `base` on `rows` (see the module
 /// docs); a parameter the rows do not excite, or only in combination with
 /// others, is set aside at its base value and the rest fitted again. (A

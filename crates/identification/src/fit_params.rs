@@ -8,7 +8,15 @@
 //! `inertias` (the three principal ones and the three products),
 //! `buoyancy` (`buoyancy_ratio` and the centre of buoyancy), `cg` (the CG's
 //! offset from the body origin), `damping` (the twelve coefficients) and
-//! `aero` (every coefficient of the base's loads).
+//! `aero` (every coefficient of the base's loads), and `wind`.
+//!
+//! The steady wind the flights were flown in (`wind_m_s[0]`, `[1]`, `[2]`:
+//! north, east, down, m/s; the group `wind` is the two horizontal ones, a
+//! room's slow air drift) is not the airship's: its base value is the sum
+//! of the base scenario's `SteadyWind`s, the output error fits it (the
+//! equation error, in still air, does not see it), and
+//! [`FitParam::get`] and [`FitParam::set`] leave it out
+//! ([`wind_of`] reads it).
 
 use airship_model::AirshipParams;
 
@@ -20,7 +28,12 @@ enum Slot {
     /// An index into [`FIELDS`].
     Field(usize),
     Aero(usize),
+    /// A component of the steady wind, `[north, east, down]`.
+    Wind(usize),
 }
+
+/// The names of the steady wind's components.
+pub const WIND_NAMES: [&str; 3] = ["wind_m_s[0]", "wind_m_s[1]", "wind_m_s[2]"];
 
 /// One fitted parameter: its name, where it lives, and its bounds.
 #[derive(Clone, Debug, PartialEq)]
@@ -139,7 +152,7 @@ const FIELDS: [Field; 32] = [
 /// The groups a fit may name, and their members (by the fields' names;
 /// `damping` is every `damping.*` field, `aero` every coefficient of the
 /// base's loads).
-pub const GROUPS: [(&str, &[&str]); 7] = [
+pub const GROUPS: [(&str, &[&str]); 8] = [
     ("masses", &["m_kg"]),
     (
         "added_masses",
@@ -167,6 +180,7 @@ pub const GROUPS: [(&str, &[&str]); 7] = [
     ("cg", &["x_g_m", "y_g_m", "z_g_m"]),
     ("damping", &[]),
     ("aero", &[]),
+    ("wind", &["wind_m_s[0]", "wind_m_s[1]"]),
 ];
 
 impl FitParam {
@@ -177,11 +191,11 @@ impl FitParam {
     pub fn is_magnitude(&self) -> bool {
         match self.slot {
             Slot::Field(i) => FIELDS[i].2 != Sign::Free,
-            Slot::Aero(_) => false,
+            Slot::Aero(_) | Slot::Wind(_) => false,
         }
     }
 
-    /// Its value in `p`.
+    /// Its value in `p` (NaN for a wind component: not the airship's).
     pub fn get(&self, p: &AirshipParams) -> f64 {
         match self.slot {
             Slot::Field(i) => {
@@ -189,12 +203,14 @@ impl FitParam {
                 *(FIELDS[i].1)(&mut c)
             }
             Slot::Aero(j) => p.aero.as_ref().map_or(f64::NAN, |a| a.coefficients()[j]),
+            Slot::Wind(_) => f64::NAN,
         }
     }
 
-    /// Sets its value in `p` (not validated).
+    /// Sets its value in `p` (not validated; nothing for a wind component).
     pub fn set(&self, p: &mut AirshipParams, value: f64) {
         match self.slot {
+            Slot::Wind(_) => {}
             Slot::Field(i) => *(FIELDS[i].1)(p) = value,
             Slot::Aero(j) => {
                 if let Some(a) = p.aero.as_mut() {
@@ -211,7 +227,15 @@ impl FitParam {
     pub fn aero_index(&self) -> Option<usize> {
         match self.slot {
             Slot::Aero(j) => Some(j),
-            Slot::Field(_) => None,
+            Slot::Field(_) | Slot::Wind(_) => None,
+        }
+    }
+
+    /// The wind's component (0 north, 1 east, 2 down), if it is one.
+    pub fn wind_axis(&self) -> Option<usize> {
+        match self.slot {
+            Slot::Wind(i) => Some(i),
+            _ => None,
         }
     }
 
@@ -231,9 +255,28 @@ pub fn with_values(base: &AirshipParams, fit: &[FitParam], values: &[f64]) -> Ai
     p
 }
 
-/// The values of `fit` in `params`.
+/// The values of `fit` in `params` (a wind component NaN: [`values_in`]).
 pub fn values(params: &AirshipParams, fit: &[FitParam]) -> Vec<f64> {
     fit.iter().map(|f| f.get(params)).collect()
+}
+
+/// The values of `fit` for the airship `params` in the wind `wind_m_s`.
+pub fn values_in(params: &AirshipParams, wind_m_s: [f64; 3], fit: &[FitParam]) -> Vec<f64> {
+    fit.iter()
+        .map(|f| f.wind_axis().map_or_else(|| f.get(params), |i| wind_m_s[i]))
+        .collect()
+}
+
+/// The wind `base_m_s` with the wind components of `fit` set from
+/// `values` (in `fit`'s order).
+pub fn wind_of(base_m_s: [f64; 3], fit: &[FitParam], values: &[f64]) -> [f64; 3] {
+    let mut w = base_m_s;
+    for (f, &v) in fit.iter().zip(values) {
+        if let Some(i) = f.wind_axis() {
+            w[i] = v;
+        }
+    }
+    w
 }
 
 fn bad(spec: &str, reason: impl Into<String>) -> IdentifyError {
@@ -249,6 +292,8 @@ fn bad(spec: &str, reason: impl Into<String>) -> IdentifyError {
 fn lookup(name: &str, aero_names: &[String]) -> Result<(Slot, Sign), String> {
     if let Some(i) = FIELDS.iter().position(|f| f.0 == name) {
         Ok((Slot::Field(i), FIELDS[i].2))
+    } else if let Some(i) = WIND_NAMES.iter().position(|n| *n == name) {
+        Ok((Slot::Wind(i), Sign::Free))
     } else if let Some(j) = aero_names.iter().position(|n| n == name) {
         Ok((Slot::Aero(j), Sign::Free))
     } else if name.starts_with("aero.") {
@@ -263,8 +308,9 @@ fn lookup(name: &str, aero_names: &[String]) -> Result<(Slot, Sign), String> {
     } else {
         let groups: Vec<&str> = GROUPS.iter().map(|g| g.0).collect();
         Err(format!(
-            "`{name}` is not a parameter; names: {}; groups: {}",
+            "`{name}` is not a parameter; names: {}, {}; groups: {}",
             FIELDS.iter().map(|f| f.0).collect::<Vec<_>>().join(", "),
+            WIND_NAMES.join(", "),
             groups.join(", ")
         ))
     }
@@ -285,6 +331,12 @@ pub fn named(name: &str, base: &AirshipParams) -> Result<FitParam, String> {
             e
         }
     })?;
+    if let Slot::Wind(_) = slot {
+        return Err(format!(
+            "`{name}` is the air's, not the airship's: give a steady wind in the scenario's \
+             disturbances, or fit it"
+        ));
+    }
     Ok(FitParam {
         name: name.to_string(),
         slot,
@@ -333,6 +385,16 @@ fn parse_bounds(spec: &str, text: &str) -> Result<(f64, f64), IdentifyError> {
 /// coefficient when the base has no loads), an unknown name, a parameter
 /// named twice and a base value outside its bounds are refused.
 pub fn resolve(specs: &[String], base: &AirshipParams) -> Result<Vec<FitParam>, IdentifyError> {
+    resolve_in(specs, base, [0.0; 3])
+}
+
+/// [`resolve`] for an airship flown in the steady wind `wind_m_s` (the
+/// base value of the wind's components).
+pub fn resolve_in(
+    specs: &[String],
+    base: &AirshipParams,
+    wind_m_s: [f64; 3],
+) -> Result<Vec<FitParam>, IdentifyError> {
     let aero_names = base
         .aero
         .as_ref()
@@ -377,7 +439,7 @@ pub fn resolve(specs: &[String], base: &AirshipParams) -> Result<Vec<FitParam>, 
                 lo: f64::NEG_INFINITY,
                 hi: f64::INFINITY,
             };
-            let value = p.get(base);
+            let value = p.wind_axis().map_or_else(|| p.get(base), |i| wind_m_s[i]);
             p.lo = match sign {
                 Sign::Positive => 1e-3 * value,
                 Sign::NonNegative => 0.0,

@@ -11,11 +11,11 @@ use sim_runner::Scenario;
 
 use crate::equation_error::{self, EquationErrorConfig, EquationErrorFit, Rows};
 use crate::estimate::{EXCITED, Normal, Spread, Undetermined, Z95, effects, spread, weakest};
-use crate::fit_params::{FitParam, resolve, values, with_values};
+use crate::fit_params::{FitParam, resolve_in, values_in, wind_of, with_values};
 use crate::output_error::{self, Flight, OutputErrorConfig, Problem, Stage};
 use crate::{
     AirshipConstants, DriftConfig, FlightLog, IdentifyError, Model, ModelDrift, Validation,
-    validate,
+    validate, with_steady_wind,
 };
 
 /// What to fit, and how.
@@ -186,8 +186,10 @@ fn sub_spread(nrm: &Normal, keep: &[usize]) -> Spread {
 /// Every output-error stage from `p`, then the spread at the end: the
 /// last stage's normal equations (the objective it minimised), clustered
 /// every [`output_error::CLUSTER_S`] along each window.
+#[allow(clippy::too_many_arguments)]
 fn stages_from(
     base: &AirshipParams,
+    wind_m_s: [f64; 3],
     fit: &[FitParam],
     flights: &[Flight],
     oe: &OutputErrorConfig,
@@ -196,7 +198,7 @@ fn stages_from(
 ) -> (Vec<f64>, (Normal, Spread)) {
     let initial = p.clone();
     for (k, &w) in oe.stages_s.iter().enumerate() {
-        let problem = Problem::new(*base, fit, flights, w, oe);
+        let problem = Problem::new(*base, fit, flights, w, oe).in_wind(wind_m_s);
         // A stage of short windows can end on a model that replays them
         // well and longer ones badly (unstable over the longer horizon):
         // the next stage then starts from the better of that end and the
@@ -215,7 +217,7 @@ fn stages_from(
         stages.push(stage);
     }
     let last = *oe.stages_s.last().expect("at least one stage");
-    let problem = Problem::new(*base, fit, flights, last, oe);
+    let problem = Problem::new(*base, fit, flights, last, oe).in_wind(wind_m_s);
     let nrm = problem
         .evaluate(&p, true)
         .unwrap_or_else(|| Normal::zeros(fit.len()));
@@ -326,7 +328,20 @@ pub fn identify(
     }
     let model = Model::new(base, base_path)?;
     let base_params = *model.airship().params();
-    let fit = resolve(&cfg.fit, &base_params)?;
+    let wind0 = model.wind_m_s();
+    let fit = resolve_in(&cfg.fit, &base_params, wind0)?;
+    if let (None, Some(f)) = (
+        &cfg.output_error,
+        fit.iter().find(|f| f.wind_axis().is_some()),
+    ) {
+        return Err(IdentifyError::InvalidArgument {
+            arg: "--fit",
+            value: f.name.clone(),
+            reason: "the wind is fitted by the output error (the equation error, in still \
+                     air, does not see it): drop --equation-error-only or the wind"
+                .into(),
+        });
+    }
     // A fitted parameter is one value for every flight: a flight cannot
     // know it beforehand.
     for log in train.iter().chain(test) {
@@ -360,11 +375,20 @@ pub fn identify(
         .map(|((l, t), c)| (l, t.as_slice(), c))
         .collect();
     let rows = Rows::new(&pairs, &cfg.equation_error);
-    let ee = equation_error::fit(&base_params, &fit, &rows, &cfg.equation_error);
-    let base_values = values(&base_params, &fit);
+    let base_values = values_in(&base_params, wind0, &fit);
+    // The equation error fits the airship; the wind waits for the output
+    // error (free there, and never the equation error's estimate).
+    let airship_idx: Vec<usize> = (0..fit.len())
+        .filter(|&i| fit[i].wind_axis().is_none())
+        .collect();
+    let airship_fit: Vec<FitParam> = airship_idx.iter().map(|&i| fit[i].clone()).collect();
+    let ee = equation_error::fit(&base_params, &airship_fit, &rows, &cfg.equation_error)
+        .expanded(&airship_idx, &base_values);
 
     // Output error, on the parameters the equation error determined.
-    let mut free = ee.free.clone();
+    let mut free: Vec<bool> = (0..fit.len())
+        .map(|i| ee.free[i] || fit[i].wind_axis().is_some())
+        .collect();
     let mut undetermined: Vec<(usize, Undetermined)> = ee.undetermined.clone();
     let mut current = base_values.clone();
     let mut stages = Vec::new();
@@ -384,7 +408,7 @@ pub fn identify(
         let idx: Vec<usize> = (0..fit.len()).filter(|&i| free[i]).collect();
         let sub: Vec<FitParam> = idx.iter().map(|&i| fit[i].clone()).collect();
         let pick = |v: &[f64]| -> Vec<f64> { idx.iter().map(|&i| v[i]).collect() };
-        let first = Problem::new(base_params, &sub, &flights, oe.stages_s[0], oe);
+        let first = Problem::new(base_params, &sub, &flights, oe.stages_s[0], oe).in_wind(wind0);
         let cost = |v: &[f64]| first.evaluate(v, false).map_or(f64::INFINITY, |n| n.cost);
         let (from_ee, from_base) = (pick(&ee.values), pick(&base_values));
         let p = if cost(&from_ee) <= cost(&from_base) {
@@ -394,7 +418,7 @@ pub fn identify(
             start = Some("base");
             from_base
         };
-        let (mut p, mut sp) = stages_from(&base_params, &sub, &flights, oe, p, &mut stages);
+        let (mut p, mut sp) = stages_from(&base_params, wind0, &sub, &flights, oe, p, &mut stages);
         // What the replays cannot determine is set aside at its base value
         // (the spread of the rest recomputed), and the last stage runs once
         // more on the rest.
@@ -467,9 +491,9 @@ pub fn identify(
             // base does (a damping set back to zero under masses that
             // needed it: a replay that blows up). The rerun then starts
             // from the base, whichever replays its windows better.
-            let rerun = Problem::new(base2, &sub2, &flights, last_s, &last);
+            let rerun = Problem::new(base2, &sub2, &flights, last_s, &last).in_wind(wind0);
             let (p2, from_base) = rerun_start(&rerun, from, p2);
-            let (next, sp2) = stages_from(&base2, &sub2, &flights, &last, p2, &mut stages);
+            let (next, sp2) = stages_from(&base2, wind0, &sub2, &flights, &last, p2, &mut stages);
             if let Some(s) = stages.last_mut() {
                 s.restarted |= from_base;
             }
@@ -492,13 +516,20 @@ pub fn identify(
         }
     };
     let identified = with_values(&base_params, &fit, &current);
+    let wind = wind_of(wind0, &fit, &current);
     Airship::new(identified).map_err(|e| IdentifyError::Mismatch {
         path: base_path.to_path_buf(),
         reason: format!("the identified airship is invalid: {e}"),
     })?;
     let parameters = report(&fit, &base_values, &current, &kept, &sp, &undetermined, &ee);
     let (dispersion, not_dispersed) = dispersion_of(&fit, &current, &kept, &sp);
-    let mut scenario = base.clone();
+    // The flights' air, when fitted, goes into the identified scenario, so
+    // that validating it replays as the fit did.
+    let mut scenario = if fit.iter().any(|f| f.wind_axis().is_some()) {
+        with_steady_wind(base, wind)
+    } else {
+        base.clone()
+    };
     scenario.airship = identified;
     if let Some(d) = &dispersion {
         scenario.dispersion = d.clone();
@@ -809,6 +840,7 @@ pub fn write_identification(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fit_params::{resolve, values};
 
     /// A noise-free 30 s surge log of `truth` at 20 Hz, and its wrenches.
     fn surge_log(truth: AirshipParams) -> (FlightLog, Vec<Vec6>) {
@@ -893,13 +925,29 @@ mod tests {
         };
         let p0 = values(&base, &fit);
         let mut stages = Vec::new();
-        let (best, _) = stages_from(&base, &fit, &flights, &whole, p0.clone(), &mut stages);
+        let (best, _) = stages_from(
+            &base,
+            [0.0; 3],
+            &fit,
+            &flights,
+            &whole,
+            p0.clone(),
+            &mut stages,
+        );
         assert!(
             best[0] > 1.0,
             "the whole flight wants surge damping: {best:?}"
         );
         let mut stages = Vec::new();
-        let (p, _) = stages_from(&base, &fit, &flights, &oe, best.clone(), &mut stages);
+        let (p, _) = stages_from(
+            &base,
+            [0.0; 3],
+            &fit,
+            &flights,
+            &oe,
+            best.clone(),
+            &mut stages,
+        );
         let short = Problem::new(base, &fit, &flights, 0.5, &oe);
         let long = Problem::new(base, &fit, &flights, f64::INFINITY, &oe);
         assert!(
@@ -915,7 +963,15 @@ mod tests {
             stages_s: vec![0.5],
             ..oe.clone()
         };
-        let (q, _) = stages_from(&base, &fit, &flights, &short_only, best.clone(), &mut alone);
+        let (q, _) = stages_from(
+            &base,
+            [0.0; 3],
+            &fit,
+            &flights,
+            &short_only,
+            best.clone(),
+            &mut alone,
+        );
         assert!(
             short.evaluate(&q, false).unwrap().cost < short.evaluate(&best, false).unwrap().cost
         );
@@ -930,7 +986,7 @@ mod tests {
         );
         // From the base, the short stage helps the whole flight too.
         let mut from_base = Vec::new();
-        stages_from(&base, &fit, &flights, &oe, p0, &mut from_base);
+        stages_from(&base, [0.0; 3], &fit, &flights, &oe, p0, &mut from_base);
         assert!(!from_base[1].restarted, "{from_base:?}");
     }
 

@@ -73,6 +73,7 @@ pub struct Model {
     airship: Airship,
     channels: Option<Channels>,
     scenario: Box<Scenario>,
+    wind_m_s: [f64; 3],
 }
 
 /// A flight's per-flight constants on the airship, resolved: each
@@ -105,8 +106,17 @@ impl Model {
             path: path.to_path_buf(),
             airship,
             channels,
+            wind_m_s: steady_wind(scenario),
             scenario: Box::new(scenario.clone()),
         })
+    }
+
+    /// The steady wind its flights are replayed in, m/s, earth frame
+    /// `[north, east, down]`: the sum of the scenario's `SteadyWind`s
+    /// (gusts, turbulence and force disturbances are not replayed: a log
+    /// records one realisation of them).
+    pub fn wind_m_s(&self) -> [f64; 3] {
+        self.wind_m_s
     }
 
     /// The model `log` flew: this one with the log's per-flight constants
@@ -152,6 +162,14 @@ impl Model {
     /// The airship.
     pub fn airship(&self) -> &Airship {
         &self.airship
+    }
+
+    /// The airship in its steady wind: what a log is replayed on.
+    pub fn plant(&self) -> closed_loop::InSteadyAir<'_, Airship> {
+        closed_loop::InSteadyAir {
+            plant: &self.airship,
+            wind_m_s: self.wind_m_s,
+        }
     }
 
     /// The body wrench of each row of `log`: its logged wrench, or its
@@ -208,6 +226,34 @@ impl Model {
             }
         }
     }
+}
+
+/// The sum of `scenario`'s steady winds, m/s.
+fn steady_wind(scenario: &Scenario) -> [f64; 3] {
+    let mut w = [0.0; 3];
+    for d in &scenario.disturbances {
+        if let disturbances::DisturbanceModel::SteadyWind { velocity_m_s } = d {
+            for (a, b) in w.iter_mut().zip(velocity_m_s) {
+                *a += b;
+            }
+        }
+    }
+    w
+}
+
+/// `scenario` with one steady wind of `wind_m_s` in place of its steady
+/// winds (none when it is still air), the other disturbances kept.
+pub fn with_steady_wind(scenario: &Scenario, wind_m_s: [f64; 3]) -> Scenario {
+    let mut s = scenario.clone();
+    s.disturbances
+        .retain(|d| !matches!(d, disturbances::DisturbanceModel::SteadyWind { .. }));
+    if wind_m_s != [0.0; 3] {
+        s.disturbances
+            .push(disturbances::DisturbanceModel::SteadyWind {
+                velocity_m_s: wind_m_s,
+            });
+    }
+    s
 }
 
 /// Sets `thrusters.<rest>` (`<name>.position_m[i]`) to `c`'s value.
@@ -304,7 +350,7 @@ pub fn validate(v: &Validation) -> Result<Vec<ModelDrift>, IdentifyError> {
                 .map(|log| {
                     let (m, _) = m.for_log(log)?;
                     let tau = m.wrenches(log)?;
-                    Ok(drift::flight_drift(m.airship(), log, &tau, &v.config))
+                    Ok(drift::flight_drift(&m.plant(), log, &tau, &v.config))
                 })
                 .collect::<Result<Vec<_>, IdentifyError>>()?;
             Ok(ModelDrift {

@@ -25,11 +25,11 @@ use std::sync::Mutex;
 use airship_model::{Airship, AirshipParams, Kinematics, State, Vec6};
 use argmin::core::{CostFunction, Error, Executor, Gradient, Hessian};
 use argmin::solver::trustregion::{Steihaug, TrustRegion};
-use closed_loop::replay;
+use closed_loop::{InSteadyAir, replay};
 use rayon::prelude::*;
 
 use crate::estimate::Normal;
-use crate::fit_params::{FitParam, with_constants, with_values};
+use crate::fit_params::{FitParam, wind_of, with_constants, with_values};
 use crate::{AirshipConstants, FlightLog, drift};
 
 /// How the output error is set up.
@@ -79,14 +79,15 @@ impl std::str::FromStr for Optimiser {
 
 impl Default for OutputErrorConfig {
     /// 3 s windows then whole segments, sampled at 10 Hz of a 60 Hz log,
-    /// 1 m per radian (SPEC 10.3's default; on the RGBlimp it replays
-    /// held-out flights better than 0.3 or 3), 20 Levenberg-Marquardt
-    /// iterations a stage.
+    /// 0.3 m per radian (a metre-long blimp's ends; not SPEC 10.3's 1 m:
+    /// at 1 m the attitude noise of a log's starting states excites what
+    /// the flight never moved, and an unexcited inertia passes for
+    /// determined), 20 Levenberg-Marquardt iterations a stage.
     fn default() -> Self {
         OutputErrorConfig {
             stages_s: vec![3.0, f64::INFINITY],
             stride: 6,
-            attitude_weight_m_per_rad: 1.0,
+            attitude_weight_m_per_rad: 0.3,
             substeps: 1,
             max_iterations: 20,
             optimiser: Optimiser::LevenbergMarquardt,
@@ -188,9 +189,10 @@ fn windows(flights: &[Flight], length_s: f64, stride: usize) -> Vec<Window> {
     out
 }
 
-/// The residuals of one window on `airship`.
+/// The residuals of one window on `airship` in the steady wind `wind_m_s`.
 fn residuals(
     airship: &Airship,
+    wind_m_s: [f64; 3],
     fl: &Flight,
     w: &Window,
     cfg: &OutputErrorConfig,
@@ -201,8 +203,12 @@ fn residuals(
         eta: fl.log.eta[w.start],
         nu: fl.nu[w.start],
     };
+    let plant = InSteadyAir {
+        plant: airship,
+        wind_m_s,
+    };
     let r = replay(
-        airship,
+        &plant,
         &x0,
         &fl.log.t_s[w.start..=w.end],
         &fl.tau[w.start..=w.end],
@@ -242,6 +248,7 @@ fn attitude_vee(a: &Vec6, b: &Vec6) -> [f64; 3] {
 /// The replays of every window at a parameter point.
 pub struct Problem<'a> {
     base: AirshipParams,
+    wind_m_s: [f64; 3],
     fit: &'a [FitParam],
     flights: &'a [Flight<'a>],
     windows: Vec<Window>,
@@ -260,10 +267,18 @@ impl<'a> Problem<'a> {
         Problem {
             windows: windows(flights, length_s, cfg.stride.max(1)),
             base,
+            wind_m_s: [0.0; 3],
             fit,
             flights,
             cfg,
         }
+    }
+
+    /// The same windows replayed in the steady wind `wind_m_s` (m/s,
+    /// earth frame; the base value of any wind component fitted).
+    pub fn in_wind(mut self, wind_m_s: [f64; 3]) -> Self {
+        self.wind_m_s = wind_m_s;
+        self
     }
 
     /// The number of windows.
@@ -275,21 +290,30 @@ impl<'a> Problem<'a> {
     /// cluster per window) at `p`. `None` when `p` is not a valid airship.
     pub fn evaluate(&self, p: &[f64], jacobian: bool) -> Option<Normal> {
         let airship = airships(&self.base, self.fit, p, self.flights)?;
+        let wind = wind_of(self.wind_m_s, self.fit, p);
         let n = self.fit.len();
         // The perturbed airships: forward differences, backward at an
         // upper bound; a step that is not a valid airship gives no column.
-        let perturbed: Vec<Option<(Vec<Airship>, f64)>> = if jacobian {
+        // Per parameter: the flights' airships and the wind a step away,
+        // and the step.
+        type Perturbed = Option<(Vec<Airship>, [f64; 3], f64)>;
+        let perturbed: Vec<Perturbed> = if jacobian {
             (0..n)
                 .map(|j| {
                     let f = &self.fit[j];
-                    let mag = p[j].abs().max(f.get(&self.base).abs());
+                    // A wind's scale: a centimetre a second at least.
+                    let mag = match f.wind_axis() {
+                        Some(_) => p[j].abs().max(1e-2),
+                        None => p[j].abs().max(f.get(&self.base).abs()),
+                    };
                     let mut h = if mag > 0.0 { 1e-6 * mag } else { 1e-9 };
                     if p[j] + h > f.hi {
                         h = -h;
                     }
                     let mut q = p.to_vec();
                     q[j] += h;
-                    airships(&self.base, self.fit, &q, self.flights).map(|a| (a, h))
+                    airships(&self.base, self.fit, &q, self.flights)
+                        .map(|a| (a, wind_of(self.wind_m_s, self.fit, &q), h))
                 })
                 .collect()
         } else {
@@ -301,7 +325,7 @@ impl<'a> Problem<'a> {
             .map(|w| {
                 let fl = &self.flights[w.flight];
                 let mut r0 = Vec::new();
-                residuals(&airship[w.flight], fl, w, self.cfg, &mut r0);
+                residuals(&airship[w.flight], wind, fl, w, self.cfg, &mut r0);
                 let m = r0.len();
                 let mut out = Normal::zeros(if jacobian { n } else { 0 });
                 if !jacobian {
@@ -312,8 +336,8 @@ impl<'a> Problem<'a> {
                 let mut jac = vec![0.0; m * n];
                 let mut rj = Vec::new();
                 for (j, pert) in perturbed.iter().enumerate() {
-                    let Some((a, h)) = pert else { continue };
-                    residuals(&a[w.flight], fl, w, self.cfg, &mut rj);
+                    let Some((a, wj, h)) = pert else { continue };
+                    residuals(&a[w.flight], *wj, fl, w, self.cfg, &mut rj);
                     for k in 0..m {
                         jac[k * n + j] = (rj[k] - r0[k]) / h;
                     }

@@ -168,6 +168,14 @@ fn simulated_log_clean(airship: &Airship, gain: Vec6) -> FlightLog {
         nu.push(x.nu);
         inputs.push(tau(t));
         x = closed_loop::rk4_step(airship, &x, &tau(t), dt).expect("stays in the envelope");
+        // Far from the Euler singularity: near a pitch of 90 degrees a
+        // replay's error jumps with the parameters, and no optimiser can
+        // follow its slope.
+        assert!(
+            x.eta[3].abs() < 1.2 && x.eta[4].abs() < 1.2,
+            "{t}: {:?}",
+            x.eta
+        );
     }
     FlightLog::from_columns(
         "synthetic-clean.csv".as_ref(),
@@ -384,7 +392,7 @@ fn deterministic_and_converges(optimiser: Optimiser) {
 fn levenberg_marquardt_agrees_with_argmin_and_keeps_its_bounds() {
     let truth = truth();
     let airship = Airship::new(truth).unwrap();
-    let log = simulated_log_clean(&airship, [20.0, 20.0, 20.0, 6.0, 30.0, 30.0]);
+    let log = simulated_log_clean(&airship, [8.0, 15.0, 4.0, 1.0, 2.0, 15.0]);
     let Inputs::Wrench(tau) = &log.inputs else {
         unreachable!()
     };

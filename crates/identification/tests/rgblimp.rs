@@ -278,10 +278,10 @@ fn a_small_rgblimp_identification_is_pinned() {
     // The lift at zero incidence is poorly determined: its interval holds
     // zero, and it keeps its estimate.
     let pinned = [
-        (0.9609496200369371, Some(0.0029628576742299407)),
-        (0.2597753125593495, Some(0.03335130601569242)),
-        (0.006431700509980424, Some(0.11874803435294631)),
-        (-0.014283852105451312, Some(0.00015807426565871743)),
+        (0.9582829144876159, Some(0.003846156331649375)),
+        (0.28196092817551155, Some(0.03996636908590881)),
+        (0.10442382833840867, Some(0.15421000676189425)),
+        (-0.014282562550464692, Some(0.00017732384645534612)),
     ];
     for ((name, value, std), (want_v, want_s)) in got.iter().zip(pinned) {
         assert!(
@@ -305,7 +305,7 @@ fn a_small_rgblimp_identification_is_pinned() {
     assert!(identified.prediction[0].position_m < published.prediction[0].position_m);
     assert!(identified.mean_position_m < published.mean_position_m);
     assert!(
-        (identified.mean_position_m - 0.8050133530149751).abs() < 1e-9,
+        (identified.mean_position_m - 0.798164956744073).abs() < 1e-9,
         "{identified:?}"
     );
     // identified.ron carries the Gaussian dispersion of the buoyancy ratio.

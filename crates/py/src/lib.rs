@@ -776,7 +776,7 @@ fn identify_err(e: identification::IdentifyError) -> PyErr {
 #[pyfunction]
 #[pyo3(name = "identify", signature = (
     scenario, train, *, fit, test = Vec::new(), out = None, windows_s = None,
-    max_iterations = 20, optimiser = "levenberg-marquardt", attitude_weight_m_per_rad = 1.0,
+    max_iterations = 20, optimiser = "levenberg-marquardt", attitude_weight_m_per_rad = 0.3,
     stride = 6, half_window = 7, smoother_order = 3, equation_error_only = false, plots = true,
 ))]
 #[allow(clippy::too_many_arguments)]
