@@ -398,7 +398,7 @@ def identify(
     windows_s: Optional[Sequence[float]] = None,
     max_iterations: int = 20,
     optimiser: str = "levenberg-marquardt",
-    attitude_weight_m_per_rad: float = 1.0,
+    attitude_weight_m_per_rad: float = 0.3,
     stride: int = 6,
     half_window: int = 7,
     smoother_order: int = 3,

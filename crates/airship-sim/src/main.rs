@@ -145,7 +145,7 @@ enum Command {
         #[arg(long, num_args = 1..)]
         test: Vec<PathBuf>,
         /// What to fit: names as a scenario writes them (m_kg, buoyancy_ratio, aero.drag[1]) or
-        /// groups (masses, added_masses, inertias, buoyancy, cg, damping, aero), comma-separated,
+        /// groups (masses, added_masses, inertias, buoyancy, cg, damping, aero, wind), comma-separated,
         /// each with optional bounds `=lo..hi`.
         #[arg(long, required = true, num_args = 1.., value_delimiter = ',')]
         fit: Vec<String>,

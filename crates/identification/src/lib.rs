@@ -10,6 +10,8 @@
 //! - Per-flight constants ([`Constant`], `<name>.constants.csv` beside a
 //!   log): parameters known on one flight alone, applied wherever it is
 //!   replayed or fitted ([`Model::for_log`]).
+//! - The air: replays fly the scenario's steady winds ([`Model::plant`]),
+//!   and `wind` is a parameter the output error fits ([`fit_params`]).
 //! - [`rgblimp`]: the RGBlimp's published flights, mapped to that format.
 //! - [`drift`]: the validation numbers of SPEC 10.4, from the start and as
 //!   multi-step predictions.
