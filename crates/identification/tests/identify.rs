@@ -12,6 +12,9 @@ use identification::output_error::{Flight, Optimiser, OutputErrorConfig, Problem
 use identification::smoother::SavitzkyGolay;
 use identification::{FlightLog, IdentifyConfig, IdentifyError, Inputs, identify};
 use proptest::prelude::*;
+
+mod common;
+use common::{multisine_log, truth};
 use sensors::{Channel3, NoisySensors};
 use sim_runner::Scenario;
 
@@ -65,15 +68,6 @@ proptest! {
             prop_assert!((d[k][0] - df(x)).abs() < 1e-6, "slope at {k}: {} vs {}", d[k][0], df(x));
         }
     }
-}
-
-/// The airship the synthetic logs fly: Table 1 with damping, so that every
-/// parameter below matters.
-fn truth() -> AirshipParams {
-    let mut p = AirshipParams::paper();
-    p.damping.linear = [2.0, 4.0, 4.0, 3.0, 12.0, 12.0];
-    p.damping.quadratic = [1.0, 2.0, 2.0, 0.0, 0.0, 0.0];
-    p
 }
 
 /// A 30 s log of `airship` under a multisine wrench on every axis whose
@@ -138,47 +132,6 @@ fn simulated_log(airship: &Airship, gain: Vec6, seed: u64) -> FlightLog {
     }
     FlightLog::from_columns(
         format!("synthetic-{seed}.csv").as_ref(),
-        times,
-        eta,
-        Some(nu),
-        Inputs::Wrench(inputs),
-    )
-    .expect("a valid log")
-}
-
-/// A noise-free 30 s log at 50 Hz of `airship` under the multisine
-/// wrench held over each row, integrated as a replay integrates it (RK4 at
-/// the row's step): the truth replays it exactly, so it is the output
-/// error's minimum.
-fn simulated_log_clean(airship: &Airship, gain: Vec6) -> FlightLog {
-    let (dt, n) = (0.02, 1500);
-    let freq = [0.055, 0.085, 0.115, 0.145, 0.185, 0.215];
-    let tau = |t: f64| -> Vec6 {
-        std::array::from_fn(|i| gain[i] * (std::f64::consts::TAU * freq[i] * t).sin())
-    };
-    let mut x = State {
-        eta: [0.0, 0.0, -20.0, 0.0, 0.0, 0.0],
-        nu: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-    };
-    let (mut times, mut eta, mut nu, mut inputs) = (vec![], vec![], vec![], vec![]);
-    for k in 0..n {
-        let t = k as f64 * dt;
-        times.push(t);
-        eta.push(x.eta);
-        nu.push(x.nu);
-        inputs.push(tau(t));
-        x = closed_loop::rk4_step(airship, &x, &tau(t), dt).expect("stays in the envelope");
-        // Far from the Euler singularity: near a pitch of 90 degrees a
-        // replay's error jumps with the parameters, and no optimiser can
-        // follow its slope.
-        assert!(
-            x.eta[3].abs() < 1.2 && x.eta[4].abs() < 1.2,
-            "{t}: {:?}",
-            x.eta
-        );
-    }
-    FlightLog::from_columns(
-        "synthetic-clean.csv".as_ref(),
         times,
         eta,
         Some(nu),
@@ -392,7 +345,12 @@ fn deterministic_and_converges(optimiser: Optimiser) {
 fn levenberg_marquardt_agrees_with_argmin_and_keeps_its_bounds() {
     let truth = truth();
     let airship = Airship::new(truth).unwrap();
-    let log = simulated_log_clean(&airship, [8.0, 15.0, 4.0, 1.0, 2.0, 15.0]);
+    let log = multisine_log(
+        &airship,
+        "synthetic-clean",
+        [8.0, 15.0, 4.0, 1.0, 2.0, 15.0],
+        0.0,
+    );
     let Inputs::Wrench(tau) = &log.inputs else {
         unreachable!()
     };

@@ -5,73 +5,32 @@
 
 use std::path::{Path, PathBuf};
 
-use airship_model::{Airship, AirshipParams, State, Vec6};
+use airship_model::Airship;
 use closed_loop::InSteadyAir;
 use disturbances::DisturbanceModel;
 use identification::output_error::OutputErrorConfig;
 use identification::{
-    DriftConfig, FlightLog, IdentifyConfig, Inputs, Model, Validation, identify, validate,
-    with_steady_wind,
+    DriftConfig, FlightLog, IdentifyConfig, Model, Validation, identify, validate, with_steady_wind,
 };
 use sim_runner::Scenario;
+
+mod common;
+use common::{multisine_log, truth};
 
 fn paper() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.ron")
 }
 
-/// The paper's airship with damping: the air acts through it.
-fn truth() -> AirshipParams {
-    let mut p = AirshipParams::paper();
-    p.damping.linear = [2.0, 4.0, 4.0, 3.0, 12.0, 12.0];
-    p.damping.quadratic = [1.0, 2.0, 2.0, 0.0, 0.0, 0.0];
-    p
-}
-
 const WIND_M_S: [f64; 3] = [0.5, -0.3, 0.0];
 
-/// A noise-free 30 s log at 50 Hz of `airship` in the steady wind
-/// `WIND_M_S` under a multisine wrench held over each row.
+/// A noise-free multisine log of `airship` in the steady wind `WIND_M_S`
+/// (moments gentle enough to stay clear of the Euler singularity).
 fn flown_in_wind(airship: &Airship, name: &str, phase: f64) -> FlightLog {
     let plant = InSteadyAir {
         plant: airship,
         wind_m_s: WIND_M_S,
     };
-    let (dt, n) = (0.02, 1500);
-    // Moments gentle enough to stay far from the Euler singularity (a
-    // pitch near 90 degrees makes a replay's error jump with its inputs).
-    let gain = [10.0, 10.0, 10.0, 0.5, 2.0, 8.0];
-    let freq = [0.055, 0.085, 0.115, 0.145, 0.185, 0.215];
-    let tau = |t: f64| -> Vec6 {
-        std::array::from_fn(|i| {
-            gain[i] * (std::f64::consts::TAU * freq[i] * t + phase * i as f64).sin()
-        })
-    };
-    let mut x = State {
-        eta: [0.0, 0.0, -20.0, 0.0, 0.0, 0.0],
-        nu: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-    };
-    let (mut times, mut eta, mut nu, mut inputs) = (vec![], vec![], vec![], vec![]);
-    for k in 0..n {
-        let t = k as f64 * dt;
-        times.push(t);
-        eta.push(x.eta);
-        nu.push(x.nu);
-        inputs.push(tau(t));
-        x = closed_loop::rk4_step(&plant, &x, &tau(t), dt).expect("stays in the envelope");
-        assert!(
-            x.eta[3].abs() < 1.2 && x.eta[4].abs() < 1.2,
-            "{t}: {:?}",
-            x.eta
-        );
-    }
-    FlightLog::from_columns(
-        format!("{name}.csv").as_ref(),
-        times,
-        eta,
-        Some(nu),
-        Inputs::Wrench(inputs),
-    )
-    .expect("a valid log")
+    multisine_log(&plant, name, [10.0, 10.0, 10.0, 0.5, 2.0, 8.0], phase)
 }
 
 fn scenario(wind_m_s: [f64; 3]) -> Scenario {
