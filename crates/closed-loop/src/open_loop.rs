@@ -25,9 +25,11 @@ pub fn rk4_step<P: Plant>(plant: &P, x: &State, tau: &Vec6, h: f64) -> Result<St
 }
 
 /// A plant in air moving at a steady velocity: its
-/// [`Plant::derivative_in_air`] as its still-air derivative, so that a
-/// replay (or any integrator) flies it in that wind. Still air (a zero
-/// velocity) is the plant's own derivative, bit for bit.
+/// [`Plant::derivative_in_air`] stands as its derivative, so that a replay
+/// (or any integrator) flies it in that wind. Still air (a zero velocity)
+/// is the plant's own derivative, bit for bit. A plant that does not
+/// model air ([`Plant::models_air`], which this passes on) would fly
+/// still air in it: check that before wrapping one.
 #[derive(Clone, Copy, Debug)]
 pub struct InSteadyAir<'a, P> {
     /// The plant.
@@ -47,6 +49,10 @@ impl<P: Plant> Plant for InSteadyAir<'_, P> {
             acceleration_m_s2: Vec3([0.0; 3]),
         };
         self.plant.derivative_in_air(state, kin, tau, &air)
+    }
+
+    fn models_air(&self) -> bool {
+        self.plant.models_air()
     }
 }
 

@@ -355,16 +355,7 @@ pub fn read_constants(log: &Path) -> Result<Vec<Constant>, IdentifyError> {
         return Ok(Vec::new());
     }
     let text = read_text(&path)?;
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let header: Vec<String> = reader
-        .headers()
-        .map_err(|e| IdentifyError::log(&path, Some(1), None, e.to_string()))?
-        .iter()
-        .map(str::to_string)
-        .collect();
+    let (mut reader, header) = csv_with_header(&path, &text)?;
     if header != ["name", "value"] {
         return Err(IdentifyError::log(
             &path,
@@ -430,12 +421,11 @@ pub(crate) fn read_text(path: &Path) -> Result<String, IdentifyError> {
     }
 }
 
-/// The header and the rows of a CSV text, every field parsed as a number;
-/// a field that is not one is an error naming its row and column.
-pub(crate) fn numeric_table(
+/// A CSV reader over `text` (fields trimmed) and its header row.
+fn csv_with_header<'t>(
     path: &Path,
-    text: &str,
-) -> Result<(Vec<String>, Vec<Vec<f64>>), IdentifyError> {
+    text: &'t str,
+) -> Result<(csv::Reader<&'t [u8]>, Vec<String>), IdentifyError> {
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)
@@ -446,6 +436,16 @@ pub(crate) fn numeric_table(
         .iter()
         .map(str::to_string)
         .collect();
+    Ok((reader, header))
+}
+
+/// The header and the rows of a CSV text, every field parsed as a number;
+/// a field that is not one is an error naming its row and column.
+pub(crate) fn numeric_table(
+    path: &Path,
+    text: &str,
+) -> Result<(Vec<String>, Vec<Vec<f64>>), IdentifyError> {
+    let (mut reader, header) = csv_with_header(path, text)?;
     check_unique(path, &header)?;
     let mut rows = Vec::new();
     for (k, rec) in reader.records().enumerate() {
