@@ -14,7 +14,7 @@ use identification::{FlightLog, IdentifyConfig, IdentifyError, Inputs, identify}
 use proptest::prelude::*;
 
 mod common;
-use common::{multisine_log, truth};
+use common::{multisine_log, paper, specs, truth};
 use sensors::{Channel3, NoisySensors};
 use sim_runner::Scenario;
 
@@ -155,10 +155,6 @@ const FITTED: [&str; 12] = [
     "damping.linear[5]",
 ];
 
-fn specs(names: &[&str]) -> Vec<String> {
-    names.iter().map(|s| s.to_string()).collect()
-}
-
 /// Over many seeds, every determinable parameter falls inside its 95 %
 /// interval about 95 % of the time, and the intervals are narrow enough to
 /// mean something. The fit starts from a base 20 % off the truth. (With
@@ -271,10 +267,6 @@ fn an_unexcited_parameter_is_undetermined_not_guessed() {
     );
     assert_eq!(id.scenario.airship, scenario.airship);
     assert!(id.dispersion.is_none() && id.correlations.names.is_empty());
-}
-
-fn paper() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.ron")
 }
 
 /// The output error's normal equations, and a few steps of either

@@ -15,11 +15,7 @@ use identification::{FlightLog, IdentifyConfig, IdentifyError, Inputs, Model, id
 use sim_runner::Scenario;
 
 mod common;
-use common::{multisine_log, truth};
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use common::{multisine_log, root, specs, truth};
 
 fn dir() -> PathBuf {
     let d = std::env::temp_dir().join(format!("identification-constants-{}", std::process::id()));
@@ -58,10 +54,6 @@ const FITTED: [&str; 9] = [
     "damping.linear[3]",
     "damping.linear[4]",
 ];
-
-fn specs(names: &[&str]) -> Vec<String> {
-    names.iter().map(|s| s.to_string()).collect()
-}
 
 /// The CG of the second flight was 0.3 m lower (a gondola let down). Given
 /// beside its log, the equation error finds every fitted parameter within

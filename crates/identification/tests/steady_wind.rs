@@ -3,8 +3,6 @@
 //! A log flown in a known wind replays exactly in it, drifts without it,
 //! and gives the wind back when it is fitted.
 
-use std::path::{Path, PathBuf};
-
 use airship_model::Airship;
 use closed_loop::InSteadyAir;
 use disturbances::DisturbanceModel;
@@ -15,11 +13,7 @@ use identification::{
 use sim_runner::Scenario;
 
 mod common;
-use common::{multisine_log, truth};
-
-fn paper() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.ron")
-}
+use common::{multisine_log, paper, truth};
 
 const WIND_M_S: [f64; 3] = [0.5, -0.3, 0.0];
 

@@ -1,5 +1,10 @@
-//! What the identification tests share: the airship their logs fly and a
-//! noise-free log of it.
+//! What the identification tests share: the airship their logs fly, a
+//! noise-free log of it, and where the shipped scenarios are.
+
+// Each test binary uses its own part of this module.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
 
 use airship_model::{AirshipParams, Plant, State, Vec6};
 use identification::{FlightLog, Inputs};
@@ -53,4 +58,19 @@ pub fn multisine_log<P: Plant>(plant: &P, name: &str, gain: Vec6, phase: f64) ->
         Inputs::Wrench(inputs),
     )
     .expect("a valid log")
+}
+
+/// The workspace's root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// `scenarios/paper.ron`.
+pub fn paper() -> PathBuf {
+    root().join("scenarios/paper.ron")
+}
+
+/// Fit names as `--fit` takes them.
+pub fn specs(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| s.to_string()).collect()
 }
