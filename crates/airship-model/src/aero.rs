@@ -13,6 +13,14 @@
 //! Zhang, RA-L 2024), including its rate moment `K ∘ omega` taken in wind
 //! axes; each `C` is a polynomial in `alpha` and `beta` whose coefficients
 //! enter the loads linearly (so they can join a regression).
+//!
+//! Optional rate derivatives ([`RateTerm`]) add the body-axis loads of the
+//! body rates in the aircraft form, a coefficient times the nondimensional
+//! rate `omega l / |V_r|`: a force `q A c (omega_j l / |V_r|) =
+//! 1/2 rho A l |V_r| omega_j c` and a moment `1/2 rho A l^2 |V_r| omega_j c`
+//! (for example the rolling moment of a yaw rate, `C_l_r`, that a turning
+//! hull feels). They are off unless listed, and linear in their
+//! coefficients too.
 
 use lanes::Real;
 use serde::{Deserialize, Serialize};
@@ -129,6 +137,154 @@ impl Poly {
     }
 }
 
+/// Most rate derivatives a load model may list (six loads times three
+/// rates).
+pub const MAX_RATE_TERMS: usize = 18;
+
+/// A body-axis load component: force along `X`, `Y`, `Z`, moment about
+/// the body's roll, pitch and yaw axes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LoadAxis {
+    /// Force along body x, N.
+    #[default]
+    X,
+    /// Force along body y, N.
+    Y,
+    /// Force along body z, N.
+    Z,
+    /// Moment about body x, N·m.
+    Roll,
+    /// Moment about body y, N·m.
+    Pitch,
+    /// Moment about body z, N·m.
+    Yaw,
+}
+
+impl LoadAxis {
+    /// Its index in a body wrench `(X, Y, Z, K, M, N)`.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A body rate: `P` (roll), `Q` (pitch), `R` (yaw).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RateAxis {
+    /// Roll rate `p`.
+    #[default]
+    P,
+    /// Pitch rate `q`.
+    Q,
+    /// Yaw rate `r`.
+    R,
+}
+
+impl RateAxis {
+    /// Its index in the body rates `(p, q, r)`.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// One rate derivative: the body load `load` gains `s |V_r| omega_rate c`
+/// with `s = 1/2 rho A l` for a force and `1/2 rho A l^2` for a moment
+/// (`c` dimensionless, on the nondimensional rate `omega l / |V_r|`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RateTermRepr")]
+pub struct RateTerm {
+    /// The load it adds to.
+    pub load: LoadAxis,
+    /// The rate it multiplies.
+    pub rate: RateAxis,
+    /// The coefficient (dimensionless).
+    pub c: f64,
+}
+
+/// [`RateTerm`] as written (unknown fields refused at the term).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RateTermRepr {
+    load: LoadAxis,
+    rate: RateAxis,
+    c: f64,
+}
+
+impl From<RateTermRepr> for RateTerm {
+    fn from(t: RateTermRepr) -> Self {
+        RateTerm {
+            load: t.load,
+            rate: t.rate,
+            c: t.c,
+        }
+    }
+}
+
+/// The rate derivatives of a load model: at most [`MAX_RATE_TERMS`], each
+/// `(load, rate)` pair once; written as a list,
+/// `[(load: Roll, rate: R, c: 0.1)]`. Plain data so an airship stays
+/// `Copy`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Vec<RateTerm>", into = "Vec<RateTerm>")]
+pub struct RateTerms {
+    terms: [RateTerm; MAX_RATE_TERMS],
+    len: u8,
+}
+
+impl TryFrom<Vec<RateTerm>> for RateTerms {
+    type Error = String;
+    fn try_from(v: Vec<RateTerm>) -> Result<Self, String> {
+        RateTerms::new(&v)
+    }
+}
+
+impl From<RateTerms> for Vec<RateTerm> {
+    fn from(r: RateTerms) -> Self {
+        r.terms().to_vec()
+    }
+}
+
+impl RateTerms {
+    /// These rate derivatives (at most [`MAX_RATE_TERMS`], no `(load,
+    /// rate)` pair twice).
+    pub fn new(terms: &[RateTerm]) -> Result<Self, String> {
+        if terms.len() > MAX_RATE_TERMS {
+            return Err(format!(
+                "{} rate terms: there are at most {MAX_RATE_TERMS} (six loads times three rates)",
+                terms.len()
+            ));
+        }
+        for (i, t) in terms.iter().enumerate() {
+            if terms[..i]
+                .iter()
+                .any(|u| u.load == t.load && u.rate == t.rate)
+            {
+                return Err(format!(
+                    "the rate term ({:?}, {:?}) is listed twice",
+                    t.load, t.rate
+                ));
+            }
+        }
+        let mut out = RateTerms::default();
+        out.terms[..terms.len()].copy_from_slice(terms);
+        out.len = terms.len() as u8;
+        Ok(out)
+    }
+
+    /// Its terms.
+    pub fn terms(&self) -> &[RateTerm] {
+        &self.terms[..self.len as usize]
+    }
+
+    /// Whether it lists none.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    fn coefficients_mut(&mut self) -> impl Iterator<Item = &mut f64> {
+        self.terms[..self.len as usize].iter_mut().map(|t| &mut t.c)
+    }
+}
+
 /// `x^n` by repeated multiplication (the same bits in every lane type).
 #[inline(always)]
 fn powi<T: Real>(x: T, n: u8) -> T {
@@ -174,6 +330,9 @@ pub struct AeroLoads {
     /// (negative damps; the RGBlimp's `K1`-`K3`).
     #[serde(default)]
     pub rate_moment_n_m_s: [f64; 3],
+    /// Rate derivatives in body axes (none by default; [`RateTerm`]).
+    #[serde(default, skip_serializing_if = "RateTerms::is_empty")]
+    pub rate_terms: RateTerms,
 }
 
 fn sea_level() -> f64 {
@@ -236,6 +395,9 @@ impl AeroLoads {
         if let Some(&k) = self.rate_moment_n_m_s.iter().find(|k| !k.is_finite()) {
             return bad("aero.rate_moment_n_m_s", k, "must be finite");
         }
+        if let Some(t) = self.rate_terms.terms().iter().find(|t| !t.c.is_finite()) {
+            return bad("aero.rate_terms", t.c, "coefficients must be finite");
+        }
         Ok(())
     }
 
@@ -247,7 +409,8 @@ impl AeroLoads {
     }
 
     /// The loads' coefficients in regression order: every term of drag,
-    /// side, lift, roll, pitch and yaw, then the three rate moments.
+    /// side, lift, roll, pitch and yaw, then the three rate moments, then
+    /// the rate terms.
     pub fn coefficients(&self) -> Vec<f64> {
         let mut out: Vec<f64> = self
             .polys()
@@ -255,6 +418,7 @@ impl AeroLoads {
             .flat_map(|(_, p)| p.terms().iter().map(|t| t.c))
             .collect();
         out.extend(self.rate_moment_n_m_s);
+        out.extend(self.rate_terms.terms().iter().map(|t| t.c));
         out
     }
 
@@ -267,13 +431,18 @@ impl AeroLoads {
                 *x = it.next().expect("one value per coefficient");
             }
         }
-        for k in &mut self.rate_moment_n_m_s {
+        for k in self
+            .rate_moment_n_m_s
+            .iter_mut()
+            .chain(self.rate_terms.coefficients_mut())
+        {
             *k = it.next().expect("one value per coefficient");
         }
     }
 
     /// The coefficients' names, as a scenario writes them:
-    /// `aero.drag[1]` is the second term of the drag polynomial.
+    /// `aero.drag[1]` is the second term of the drag polynomial,
+    /// `aero.rate_terms[0]` the first rate term.
     pub fn coefficient_names(&self) -> Vec<String> {
         let mut out: Vec<String> = self
             .polys()
@@ -281,6 +450,7 @@ impl AeroLoads {
             .flat_map(|(name, p)| (0..p.terms().len()).map(move |j| format!("{name}[{j}]")))
             .collect();
         out.extend((0..3).map(|k| format!("aero.rate_moment_n_m_s[{k}]")));
+        out.extend((0..self.rate_terms.terms().len()).map(|k| format!("aero.rate_terms[{k}]")));
         out
     }
 
@@ -292,6 +462,7 @@ impl AeroLoads {
             alpha,
             beta,
             v2,
+            speed,
             axes,
         } = WindAxes::of(v_r);
         let half_rho_a = 0.5 * self.air_density_kg_m3 * self.area_m2;
@@ -325,17 +496,30 @@ impl AeroLoads {
             }
             out.push(col);
         }
+        let l = self.length_m;
+        for t in self.rate_terms.terms() {
+            let at = t.load.index();
+            let scale = if at < 3 {
+                half_rho_a * l
+            } else {
+                half_rho_a * l * l
+            };
+            let mut col = [0.0; 6];
+            col[at] = scale * speed * w.0[t.rate.index()];
+            out.push(col);
+        }
         out
     }
 }
 
 /// The angles of attack and sideslip of an air-relative velocity, its
-/// square, and the wind axes `(x_w, y_w, z_w)` in body coordinates (the
-/// columns of `R_bw`; the body axes at rest).
+/// square and norm, and the wind axes `(x_w, y_w, z_w)` in body
+/// coordinates (the columns of `R_bw`; the body axes at rest).
 struct WindAxes<T> {
     alpha: T,
     beta: T,
     v2: T,
+    speed: T,
     axes: [Vec3<T>; 3],
 }
 
@@ -375,6 +559,7 @@ impl<T: Real> WindAxes<T> {
             alpha,
             beta,
             v2,
+            speed,
             axes: [x_w, z_w.cross(x_w), z_w],
         }
     }
@@ -393,6 +578,12 @@ pub(crate) struct AeroLanes<T> {
     powers: [[(u8, u8); MAX_TERMS]; 6],
     len: [u8; 6],
     rate: Vec3<T>,
+    /// Per rate term, `1/2 rho A l` (force) or `1/2 rho A l^2` (moment)
+    /// times its coefficient, kg/m · m or kg · m.
+    rate_c: [T; MAX_RATE_TERMS],
+    /// Per rate term, its load's and its rate's index (structure).
+    rate_at: [(u8, u8); MAX_RATE_TERMS],
+    rate_len: u8,
 }
 
 impl AeroLanes<f64> {
@@ -408,13 +599,29 @@ impl AeroLanes<f64> {
             len[k] = p.len;
         }
         let half_rho_a = 0.5 * a.air_density_kg_m3 * a.area_m2;
+        let l = a.length_m;
+        let mut rate_c = [0.0; MAX_RATE_TERMS];
+        let mut rate_at = [(0, 0); MAX_RATE_TERMS];
+        for (j, t) in a.rate_terms.terms().iter().enumerate() {
+            let at = t.load.index();
+            let scale = if at < 3 {
+                half_rho_a * l
+            } else {
+                half_rho_a * l * l
+            };
+            rate_c[j] = scale * t.c;
+            rate_at[j] = (at as u8, t.rate.index() as u8);
+        }
         AeroLanes {
             half_rho_a,
-            half_rho_al: half_rho_a * a.length_m,
+            half_rho_al: half_rho_a * l,
             coeff,
             powers,
             len,
             rate: Vec3(a.rate_moment_n_m_s),
+            rate_c,
+            rate_at,
+            rate_len: a.rate_terms.len,
         }
     }
 }
@@ -425,9 +632,10 @@ impl<T: Real> AeroLanes<T> {
     pub(crate) fn from_lanes(lanes: &[AeroLanes<f64>]) -> Self {
         let first = &lanes[0];
         assert!(
-            lanes
-                .iter()
-                .all(|l| l.powers == first.powers && l.len == first.len),
+            lanes.iter().all(|l| l.powers == first.powers
+                && l.len == first.len
+                && l.rate_at == first.rate_at
+                && l.rate_len == first.rate_len),
             "the airships of a lane group must share their aerodynamic loads' structure"
         );
         let s = |f: &dyn Fn(&AeroLanes<f64>) -> f64| T::from_fn(|i| f(&lanes[i]));
@@ -440,6 +648,9 @@ impl<T: Real> AeroLanes<T> {
             powers: first.powers,
             len: first.len,
             rate: Vec3(lanes::array_from_fn(|k| T::from_fn(|i| lanes[i].rate.0[k]))),
+            rate_c: lanes::array_from_fn(|j| T::from_fn(|i| lanes[i].rate_c[j])),
+            rate_at: first.rate_at,
+            rate_len: first.rate_len,
         }
     }
 
@@ -450,6 +661,7 @@ impl<T: Real> AeroLanes<T> {
             alpha,
             beta,
             v2,
+            speed,
             axes: [x_w, y_w, z_w],
         } = WindAxes::of(v_r);
         let zero = T::zero();
@@ -465,6 +677,11 @@ impl<T: Real> AeroLanes<T> {
         let f_w = Vec3::new(-(qa * c[0]), qa * c[1], -(qa * c[2]));
         let m_w = Vec3::new(qal * c[3], qal * c[4], qal * c[5]) + self.rate.hadamard(w);
         let to_body = |a: Vec3<T>| x_w * a.0[0] + y_w * a.0[1] + z_w * a.0[2];
-        join(to_body(f_w), to_body(m_w))
+        let mut out = join(to_body(f_w), to_body(m_w));
+        for j in 0..self.rate_len as usize {
+            let (at, rate) = self.rate_at[j];
+            out[at as usize] += self.rate_c[j] * speed * w.0[rate as usize];
+        }
+        out
     }
 }

@@ -62,7 +62,10 @@ mod params;
 mod plant;
 pub mod regressor;
 
-pub use aero::{AeroLoads, MAX_POWER, MAX_TERMS, Poly, Term};
+pub use aero::{
+    AeroLoads, LoadAxis, MAX_POWER, MAX_RATE_TERMS, MAX_TERMS, Poly, RateAxis, RateTerm, RateTerms,
+    Term,
+};
 pub use dynamics::{Air, Airship, Dynamics, State};
 pub use earth::EarthTerms;
 pub use error::ModelError;

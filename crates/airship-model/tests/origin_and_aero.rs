@@ -7,8 +7,9 @@
 //! nothing changes.
 
 use airship_model::{
-    AeroLoads, Air, Airship, AirshipParams, Dynamics, F64x, Kinematics, ModelError, Plant, Poly,
-    Regressor, State, Term, Vec3, Vec6, linalg::split, theta,
+    AeroLoads, Air, Airship, AirshipParams, Dynamics, F64x, Kinematics, LoadAxis, ModelError,
+    Plant, Poly, RateAxis, RateTerm, RateTerms, Regressor, State, Term, Vec3, Vec6, linalg::split,
+    theta,
 };
 use proptest::prelude::*;
 
@@ -72,6 +73,30 @@ fn rgblimp_loads() -> AeroLoads {
         pitch: poly(&[(0.0568, 0, 0), (0.0933, 1, 0), (5.2357, 0, 4)]),
         yaw: poly(&[(0.0006, 0, 0), (-0.0012, 1, 0), (-0.0936, 0, 1)]),
         rate_moment_n_m_s: [-0.0503, -0.0264, -0.0137],
+        rate_terms: RateTerms::default(),
+    }
+}
+
+/// [`rgblimp_loads`] with rate derivatives on every load, at a reference
+/// length of 0.8 m (so the force and moment scales differ).
+fn loads_with_rates() -> AeroLoads {
+    use LoadAxis::*;
+    use RateAxis::*;
+    let terms = [
+        (Y, R, 0.3),
+        (Z, Q, -1.1),
+        (X, P, 0.05),
+        (Roll, R, 0.12),
+        (Roll, P, -0.4),
+        (Pitch, Q, -0.7),
+        (Yaw, P, -0.06),
+        (Yaw, R, -0.25),
+    ]
+    .map(|(load, rate, c)| RateTerm { load, rate, c });
+    AeroLoads {
+        length_m: 0.8,
+        rate_terms: RateTerms::new(&terms).unwrap(),
+        ..rgblimp_loads()
     }
 }
 
@@ -174,7 +199,7 @@ proptest! {
         damping in [0.0..2.0f64, 0.0..2.0, 0.0..2.0, 0.0..1.0, 0.0..1.0, 0.0..1.0],
     ) {
         let mut p = p;
-        p.aero = Some(rgblimp_loads());
+        p.aero = Some(loads_with_rates());
         p.damping.linear = damping;
         p.damping.quadratic = damping.map(|d| 0.3 * d);
         let a = Airship::new(p).unwrap();
@@ -211,10 +236,14 @@ proptest! {
         for l in 0..4 {
             let mut q = p;
             q.m_kg *= 1.0 + 0.05 * l as f64;
-            let mut loads = rgblimp_loads();
+            let mut loads = loads_with_rates();
             for c in loads.drag.coefficients_mut() {
                 *c *= 1.0 + 0.1 * l as f64;
             }
+            // A rate derivative differs per lane too.
+            let mut c = loads.coefficients();
+            *c.last_mut().unwrap() *= 1.0 - 0.2 * l as f64;
+            loads.set_coefficients(&c);
             q.aero = Some(loads);
             ships.push(Airship::new(q).unwrap());
         }
@@ -335,17 +364,98 @@ fn head_on_the_loads_are_drag_side_force_and_lift_in_body_axes() {
 }
 
 #[test]
+fn a_rate_term_is_its_coefficient_on_the_nondimensional_rate() {
+    // Head-on at 2 m/s, the rolling moment of a yaw rate and the side
+    // force of a yaw rate, alone: q A l c (r l / |V|) and q A c (r l / |V|).
+    let l = 0.8;
+    let mut loads = AeroLoads {
+        length_m: l,
+        ..rgblimp_loads()
+    };
+    for p in loads.polys_mut() {
+        *p = Poly::default();
+    }
+    loads.rate_moment_n_m_s = [0.0; 3];
+    let (v, r) = (2.0, 0.3);
+    let w = Vec3::new(0.0, 0.0, r);
+    let q_a = 0.5 * 1.2187 * v * v * 0.25;
+    for (load, c, scale) in [(LoadAxis::Roll, 0.12, q_a * l), (LoadAxis::Y, -0.4, q_a)] {
+        loads.rate_terms = RateTerms::new(&[RateTerm {
+            load,
+            rate: RateAxis::R,
+            c,
+        }])
+        .unwrap();
+        let f = loads.load(Vec3::new(v, 0.0, 0.0), w);
+        let mut expect = [0.0; 6];
+        expect[load.index()] = scale * c * (r * l / v);
+        for i in 0..6 {
+            assert!(
+                (f[i] - expect[i]).abs() < 1e-15,
+                "{load:?} axis {i}: {f:?} vs {expect:?}"
+            );
+        }
+        // At rest in still air the rate terms vanish with the airspeed.
+        assert_eq!(loads.load(Vec3::ZERO, w), [0.0; 6]);
+    }
+}
+
+#[test]
+fn rate_terms_are_read_from_a_scenario_and_refused_when_malformed() {
+    let read =
+        |terms: &str| ron::from_str::<AeroLoads>(&format!("(area_m2: 0.25, rate_terms: {terms})"));
+    let a = read("[(load: Roll, rate: R, c: 0.1), (load: Y, rate: P, c: -2.0)]").unwrap();
+    assert_eq!(
+        a.coefficient_names()[3..],
+        ["aero.rate_terms[0]", "aero.rate_terms[1]"]
+    );
+    assert_eq!(a.coefficients()[3..], [0.1, -2.0]);
+    // Written back, it reads the same; without rate terms the field is
+    // not written (an existing scenario's RON keeps its bytes).
+    assert_eq!(read(&ron::to_string(&a.rate_terms).unwrap()).unwrap(), a);
+    assert!(
+        !ron::to_string(&rgblimp_loads())
+            .unwrap()
+            .contains("rate_terms")
+    );
+    let twice = read("[(load: Roll, rate: R, c: 0.1), (load: Roll, rate: R, c: 0.2)]");
+    assert!(format!("{}", twice.unwrap_err()).contains("listed twice"));
+    let stray = read("[(load: Roll, rate: R, c: 0.1, k: 2.0)]");
+    assert!(format!("{}", stray.unwrap_err()).contains("`k`"));
+    let axis = read("[(load: Rol, rate: R, c: 0.1)]");
+    assert!(format!("{}", axis.unwrap_err()).contains("Rol"));
+    let many: Vec<String> = (0..19)
+        .map(|_| "(load: X, rate: P, c: 0.0)".into())
+        .collect();
+    assert!(
+        format!("{}", read(&format!("[{}]", many.join(","))).unwrap_err()).contains("at most 18")
+    );
+    // A coefficient that is not finite is refused by name.
+    let mut p = AirshipParams::paper();
+    let mut bad = a;
+    let mut c = a.coefficients();
+    c[4] = f64::NAN;
+    bad.set_coefficients(&c);
+    p.aero = Some(bad);
+    match Airship::new(p) {
+        Err(ModelError::InvalidParam { field, .. }) => assert_eq!(field, "aero.rate_terms"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
 fn the_loads_are_linear_in_their_coefficients() {
     let v = Vec3::new(0.8, 0.15, 0.1);
     let w = Vec3::new(0.05, -0.1, 0.4);
-    let base = rgblimp_loads();
+    let base = loads_with_rates();
     let mut doubled = base;
-    for p in doubled.polys_mut() {
-        for c in p.coefficients_mut() {
-            *c *= 2.0;
-        }
-    }
-    doubled.rate_moment_n_m_s = base.rate_moment_n_m_s.map(|k| 2.0 * k);
+    doubled.set_coefficients(
+        &base
+            .coefficients()
+            .iter()
+            .map(|c| 2.0 * c)
+            .collect::<Vec<_>>(),
+    );
     let (a, b) = (base.load(v, w), doubled.load(v, w));
     for i in 0..6 {
         assert!((b[i] - 2.0 * a[i]).abs() < 1e-15, "axis {i}");
@@ -356,6 +466,7 @@ fn the_loads_are_linear_in_their_coefficients() {
         *p = Poly::default();
     }
     drag_only.rate_moment_n_m_s = [0.0; 3];
+    drag_only.rate_terms = RateTerms::default();
     let f = drag_only.load(v, w);
     let along = f[0] * v.0[0] + f[1] * v.0[1] + f[2] * v.0[2];
     let fv = (f[0].powi(2) + f[1].powi(2) + f[2].powi(2)).sqrt() * v.norm();
