@@ -1041,6 +1041,42 @@ fn table() -> Vec<Row> {
         ));
     }
 
+    // ---- controllers dob.rs, scenario.rs `prepare`: the observer --------
+    for (k, bad) in ["0.0", "-2.0", "NaN", "inf", "1e5"].iter().enumerate() {
+        add(inv(
+            format!("dob_bandwidth_{k}"),
+            Paper,
+            rep(
+                "paper_convergence_s: 20.0,",
+                format!(
+                    "paper_convergence_s: 20.0,\n            disturbance_observer: (bandwidth_rad_s: {bad}),"
+                ),
+            ),
+            "controllers[1].disturbance_observer.bandwidth_rad_s",
+            format!("bandwidth_rad_s: {bad}"),
+        ));
+    }
+    // A discrete update: the paper's continuous Rk4 has no period for it.
+    add(inv(
+        "dob_without_a_hold",
+        Paper,
+        rep(
+            "paper_convergence_s: 30.0,",
+            "paper_convergence_s: 30.0,\n            disturbance_observer: (bandwidth_rad_s: 2.0),",
+        ),
+        "controllers[2].disturbance_observer",
+        "disturbance_observer: (bandwidth_rad_s: 2.0)",
+    ));
+    add(parse(
+        "dob_unknown_field",
+        Paper,
+        rep(
+            "paper_convergence_s: 30.0,",
+            "paper_convergence_s: 30.0,\n            disturbance_observer: (bandwidth: 2.0),",
+        ),
+        "bandwidth: 2.0",
+    ));
+
     // ---- controllers ntsmc.rs, sliding-manifolds ntsm.rs / power.rs ------
     for (name, ab, field) in [
         ("a_even", "a: 4, b: 3", "a"),

@@ -6,7 +6,7 @@ use std::hint::black_box;
 
 use airship_model::{Dynamics, F64x};
 use closed_loop::{ClosedLoop, Isa, fly_one};
-use controllers::{AnyController, TsNtsmc};
+use controllers::{AnyLaw, TsNtsmc};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use sim_runner::Scenario;
 
@@ -35,7 +35,7 @@ fn bench_lockstep(c: &mut Criterion) {
     let mut scenario = Scenario::paper();
     scenario.sim.t_end_s = 10.0;
     let p = scenario.prepare().unwrap();
-    let Some(AnyController::TsNtsmc(law)) = p.controllers.get(1).copied() else {
+    let Some(AnyLaw::TsNtsmc(law)) = p.controllers.get(1).map(|c| *c.law()) else {
         panic!("the paper's second controller is the TS-NTSMC");
     };
     let plant = Dynamics::<F64x<LANES>>::splat(&p.plant);

@@ -46,6 +46,7 @@ fn lane_output<T: Real>(out: &ControlOutput<T>, l: usize) -> ControlOutput {
         u: out.u.map(|v| v.lane(l)),
         s: out.s.map(|v| v.lane(l)),
         guard_active: out.guard_active.lane(l),
+        disturbance: out.disturbance.map(|v| v.lane(l)),
     }
 }
 

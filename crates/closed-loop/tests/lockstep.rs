@@ -2,7 +2,7 @@
 
 use airship_model::{Airship, State, Vec6};
 use closed_loop::{Isa, Observer, RunSummary, Sample, StepView, fly_one, fly_samples};
-use controllers::AnyController;
+use controllers::{AnyController, AnyLaw};
 use sim_runner::{Prepared, Scenario};
 
 use crate::root;
@@ -58,7 +58,7 @@ pub(crate) fn same_bits(a: &RunSummary, b: &RunSummary) -> bool {
 /// scenario.
 fn compare(first: u64, t_end_s: f64, tweak: impl Fn(&mut Scenario)) -> Vec<RunSummary> {
     compare_law(first, t_end_s, tweak, |c| {
-        matches!(c, AnyController::TsNtsmc(_))
+        matches!(c.law(), AnyLaw::TsNtsmc(_))
     })
 }
 
@@ -166,7 +166,7 @@ fn the_ntsmc_in_lock_step_gives_the_bits_of_single_runs() {
     // airships at 4-7 s (body rates run away) and flies on with others.
     let mut outcomes = Vec::new();
     for first in [0, 4] {
-        let runs = compare_law(first, 8.0, |_| {}, |c| matches!(c, AnyController::Ntsmc(_)));
+        let runs = compare_law(first, 8.0, |_| {}, |c| matches!(c.law(), AnyLaw::Ntsmc(_)));
         outcomes.extend(runs.iter().map(|r| r.outcome.name()));
     }
     assert!(
@@ -191,9 +191,10 @@ fn the_linear_smc_in_lock_step_gives_the_bits_of_single_runs() {
                     display: None,
                     law: controllers::ControllerConfig::LinearSmc(law),
                     paper_convergence_s: None,
+                    disturbance_observer: None,
                 });
             },
-            |c| matches!(c, AnyController::LinearSmc(_)),
+            |c| matches!(c.law(), AnyLaw::LinearSmc(_)),
         );
         assert!(
             runs.iter().all(|r| r.outcome.name() == "completed"),
@@ -271,12 +272,47 @@ fn the_pid_in_lock_step_gives_the_bits_of_single_runs() {
                 display: None,
                 law: controllers::ControllerConfig::Pid(controllers::PidParams::example()),
                 paper_convergence_s: None,
+                disturbance_observer: None,
             }];
         },
-        |c| matches!(c, AnyController::Pid(_)),
+        |c| matches!(c.law(), AnyLaw::Pid(_)),
     );
     assert!(
         runs.iter().all(|r| r.outcome.name() == "completed"),
         "{runs:?}"
     );
+}
+
+#[test]
+fn observed_laws_in_lock_step_give_the_bits_of_single_runs() {
+    // The disturbance observer keeps an estimate per lane: the NTSMC and
+    // the TS-NTSMC with one, in the paper's lateral disturbance over the
+    // ±15 % dispersion, each on the hold it flies (compare_law checks the
+    // bits and the records). The NTSMC completes on a 100 Hz hold; the
+    // paper's TS-NTSMC chatters by ±3e5 N from step to step even on a
+    // one-step hold, which no observer can measure through (its module
+    // says why), so only its bits are checked.
+    for (kind, hold_s) in [("Ntsmc", 0.01), ("TsNtsmc", 0.001)] {
+        let runs = compare_law(
+            0,
+            20.0,
+            |s| {
+                s.sim.integrator = closed_loop::IntegratorConfig::ZohRk4 {
+                    control_dt_s: hold_s,
+                };
+                for c in &mut s.controllers {
+                    c.disturbance_observer = Some(controllers::DobParams {
+                        bandwidth_rad_s: 2.0,
+                    });
+                }
+            },
+            |c| c.law().kind() == kind && c.observer().is_some(),
+        );
+        if kind == "Ntsmc" {
+            assert!(
+                runs.iter().all(|r| r.outcome.name() == "completed"),
+                "{kind}: {runs:?}"
+            );
+        }
+    }
 }

@@ -25,8 +25,8 @@ use airship_model::{
 };
 use closed_loop::{ClosedLoop, Isa, Metrics, MetricsConfig, Outcome, RunSummary, SimSettings};
 use controllers::{
-    AnyController, ControlOutput, Controller, ControllerConfig, Ntsmc, NtsmcParams, RefSample,
-    Reference, TsNtsmc, TsNtsmcParams,
+    AnyLaw, ControlOutput, Controller, ControllerConfig, Ntsmc, NtsmcParams, RefSample, Reference,
+    TsNtsmc, TsNtsmcParams,
 };
 use sim_runner::{Prepared, Scenario};
 
@@ -381,8 +381,8 @@ fn with_ntsmc_eps(eps: f64) -> impl FnOnce(&mut Scenario) {
 fn ts_ntsmc(p: &Prepared) -> TsNtsmc {
     p.controllers
         .iter()
-        .find_map(|c| match c {
-            AnyController::TsNtsmc(l) => Some(*l),
+        .find_map(|c| match c.law() {
+            AnyLaw::TsNtsmc(l) => Some(*l),
             _ => None,
         })
         .expect("the paper compares a TS-NTSMC")
@@ -391,8 +391,8 @@ fn ts_ntsmc(p: &Prepared) -> TsNtsmc {
 fn ntsmc(p: &Prepared) -> Ntsmc {
     p.controllers
         .iter()
-        .find_map(|c| match c {
-            AnyController::Ntsmc(l) => Some(*l),
+        .find_map(|c| match c.law() {
+            AnyLaw::Ntsmc(l) => Some(*l),
             _ => None,
         })
         .expect("the paper compares an NTSMC")
@@ -575,6 +575,7 @@ impl<F: Fn(u64) -> Vec6> Controller for Scripted<F> {
             u,
             s: [0.0; 6],
             guard_active: false,
+            disturbance: [0.0; 6],
         }
     }
 

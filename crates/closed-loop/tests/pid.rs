@@ -23,6 +23,7 @@ fn paper_with_pid(t_end_s: f64, control_dt_s: f64) -> Scenario {
         display: None,
         law: ControllerConfig::Pid(PidParams::example()),
         paper_convergence_s: None,
+        disturbance_observer: None,
     }];
     s
 }

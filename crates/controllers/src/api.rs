@@ -42,6 +42,9 @@ pub struct ControlOutput<T: Real = f64> {
     pub s: Vec6<T>,
     /// The law's singularity guard dominated this evaluation (NTSMC: `||h||² < eps`).
     pub guard_active: T::Mask,
+    /// The disturbance observer's estimate `d_hat` (body frame, N and
+    /// N·m) already taken out of `u`; zero when the law flies without one.
+    pub disturbance: Vec6<T>,
 }
 
 /// A tracking control law.

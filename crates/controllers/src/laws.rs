@@ -8,9 +8,10 @@
 use airship_model::{Airship, Kinematics, State};
 use serde::{Deserialize, Serialize};
 
+use crate::dob::control_with;
 use crate::{
-    ControlError, ControlOutput, Controller, LawParams, LawVisitor, LinearSmcParams, NtsmcParams,
-    PdParams, PidParams, RefSample, TsNtsmcParams,
+    ControlError, ControlOutput, Controller, Dob, LawParams, LawVisitor, LinearSmcParams,
+    NtsmcParams, Observed, PdParams, PidParams, RefSample, TsNtsmcParams,
 };
 
 macro_rules! laws {
@@ -27,7 +28,7 @@ macro_rules! laws {
         #[derive(Clone, Copy, Debug, PartialEq)]
         #[allow(clippy::large_enum_variant)]
         #[non_exhaustive]
-        pub enum AnyController {
+        pub enum AnyLaw {
             $($(#[$doc])* $name(<$params as LawParams>::Law),)*
         }
 
@@ -47,13 +48,14 @@ macro_rules! laws {
                 }
             }
 
-            /// Validates and builds the law on the nominal model.
+            /// Validates and builds the law on the nominal model (with
+            /// no disturbance observer: [`AnyController::with_observer`]).
             pub fn build(&self, nominal: Airship) -> Result<AnyController, ControlError> {
-                Ok(match self {
+                Ok(AnyController::from(match self {
                     $(ControllerConfig::$name(p) => {
-                        AnyController::$name(LawParams::build(p, nominal)?)
+                        AnyLaw::$name(LawParams::build(p, nominal)?)
                     })*
-                })
+                }))
             }
 
             /// The names of the gains a tuning may set ([`crate::Gain`]).
@@ -94,17 +96,27 @@ macro_rules! laws {
             }
         }
 
-        impl AnyController {
-            /// Does `visitor` with the law itself, its type known: one
-            /// instantiation of the visitor per law.
-            pub fn visit<V: LawVisitor>(&self, visitor: V) -> V::Output {
+        impl AnyLaw {
+            /// The law's name (the variant's: `Ntsmc`, `TsNtsmc`, ...).
+            pub fn kind(&self) -> &'static str {
                 match self {
-                    $(AnyController::$name(l) => visitor.visit(l),)*
+                    $(AnyLaw::$name(_) => stringify!($name),)*
                 }
             }
         }
 
-        impl Controller for AnyController {
+        impl AnyController {
+            /// Does `visitor` with the law itself, its type known and its
+            /// observer (if any) around it: one instantiation of the
+            /// visitor per law.
+            pub fn visit<V: LawVisitor>(&self, visitor: V) -> V::Output {
+                match &self.law {
+                    $(AnyLaw::$name(l) => visitor.visit(&Observed::new(*l, self.dob)),)*
+                }
+            }
+        }
+
+        impl Controller for AnyLaw {
             #[inline]
             fn control(
                 &mut self,
@@ -114,19 +126,19 @@ macro_rules! laws {
                 r: &RefSample,
             ) -> ControlOutput {
                 match self {
-                    $(AnyController::$name(c) => c.control(time_s, state, kin, r),)*
+                    $(AnyLaw::$name(c) => c.control(time_s, state, kin, r),)*
                 }
             }
 
             fn reset(&mut self) {
                 match self {
-                    $(AnyController::$name(c) => c.reset(),)*
+                    $(AnyLaw::$name(c) => c.reset(),)*
                 }
             }
 
             fn is_sampled(&self) -> bool {
                 match self {
-                    $(AnyController::$name(c) => c.is_sampled(),)*
+                    $(AnyLaw::$name(c) => c.is_sampled(),)*
                 }
             }
         }
@@ -144,4 +156,59 @@ laws! {
     Pid(PidParams),
     /// A PD with model feed-forward (computed torque).
     Pd(PdParams),
+}
+
+/// A built law and the disturbance observer it flies with, if any
+/// ([`crate::dob`]): what a scenario's controller entry builds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnyController {
+    law: AnyLaw,
+    dob: Option<Dob>,
+}
+
+impl From<AnyLaw> for AnyController {
+    fn from(law: AnyLaw) -> Self {
+        AnyController { law, dob: None }
+    }
+}
+
+impl AnyController {
+    /// The law.
+    pub fn law(&self) -> &AnyLaw {
+        &self.law
+    }
+
+    /// The disturbance observer, if any.
+    pub fn observer(&self) -> Option<&Dob> {
+        self.dob.as_ref()
+    }
+
+    /// This law flown with `dob` (or none).
+    pub fn with_observer(self, dob: Option<Dob>) -> Self {
+        AnyController { dob, ..self }
+    }
+}
+
+impl Controller for AnyController {
+    #[inline]
+    fn control(
+        &mut self,
+        time_s: f64,
+        state: &State,
+        kin: &Kinematics,
+        r: &RefSample,
+    ) -> ControlOutput {
+        control_with(&mut self.law, self.dob.as_mut(), time_s, state, kin, r)
+    }
+
+    fn reset(&mut self) {
+        self.law.reset();
+        if let Some(d) = self.dob.as_mut() {
+            d.reset();
+        }
+    }
+
+    fn is_sampled(&self) -> bool {
+        self.dob.is_some() || self.law.is_sampled()
+    }
 }

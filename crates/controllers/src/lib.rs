@@ -46,6 +46,7 @@
 //! ```
 
 mod api;
+pub mod dob;
 mod error;
 mod law;
 mod laws;
@@ -56,9 +57,10 @@ mod pid;
 mod ts_ntsmc;
 
 pub use api::{ControlOutput, Controller, RefSample, Reference, tracking_error};
+pub use dob::{Dob, DobParams, Observed};
 pub use error::ControlError;
 pub use law::{GROUP_LANES, Gain, Lanes, LawParams, LawVisitor};
-pub use laws::{AnyController, ControllerConfig};
+pub use laws::{AnyController, AnyLaw, ControllerConfig};
 pub use linear_smc::{LinearSmc, LinearSmcParams};
 pub use ntsmc::{DEFAULT_EPS, Ntsmc, NtsmcParams};
 pub use pd::{Pd, PdParams};

@@ -119,6 +119,7 @@ impl<T: Real> Controller<T> for LinearSmc<T> {
                 .earth_inverse_dynamics(state, kin, &a_des),
             s,
             guard_active: Default::default(),
+            disturbance: [T::zero(); 6],
         }
     }
 }

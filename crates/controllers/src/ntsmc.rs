@@ -170,6 +170,7 @@ impl<T: Real> Controller<T> for Ntsmc<T> {
             u,
             s: ns.s,
             guard_active: hh.lt(T::splat(self.eps)),
+            disturbance: [T::zero(); 6],
         }
     }
 }

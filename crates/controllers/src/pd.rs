@@ -102,6 +102,7 @@ impl<T: Real> Controller<T> for Pd<T> {
                 .earth_inverse_dynamics(state, kin, &a_des),
             s: airship_model::array_from_fn(|i| e_dot[i] + e[i] * (kp[i] / kd[i])),
             guard_active: Default::default(),
+            disturbance: [T::zero(); 6],
         }
     }
 }

@@ -244,6 +244,7 @@ impl<T: Real> Controller<T> for Pid<T> {
             // loop wants it, as the sliding variables of the other laws.
             s: err.map(|v| -v),
             guard_active: Default::default(),
+            disturbance: [T::zero(); 6],
         }
     }
 

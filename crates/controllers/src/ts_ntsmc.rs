@@ -221,6 +221,7 @@ impl<T: Real> Controller<T> for TsNtsmc<T> {
             u,
             s,
             guard_active: Default::default(),
+            disturbance: [T::zero(); 6],
         }
     }
 

@@ -9,6 +9,7 @@ use controllers::{
 };
 use proptest::prelude::*;
 
+mod dob;
 mod pid;
 
 fn paper_reference(t: f64) -> RefSample {

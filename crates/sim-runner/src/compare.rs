@@ -61,7 +61,9 @@ fn run_one_clocked(
         // and the final state), but no more than a million up front.
         let rows = (sim.n_steps.div_ceil(sim.log_every) + 1).min(1 << 20) as usize;
         let mut obs = Clocked {
-            inner: TraceRecorder::with_capacity(rows).with_actuators(prepared.actuators.as_ref()),
+            inner: TraceRecorder::with_capacity(rows)
+                .with_actuators(prepared.actuators.as_ref())
+                .with_disturbance_estimate(law.observer().is_some()),
             t_bits,
             n: 0,
         };

@@ -181,11 +181,14 @@ pub struct ComparisonSummary {
 /// floats in shortest round-trip form, so pandas, MATLAB and a re-read give
 /// back the exact values. A run with actuators other than `Ideal` adds the
 /// achieved wrench `tau_a1..tau_a6` and, for thrusters, each thrust
-/// `thrust_<name>` (N), interval means like `u` and `tau`.
+/// `thrust_<name>` (N), interval means like `u` and `tau`. A law flown
+/// with a disturbance observer adds its estimate `d_hat1..d_hat6` (body
+/// frame, N and N·m) at each row.
 pub fn trace_csv(trace: &Trace) -> Result<Vec<u8>, csv::Error> {
     let act = trace.actuators.as_ref();
     let n_thrust = act.filter(|a| a.thrusters).map_or(0, |a| a.names.len());
-    let width = 37 + act.map_or(0, |_| 6) + n_thrust;
+    let dob = trace.disturbance.as_ref();
+    let width = 37 + act.map_or(0, |_| 6) + n_thrust + dob.map_or(0, |_| 6);
     let mut w = csv::Writer::from_writer(Vec::with_capacity(trace.rows.len() * width * 20));
     let mut header: Vec<String> = TRACE_HEADER.iter().map(|h| h.to_string()).collect();
     if let Some(a) = act {
@@ -193,6 +196,9 @@ pub fn trace_csv(trace: &Trace) -> Result<Vec<u8>, csv::Error> {
         if a.thrusters {
             header.extend(a.names.iter().map(|n| format!("thrust_{n}")));
         }
+    }
+    if dob.is_some() {
+        header.extend((1..=6).map(|i| format!("d_hat{i}")));
     }
     w.write_record(&header)?;
     let mut buf: Vec<String> = Vec::with_capacity(width);
@@ -205,6 +211,9 @@ pub fn trace_csv(trace: &Trace) -> Result<Vec<u8>, csv::Error> {
             if a.thrusters {
                 buf.extend(a.outputs[k * m..(k + 1) * m].iter().map(|v| v.to_string()));
             }
+        }
+        if let Some(d) = dob {
+            buf.extend(d[k].iter().map(|v| v.to_string()));
         }
         w.write_record(&buf)?;
     }

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use actuators::{ActuatorConfig, ActuatorError};
 use airship_model::{Airship, AirshipParams, ParamId, Perturbation, State};
-use controllers::{AnyController, ControllerConfig};
+use controllers::{AnyController, ControllerConfig, DobParams};
 use disturbances::{Dispersion, DisturbanceModel, DisturbanceSet};
 use sensors::{SensorConfig, SensorError};
 use serde::{Deserialize, Serialize};
@@ -155,6 +155,12 @@ pub struct ControllerEntry {
     /// The convergence time the paper reports for it, s, for the comparison table.
     #[serde(default)]
     pub paper_convergence_s: Option<f64>,
+    /// A disturbance observer the law flies with
+    /// (`disturbance_observer: (bandwidth_rad_s: 2.0)`; none by
+    /// default): its estimate of the lumped disturbance is taken out of the
+    /// law's wrench, once per control period ([`controllers::dob`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disturbance_observer: Option<DobParams>,
 }
 
 impl ControllerEntry {
@@ -607,6 +613,13 @@ impl Scenario {
                 .law
                 .build(nominal)
                 .map_err(|e| from_control(&path.key("law"), e))?;
+            let dob = match &c.disturbance_observer {
+                Some(d) => Some(
+                    d.build(nominal)
+                        .map_err(|e| from_control(&path.key("disturbance_observer"), e))?,
+                ),
+                None => None,
+            };
             if controllers::Controller::is_sampled(&built)
                 && !matches!(sim.integrator, IntegratorConfig::ZohRk4 { .. })
             {
@@ -616,6 +629,14 @@ impl Scenario {
                     "is a sampled law, updated once per control period: set sim.integrator to ZohRk4(control_dt_s: ...), its rate",
                 ));
             }
+            if dob.is_some() && !matches!(sim.integrator, IntegratorConfig::ZohRk4 { .. }) {
+                return Err(ScenarioError::invalid(
+                    path.key("disturbance_observer"),
+                    "Some(..)",
+                    "updates once per control period: set sim.integrator to ZohRk4(control_dt_s: ...), its rate",
+                ));
+            }
+            let built = built.with_observer(dob);
             controllers.push(built);
         }
         Ok(Prepared {
@@ -851,6 +872,7 @@ impl Scenario {
             display: Some(display.into()),
             law,
             paper_convergence_s: Some(paper),
+            disturbance_observer: None,
         };
         Scenario {
             name: "paper".into(),

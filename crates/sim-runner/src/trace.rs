@@ -58,6 +58,9 @@ pub struct Trace {
     pub rows: Vec<TraceRow>,
     /// What the actuators did at each row (`None` with ideal actuators).
     pub actuators: Option<ActuatorTrace>,
+    /// The disturbance observer's estimate `d_hat` at each row, body
+    /// frame, N and N·m (`None` when the law flies without one).
+    pub disturbance: Option<Vec<Vec6>>,
 }
 
 /// The actuators' side of a trace, row for row with [`Trace::rows`]; each
@@ -119,6 +122,7 @@ impl TraceRecorder {
             trace: Trace {
                 rows: Vec::with_capacity(rows),
                 actuators: None,
+                disturbance: None,
             },
             ..Self::default()
         }
@@ -132,6 +136,15 @@ impl TraceRecorder {
             a.outputs.reserve(self.trace.rows.capacity() * ch.len());
             self.sum_y = vec![0.0; ch.len()];
             self.trace.actuators = Some(a);
+        }
+        self
+    }
+
+    /// Also records the disturbance observer's estimate
+    /// ([`Trace::disturbance`]), when `observed`.
+    pub fn with_disturbance_estimate(mut self, observed: bool) -> Self {
+        if observed {
+            self.trace.disturbance = Some(Vec::with_capacity(self.trace.rows.capacity()));
         }
         self
     }
@@ -163,6 +176,9 @@ impl Observer for TraceRecorder {
                 u: self.sum_u.map(|v| v * k),
                 tau: self.sum_tau.map(|v| v * k),
             });
+            if let Some(d) = self.trace.disturbance.as_mut() {
+                d.push(step.control.disturbance);
+            }
             if let Some(a) = self.trace.actuators.as_mut() {
                 a.tau_a.push(self.sum_tau_a.map(|v| v * k));
                 a.outputs.extend(self.sum_y.iter().map(|v| v * k));

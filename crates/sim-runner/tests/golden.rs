@@ -107,7 +107,7 @@ fn check_against(file: &str, controller: usize) {
     if let Some(kappa) = golden["kappa"].as_f64() {
         let mut cfg = controllers::NtsmcParams::paper(kappa);
         cfg.eps = golden["eps"].as_f64().unwrap_or(cfg.eps);
-        law = controllers::AnyController::Ntsmc(cfg.build(p.nominal).unwrap());
+        law = controllers::AnyLaw::Ntsmc(cfg.build(p.nominal).unwrap()).into();
     }
     let run = closed_loop::fly_one(&p.flight(), &law, &p.sample(), &mut obs);
     assert_eq!(obs.got.len(), samples.len());

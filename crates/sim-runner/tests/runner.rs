@@ -112,6 +112,7 @@ fn dormand_prince_agrees_with_rk4_on_a_smooth_law() {
         display: None,
         law: ControllerConfig::LinearSmc(LinearSmcParams::example()),
         paper_convergence_s: None,
+        disturbance_observer: None,
     }];
     let p = s.prepare().unwrap();
     let rk = run_all(&s, &p, false)[0].summary.final_state;
@@ -154,6 +155,7 @@ fn a_divergence_is_an_outcome_with_a_reason() {
         display: None,
         law: ControllerConfig::TsNtsmc(TsNtsmcParams::paper(20.0)),
         paper_convergence_s: None,
+        disturbance_observer: None,
     }];
     let p = s.prepare().unwrap();
     let r = &run_all(&s, &p, true)[0];

@@ -227,5 +227,5 @@ fn the_pid_is_a_sampled_law_in_every_form() {
     assert!(Controller::<F64x<4>>::is_sampled(&Pid::<F64x<4>>::lanes(
         &law
     )));
-    assert!(controllers::AnyController::Pid(law).is_sampled());
+    assert!(controllers::AnyController::from(controllers::AnyLaw::Pid(law)).is_sampled());
 }
