@@ -29,10 +29,13 @@
 //! The measurement assumes the state moves little within a period, so
 //! that the trapezoid of `n` is the mean the airship felt. A law whose
 //! wrench swings by orders of magnitude from one period to the next breaks
-//! that: the paper's TS-NTSMC on a one-step hold alternates by ±3e5 N on
-//! a 10.7 kg surge mass, the velocity swings by 20 m/s within a step, and
-//! the estimate drifts by 20 N·m of yaw with no disturbance at all. Fly it
-//! behind actuators (a wrench box, a lag), which bound the swing.
+//! that: the paper's TS-NTSMC on a one-step hold (`scenarios/paper.ron`
+//! with `ZohRk4(control_dt_s: 0.001)`) swings its surge force by up to
+//! 3e5 N from step to step on a 10.7 kg surge mass, the velocity moves by
+//! more than 10 m/s within a step, and the yaw estimate drifts to
+//! -20 N·m by 20 s and -1500 N·m by 400 s, where the only disturbance is
+//! 0.2 N of sway. Fly such a law behind actuators (a wrench box, a lag),
+//! which bound the swing.
 
 use airship_model::{Airship, Dynamics, F64x, Kinematics, Real, State, Vec6};
 use serde::{Deserialize, Serialize};
@@ -159,35 +162,10 @@ impl<T: Real> Dob<T> {
     }
 
     /// Forgets the estimate and the last period.
-    pub(crate) fn reset(&mut self) {
+    fn reset(&mut self) {
         self.d_hat = [T::zero(); 6];
         self.last = None;
     }
-}
-
-/// `law`'s control at `time_s`, with `dob`'s estimate subtracted if given
-/// (and `dob` advanced): `u = u_law - J^-T d_hat`.
-#[inline(always)]
-pub(crate) fn control_with<T: Real, L: Controller<T>>(
-    law: &mut L,
-    dob: Option<&mut Dob<T>>,
-    time_s: f64,
-    state: &State<T>,
-    kin: &Kinematics<T>,
-    reference: &RefSample,
-) -> ControlOutput<T> {
-    let Some(dob) = dob else {
-        return law.control(time_s, state, kin, reference);
-    };
-    let n = dob.update(time_s, state, kin);
-    let mut out = law.control(time_s, state, kin, reference);
-    let d_u = kin.u_from_tau(&dob.d_hat);
-    for i in 0..6 {
-        out.u[i] -= d_u[i];
-    }
-    out.disturbance = dob.d_hat;
-    dob.flown(time_s, state, n, kin.tau_from_u(&out.u));
-    out
 }
 
 /// A law flown with an optional disturbance observer: without one it is
@@ -214,6 +192,18 @@ impl<L, T: Real> Observed<L, T> {
     pub fn observer(&self) -> Option<&Dob<T>> {
         self.dob.as_ref()
     }
+
+    /// This law flown with `dob` (or none).
+    pub fn with_observer(self, dob: Option<Dob<T>>) -> Self {
+        Observed { dob, ..self }
+    }
+}
+
+/// A law alone, without an observer.
+impl<L, T: Real> From<L> for Observed<L, T> {
+    fn from(law: L) -> Self {
+        Observed { law, dob: None }
+    }
 }
 
 impl<T: Real, L: Controller<T>> Controller<T> for Observed<L, T> {
@@ -225,14 +215,19 @@ impl<T: Real, L: Controller<T>> Controller<T> for Observed<L, T> {
         kin: &Kinematics<T>,
         reference: &RefSample,
     ) -> ControlOutput<T> {
-        control_with(
-            &mut self.law,
-            self.dob.as_mut(),
-            time_s,
-            state,
-            kin,
-            reference,
-        )
+        let Some(dob) = self.dob.as_mut() else {
+            return self.law.control(time_s, state, kin, reference);
+        };
+        let n = dob.update(time_s, state, kin);
+        let mut out = self.law.control(time_s, state, kin, reference);
+        // u = u_law - J^-T d_hat: the plant receives tau_law - d_hat.
+        let d_u = kin.u_from_tau(&dob.d_hat);
+        for i in 0..6 {
+            out.u[i] -= d_u[i];
+        }
+        out.disturbance = dob.d_hat;
+        dob.flown(time_s, state, n, kin.tau_from_u(&out.u));
+        out
     }
 
     fn reset(&mut self) {

@@ -8,10 +8,9 @@
 use airship_model::{Airship, Kinematics, State};
 use serde::{Deserialize, Serialize};
 
-use crate::dob::control_with;
 use crate::{
-    ControlError, ControlOutput, Controller, Dob, LawParams, LawVisitor, LinearSmcParams,
-    NtsmcParams, Observed, PdParams, PidParams, RefSample, TsNtsmcParams,
+    ControlError, ControlOutput, Controller, LawParams, LawVisitor, LinearSmcParams, NtsmcParams,
+    Observed, PdParams, PidParams, RefSample, TsNtsmcParams,
 };
 
 macro_rules! laws {
@@ -51,7 +50,7 @@ macro_rules! laws {
             /// Validates and builds the law on the nominal model (with
             /// no disturbance observer: [`AnyController::with_observer`]).
             pub fn build(&self, nominal: Airship) -> Result<AnyController, ControlError> {
-                Ok(AnyController::from(match self {
+                Ok(Observed::from(match self {
                     $(ControllerConfig::$name(p) => {
                         AnyLaw::$name(LawParams::build(p, nominal)?)
                     })*
@@ -110,8 +109,8 @@ macro_rules! laws {
             /// observer (if any) around it: one instantiation of the
             /// visitor per law.
             pub fn visit<V: LawVisitor>(&self, visitor: V) -> V::Output {
-                match &self.law {
-                    $(AnyLaw::$name(l) => visitor.visit(&Observed::new(*l, self.dob)),)*
+                match self.law() {
+                    $(AnyLaw::$name(l) => visitor.visit(&Observed::new(*l, self.observer().copied())),)*
                 }
             }
         }
@@ -160,55 +159,4 @@ laws! {
 
 /// A built law and the disturbance observer it flies with, if any
 /// ([`crate::dob`]): what a scenario's controller entry builds.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AnyController {
-    law: AnyLaw,
-    dob: Option<Dob>,
-}
-
-impl From<AnyLaw> for AnyController {
-    fn from(law: AnyLaw) -> Self {
-        AnyController { law, dob: None }
-    }
-}
-
-impl AnyController {
-    /// The law.
-    pub fn law(&self) -> &AnyLaw {
-        &self.law
-    }
-
-    /// The disturbance observer, if any.
-    pub fn observer(&self) -> Option<&Dob> {
-        self.dob.as_ref()
-    }
-
-    /// This law flown with `dob` (or none).
-    pub fn with_observer(self, dob: Option<Dob>) -> Self {
-        AnyController { dob, ..self }
-    }
-}
-
-impl Controller for AnyController {
-    #[inline]
-    fn control(
-        &mut self,
-        time_s: f64,
-        state: &State,
-        kin: &Kinematics,
-        r: &RefSample,
-    ) -> ControlOutput {
-        control_with(&mut self.law, self.dob.as_mut(), time_s, state, kin, r)
-    }
-
-    fn reset(&mut self) {
-        self.law.reset();
-        if let Some(d) = self.dob.as_mut() {
-            d.reset();
-        }
-    }
-
-    fn is_sampled(&self) -> bool {
-        self.dob.is_some() || self.law.is_sampled()
-    }
-}
+pub type AnyController = Observed<AnyLaw>;
