@@ -629,10 +629,12 @@ impl Scenario {
                     "is a sampled law, updated once per control period: set sim.integrator to ZohRk4(control_dt_s: ...), its rate",
                 ));
             }
-            if dob.is_some() && !matches!(sim.integrator, IntegratorConfig::ZohRk4 { .. }) {
+            if let Some(d) = &c.disturbance_observer
+                && !matches!(sim.integrator, IntegratorConfig::ZohRk4 { .. })
+            {
                 return Err(ScenarioError::invalid(
                     path.key("disturbance_observer"),
-                    "Some(..)",
+                    format!("(bandwidth_rad_s: {:?})", d.bandwidth_rad_s),
                     "updates once per control period: set sim.integrator to ZohRk4(control_dt_s: ...), its rate",
                 ));
             }
