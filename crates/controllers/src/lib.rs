@@ -4,7 +4,9 @@
 //! `SPEC.md` section 4: the NTSMC (paper (4)-(5)), the time-specified NTSMC
 //! (paper (14)-(20)), a linear-surface SMC baseline, the cascaded PID
 //! of open-source blimp autopilots ([`Pid`], a sampled law that needs no
-//! model), and a PD with model feed-forward ([`Pd`]).
+//! model), and a PD with model feed-forward ([`Pd`]). Any of them can fly
+//! with a disturbance observer ([`dob`]: [`Observed`] around the law),
+//! whose estimate of the lumped disturbance is taken out of its wrench.
 //!
 //! ## Adding a law
 //! One file and one line: the law's parameters implement [`LawParams`]
