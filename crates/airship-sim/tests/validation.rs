@@ -1189,6 +1189,101 @@ fn table() -> Vec<Row> {
         "k2: (",
     ));
 
+    // ---- controllers mpc.rs ----------------------------------------------
+    let mpc = |horizon: &str, step: &str, q: &str, r: &str, extra: &str| {
+        format!(
+            "law: Mpc(\n                horizon: {horizon},\n                step_s: {step},\n                q_eta: {q},\n                q_velocity: (10.0, 10.0, 10.0, 10.0, 10.0, 10.0),\n                r_wrench: {r},{extra}\n            ),"
+        )
+    };
+    let good_q = "(100.0, 100.0, 100.0, 1000.0, 1000.0, 1000.0)";
+    let good_r = "(0.1, 0.1, 0.1, 1.0, 1.0, 1.0)";
+    for (name, law, field, line_has) in [
+        (
+            "mpc_horizon_zero",
+            mpc("0", "0.05", good_q, good_r, ""),
+            "horizon",
+            "horizon: 0",
+        ),
+        (
+            "mpc_horizon_beyond_the_run",
+            mpc("50", "10.0", good_q, good_r, ""),
+            "horizon",
+            "horizon: 50",
+        ),
+        (
+            "mpc_too_many_decisions",
+            mpc("81", "0.05", good_q, good_r, ""),
+            "horizon",
+            "horizon: 81",
+        ),
+        (
+            "mpc_step_negative",
+            mpc("20", "-0.05", good_q, good_r, ""),
+            "step_s",
+            "step_s: -0.05",
+        ),
+        (
+            "mpc_weight_nan",
+            mpc(
+                "20",
+                "0.05",
+                "(NaN, 100.0, 100.0, 1000.0, 1000.0, 1000.0)",
+                good_r,
+                "",
+            ),
+            "q_eta[0]",
+            "q_eta: (",
+        ),
+        (
+            "mpc_wrench_weight_zero",
+            mpc("20", "0.05", good_q, "(0.1, 0.1, 0.1, 1.0, 0.0, 1.0)", ""),
+            "r_wrench[4]",
+            "r_wrench: (",
+        ),
+        (
+            "mpc_terminal_negative",
+            mpc(
+                "20",
+                "0.05",
+                good_q,
+                good_r,
+                "\n                terminal: -1.0,",
+            ),
+            "terminal",
+            "terminal: -1.0",
+        ),
+    ] {
+        add(inv(
+            name,
+            Paper,
+            rep(ntsmc_line, law),
+            format!("controllers[0].law.{field}"),
+            line_has,
+        ));
+    }
+    add(inv(
+        "mpc_without_a_hold",
+        Paper,
+        rep(ntsmc_line, mpc("20", "0.05", good_q, good_r, "")),
+        "controllers[0].law",
+        "law: Mpc(",
+    ));
+    add(parse(
+        "mpc_horizon_negative",
+        Paper,
+        rep(ntsmc_line, mpc("-1", "0.05", good_q, good_r, "")),
+        "horizon: -1",
+    ));
+    add(parse(
+        "mpc_unknown_field",
+        Paper,
+        rep(
+            ntsmc_line,
+            mpc("20", "0.05", good_q, good_r, "\n                horizn: 3,"),
+        ),
+        "horizn: 3",
+    ));
+
     // ---- controllers ntsmc.rs, sliding-manifolds ntsm.rs / power.rs ------
     for (name, ab, field) in [
         ("a_even", "a: 4, b: 3", "a"),

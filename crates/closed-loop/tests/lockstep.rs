@@ -326,6 +326,41 @@ fn super_twisting_in_lock_step_gives_the_bits_of_single_runs() {
 }
 
 #[test]
+fn the_mpc_in_lock_step_gives_the_bits_of_single_runs() {
+    // A planning law: a QP per lane and plan, each lane warm-started from
+    // its own last plan, planning at 20 Hz inside a 100 Hz hold, with and
+    // without the observer, over the dispersion. Its weights are for a
+    // box, so it flies realistic.ron's airship (the paper's with drag) in
+    // realistic.ron's box, lag and all, from the paper's start.
+    let realistic = Scenario::load(&root().join("scenarios/realistic.ron")).unwrap();
+    for observed in [false, true] {
+        let runs = compare_law(
+            0,
+            8.0,
+            |s| {
+                s.sim.integrator = closed_loop::IntegratorConfig::ZohRk4 { control_dt_s: 0.01 };
+                s.airship = realistic.airship;
+                s.actuators = realistic.actuators.clone();
+                s.controllers = vec![sim_runner::ControllerEntry {
+                    label: "mpc".into(),
+                    display: None,
+                    law: controllers::ControllerConfig::Mpc(controllers::MpcParams::example()),
+                    paper_convergence_s: None,
+                    disturbance_observer: observed.then_some(controllers::DobParams {
+                        bandwidth_rad_s: 1.0,
+                    }),
+                }];
+            },
+            |c| matches!(c.law(), AnyLaw::Mpc(_)),
+        );
+        assert!(
+            runs.iter().all(|r| r.outcome.name() == "completed"),
+            "observed {observed}: {runs:?}"
+        );
+    }
+}
+
+#[test]
 fn observed_laws_in_lock_step_give_the_bits_of_single_runs() {
     // The disturbance observer keeps an estimate per lane: the NTSMC and
     // the TS-NTSMC with one, in the paper's lateral disturbance over the

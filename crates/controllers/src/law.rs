@@ -8,7 +8,7 @@ use std::fmt::Debug;
 
 use airship_model::{Airship, F64x, Vec6};
 
-use crate::{ControlError, Controller};
+use crate::{ControlError, Controller, InputLimits};
 
 /// Samples a lock-step group flies at once: four `f64` lanes, one AVX2
 /// register per lane vector.
@@ -39,6 +39,24 @@ pub trait LawParams: Copy + PartialEq + Debug + 'static {
     /// Validates the parameters and builds the law on the nominal model
     /// (a law that needs no model ignores it).
     fn build(&self, nominal: Airship) -> Result<Self::Law, ControlError>;
+
+    /// Builds the law for actuators with the channels and ranges `limits`
+    /// (a scenario's `actuators`). Only a law that plans within them (the
+    /// MPC) reads them; the default is [`LawParams::build`].
+    fn build_limited(
+        &self,
+        nominal: Airship,
+        limits: &InputLimits,
+    ) -> Result<Self::Law, ControlError> {
+        let _ = limits;
+        self.build(nominal)
+    }
+
+    /// How far ahead the law plans, s, for a law that does (a scenario
+    /// refuses a horizon longer than its run).
+    fn horizon_s(&self) -> Option<f64> {
+        None
+    }
 
     /// The specified convergence time, s, for a law that has one.
     fn specified_time_s(&self) -> Option<f64> {

@@ -9,8 +9,9 @@ use airship_model::{Airship, Kinematics, State};
 use serde::{Deserialize, Serialize};
 
 use crate::{
-    ControlError, ControlOutput, Controller, LawParams, LawVisitor, LinearSmcParams, NtsmcParams,
-    Observed, PdParams, PidParams, RefSample, SuperTwistingParams, TsNtsmcParams,
+    ControlError, ControlOutput, Controller, InputLimits, LawParams, LawVisitor, LinearSmcParams,
+    MpcParams, NtsmcParams, Observed, PdParams, PidParams, RefSample, SuperTwistingParams,
+    TsNtsmcParams,
 };
 
 macro_rules! laws {
@@ -48,13 +49,32 @@ macro_rules! laws {
             }
 
             /// Validates and builds the law on the nominal model (with
-            /// no disturbance observer: [`AnyController::with_observer`]).
+            /// no disturbance observer: [`AnyController::with_observer`]),
+            /// for ideal actuators.
             pub fn build(&self, nominal: Airship) -> Result<AnyController, ControlError> {
+                self.build_limited(nominal, &InputLimits::unlimited())
+            }
+
+            /// [`ControllerConfig::build`] for actuators with the channels
+            /// and ranges `limits`, which a law that plans within them
+            /// (the MPC) respects.
+            pub fn build_limited(
+                &self,
+                nominal: Airship,
+                limits: &InputLimits,
+            ) -> Result<AnyController, ControlError> {
                 Ok(Observed::from(match self {
                     $(ControllerConfig::$name(p) => {
-                        AnyLaw::$name(LawParams::build(p, nominal)?)
+                        AnyLaw::$name(LawParams::build_limited(p, nominal, limits)?)
                     })*
                 }))
+            }
+
+            /// How far ahead the law plans, s, for a law that does.
+            pub fn horizon_s(&self) -> Option<f64> {
+                match self {
+                    $(ControllerConfig::$name(p) => p.horizon_s(),)*
+                }
             }
 
             /// The names of the gains a tuning may set ([`crate::Gain`]).
@@ -158,6 +178,9 @@ laws! {
     /// Super-twisting sliding mode on the linear or the time-specified
     /// manifold (a sampled law).
     SuperTwisting(SuperTwistingParams),
+    /// Linear time-varying MPC within the actuators' limits (a sampled
+    /// law).
+    Mpc(MpcParams),
 }
 
 /// A built law and the disturbance observer it flies with, if any

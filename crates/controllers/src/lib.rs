@@ -6,7 +6,8 @@
 //! of open-source blimp autopilots ([`Pid`], a sampled law that needs no
 //! model), a PD with model feed-forward ([`Pd`]), and super-twisting
 //! sliding mode ([`SuperTwisting`], Levant 1993) on the linear or the
-//! time-specified manifold. Any of them can fly
+//! time-specified manifold, and linear time-varying MPC ([`Mpc`]) within
+//! the actuators' limits. Any of them can fly
 //! with a disturbance observer ([`dob`]: [`Observed`] around the law),
 //! whose estimate of the lumped disturbance is taken out of its wrench.
 //!
@@ -24,7 +25,8 @@
 //! - Every sliding-mode law inverts the **nominal** model it was built with
 //!   (`M_eta`, `N_eta eta_dot`, `G_eta` of SPEC 2); only the plant is perturbed.
 //! - Tracking error `e = eta - eta_d`, `e_dot = J V - eta_d_dot`.
-//! - Laws are plain `Copy` structs; a call allocates nothing.
+//! - Laws are plain `Copy` structs; a call allocates nothing (but an
+//!   MPC plan, which allocates its QP's scratch).
 //! - [`Reference`] is defined here (a controller's input); the runner
 //!   implements it.
 //!
@@ -50,11 +52,13 @@
 //! ```
 
 mod api;
+pub mod box_qp;
 pub mod dob;
 mod error;
 mod law;
 mod laws;
 mod linear_smc;
+mod mpc;
 mod ntsmc;
 mod pd;
 mod pid;
@@ -67,6 +71,10 @@ pub use error::ControlError;
 pub use law::{GROUP_LANES, Gain, Lanes, LawParams, LawVisitor};
 pub use laws::{AnyController, AnyLaw, ControllerConfig};
 pub use linear_smc::{LinearSmc, LinearSmcParams};
+pub use mpc::{
+    InputLimits, Linearise, LtvProblem, MAX_DECISIONS, MAX_INPUTS, Mpc, MpcLanes, MpcParams,
+    condense,
+};
 pub use ntsmc::{DEFAULT_EPS, Ntsmc, NtsmcParams};
 pub use pd::{Pd, PdParams};
 pub use pid::{Pid, PidParams, PidState};

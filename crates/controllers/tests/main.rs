@@ -10,6 +10,7 @@ use controllers::{
 use proptest::prelude::*;
 
 mod dob;
+mod mpc;
 mod pid;
 mod super_twisting;
 

@@ -7,7 +7,10 @@ use std::path::Path;
 
 use actuators::{ActuatorConfig, ActuatorError};
 use airship_model::{Airship, AirshipParams, ParamId, Perturbation, State};
-use controllers::{AnyController, ControllerConfig, DobParams};
+use controllers::{AnyController, ControllerConfig, DobParams, InputLimits};
+
+// The MPC plans in the actuators' channels: one bound for both.
+const _: () = assert!(actuators::MAX_CHANNELS == controllers::MAX_INPUTS);
 use disturbances::{Dispersion, DisturbanceModel, DisturbanceSet};
 use sensors::{SensorConfig, SensorError};
 use serde::{Deserialize, Serialize};
@@ -581,6 +584,18 @@ impl Scenario {
                 "needs at least one controller",
             ));
         }
+        // What a law that plans within the actuators' limits (the MPC)
+        // sees: their channels, wrench map and ranges.
+        let input_limits = match &actuators {
+            None => InputLimits::unlimited(),
+            Some(ch) => {
+                let ranges: Vec<(f64, f64)> = (0..ch.len()).map(|j| ch.range(j)).collect();
+                let lo: Vec<f64> = ranges.iter().map(|r| r.0).collect();
+                let hi: Vec<f64> = ranges.iter().map(|r| r.1).collect();
+                InputLimits::channels(&ch.wrench_map(), &lo, &hi)
+                    .map_err(|e| from_control(&root.key("actuators"), e))?
+            }
+        };
         let mut controllers = Vec::with_capacity(self.controllers.len());
         for (i, c) in self.controllers.iter().enumerate() {
             let path = root.key("controllers").index(i);
@@ -609,9 +624,21 @@ impl Scenario {
                     "must be finite and > 0",
                 ));
             }
+            if let Some(h) = c.law.horizon_s()
+                && h > sim.t_end_s()
+            {
+                return Err(ScenarioError::invalid(
+                    path.key("law").key("horizon"),
+                    h,
+                    format!(
+                        "plans {h} s ahead, beyond the run's t_end_s = {} s",
+                        sim.t_end_s()
+                    ),
+                ));
+            }
             let built = c
                 .law
-                .build(nominal)
+                .build_limited(nominal, &input_limits)
                 .map_err(|e| from_control(&path.key("law"), e))?;
             let dob = match &c.disturbance_observer {
                 Some(d) => Some(
