@@ -18,6 +18,16 @@ use crate::dob::{fly_lanes_against_single_laws, hover, step};
 mod clarabel_qp;
 use clarabel_qp::clarabel_solve;
 
+/// The body wrench within `±max` per axis (a wrench box's channels).
+fn wrench_box(max: &Vec6) -> InputLimits {
+    let mut map = [[0.0; MAX_INPUTS]; 6];
+    for a in 0..6 {
+        map[a][a] = 1.0;
+    }
+    let lo: Vec<f64> = max.iter().map(|m| -m).collect();
+    InputLimits::channels(&map, &lo, max).unwrap()
+}
+
 /// `H`, `c`, `lo`, `hi` and a start.
 type BoxQp = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
@@ -81,14 +91,7 @@ proptest! {
         horizon in 1usize..12,
     ) {
         let limits = match thrusters {
-            None => {
-                let mut map = [[0.0; MAX_INPUTS]; 6];
-                for a in 0..6 {
-                    map[a][a] = 1.0;
-                }
-                let lo: Vec<f64> = width.iter().map(|w| -w).collect();
-                InputLimits::channels(&map, &lo, &width).unwrap()
-            }
+            None => wrench_box(&width),
             Some((n, b)) => {
                 let mut map = [[0.0; MAX_INPUTS]; 6];
                 for a in 0..6 {
@@ -289,12 +292,7 @@ fn with_the_limits_far_away_it_is_the_finite_horizon_lqr() {
 fn it_rides_a_tight_box_to_the_reference() {
     let plant = Airship::paper();
     let max: Vec6 = [20.0, 20.0, 20.0, 5.0, 5.0, 5.0];
-    let lo: Vec<f64> = max.iter().map(|m| -m).collect();
-    let mut map = [[0.0; MAX_INPUTS]; 6];
-    for a in 0..6 {
-        map[a][a] = 1.0;
-    }
-    let limits = InputLimits::channels(&map, &lo, &max).unwrap();
+    let limits = wrench_box(&max);
     let mut law = MpcParams::example().build_limited(plant, &limits).unwrap();
     let mut x = State {
         eta: [3.0, -2.0, 11.0, 0.0, 0.0, 0.2],
@@ -470,22 +468,10 @@ fn linearised_on_its_prediction_it_is_on_the_path_the_reference_spins() {
     )
     .unwrap();
     let plant = Airship::new(params).unwrap();
-    let max = [50.0, 50.0, 50.0, 20.0, 20.0, 100.0];
-    let lo: Vec<f64> = max.iter().map(|m| -m).collect();
-    let mut map = [[0.0; MAX_INPUTS]; 6];
-    for a in 0..6 {
-        map[a][a] = 1.0;
-    }
-    let limits = InputLimits::channels(&map, &lo, &max).unwrap();
-    let reference = |t: f64| {
-        let (s1, c1) = (0.01 * t).sin_cos();
-        let (s2, c2) = (0.02 * t).sin_cos();
-        RefSample {
-            eta_d: [180.0 * s1, 120.0 * s2, 10.0, 0.0, 0.0, 0.02],
-            eta_d_dot: [1.8 * c1, 2.4 * c2, 0.0, 0.0, 0.0, 0.0],
-            eta_d_ddot: [-0.018 * s1, -0.048 * s2, 0.0, 0.0, 0.0, 0.0],
-        }
-    };
+    let max: Vec6 = [50.0, 50.0, 50.0, 20.0, 20.0, 100.0];
+    let limits = wrench_box(&max);
+    // The paper's reference (tests/main.rs), as realistic.ron flies it.
+    let reference = crate::paper_reference;
     let fly = |linearise| {
         let p = MpcParams {
             linearise,
